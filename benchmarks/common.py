@@ -4,9 +4,6 @@ commit) written under benchmarks/results/."""
 from __future__ import annotations
 
 import json
-import os
-import platform
-import subprocess
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -27,31 +24,19 @@ def best_time(fn, repeat: int = 7, number: int = 1) -> float:
     return best
 
 
+# machine() and commit() are shared with granular's own studies (granular
+# bench); imported on use, as before, so that importing this module does not
+# start MPI and PETSc.
 def machine() -> dict:
-    cpu = platform.processor()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return {"node": platform.node(), "cpu": cpu, "cores": os.cpu_count(),
-            "python": platform.python_version(), "system": platform.platform()}
+    from granular.study import _provenance
+
+    return _provenance.machine()
 
 
 def commit() -> str:
-    try:
-        root = Path(__file__).resolve().parents[1]
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
-        # The figures themselves do not make the code dirty.
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no",
-                                "--", ".", ":!benchmarks/results"],
-                               capture_output=True, text=True).stdout.strip()
-        return out.stdout.strip() + ("-dirty" if dirty else "")
-    except OSError:
-        return "unknown"
+    from granular.study import _provenance
+
+    return _provenance.commit(Path(__file__).resolve().parents[1])
 
 
 def write(name: str, payload: dict) -> Path:

@@ -1,0 +1,18 @@
+"""Scene and sweep files (TOML) behind ``granular run`` and ``granular sweep``.
+
+``read_scene(path)`` checks a scene file against the schema of its scene
+and returns a :class:`SceneSpec`; ``build(spec)`` makes the scene,
+``run(spec)`` solves it, ``write_outputs(spec, result)`` saves it.
+``read_sweep(path)`` and ``run_sweep(spec)`` do the same for sweeps. Every
+problem with a file raises :class:`SceneFileError` (a ValueError) naming
+the file, the section and the key. The schema of each scene is in
+:mod:`granular.io.catalog`.
+"""
+
+from granular.io.schema import SceneFileError
+from granular.io.scene_file import SceneSpec, build, parse_scene, read_scene, run, scene_from_dict, write_outputs
+from granular.io.sweep_file import SweepSpec, make_sweep, parse_sweep, read_sweep, run_sweep, sweep_from_dict
+
+__all__ = ["SceneFileError", "SceneSpec", "read_scene", "parse_scene", "scene_from_dict", "build", "run",
+           "write_outputs", "SweepSpec", "read_sweep", "parse_sweep", "sweep_from_dict", "make_sweep",
+           "run_sweep"]
