@@ -17,6 +17,9 @@ add_library(granular_core STATIC
   dem_stochastic/force_distribution.cpp
   fv/grid1d.cpp
   fv/banded_newton.cpp
+  fv/banded_ida.cpp
+  fv/pseudo_transient.cpp
+  fv/yield_stress_chute.cpp
   fv/vertical_chute.cpp
   fv/inclined_chute.cpp
   fv/temperature_chute.cpp

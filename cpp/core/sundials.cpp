@@ -47,4 +47,11 @@ int check_sundials(int flag, const char* call, const std::string& flag_name)
   throw SUNDIALSError(flag, text);
 }
 
+std::string last_sundials_message()
+{
+  std::string m;
+  m.swap(g_last_message);
+  return m;
+}
+
 } // namespace granular::core

@@ -38,4 +38,7 @@ void record_sundials_message(int error_code, const char* module,
 /// message. Returns flag otherwise (warnings are positive).
 int check_sundials(int flag, const char* call, const std::string& flag_name);
 
+/// SUNDIALS' last recorded message (consumed: a second call returns "").
+std::string last_sundials_message();
+
 } // namespace granular::core

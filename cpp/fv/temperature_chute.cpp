@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "fv/grid1d.h"
+#include "fv/pseudo_transient.h"
 #include "fv/quadrature.h"
 
 #include <algorithm>
@@ -51,8 +52,7 @@ struct Discretisation
 
   // Residual of the theta balance per cell (unknowns s = ln theta), with
   // the optional pseudo-time term (3/2) rho V (theta - theta_old) / dt.
-  int residual(const double* s, double* f, const std::vector<double>* theta_old = nullptr,
-               double dt = 0.0) const
+  int residual(const double* s, double* f, const double* s_old = nullptr, double dt = 0.0) const
   {
     const int n = grid.cells();
     for (int i = 0; i < n; ++i)
@@ -69,8 +69,8 @@ struct Discretisation
       else if (pr.wall_temperature == Problem::WallTemperature::fixed)
         flux_out = k * area[n] * (pr.theta_wall - theta(i)) / (grid.faces[n] - grid.centres[i]);
       double r = flux_out - flux_in + source(grid.centres[i], theta(i)) * volume[i];
-      if (theta_old)
-        r -= 1.5 * rho * volume[i] * (theta(i) - (*theta_old)[i]) / dt;
+      if (s_old)
+        r -= 1.5 * rho * volume[i] * (theta(i) - std::exp(s_old[i])) / dt;
       f[i] = r / scale;
     }
     return 0;
@@ -104,83 +104,16 @@ TemperatureChuteSolution solve_temperature_chute(const Problem& pr)
 
   TemperatureChuteSolution out;
   const Discretisation disc0(pr, target);
-  auto newton_solve = [&](std::vector<double>& x, const std::vector<double>* old, double dt) {
-    BandedNewton newton(n, 1, 1, [&](const double* a, double* f) {
-      return disc0.residual(a, f, old, dt);
-    }, pr.newton);
-    const NewtonStatistics st = newton.solve(x);
-    out.newton_iterations += st.iterations;
-    out.residual_evaluations += st.residual_evaluations;
-  };
-  try
-  {
-    newton_solve(s, nullptr, 0.0);
-  }
-  catch (const core::SolverError& first)
-  {
-    // Pseudo-transient continuation: march the theta balance in time from
-    // the initial state with growing steps (switched evolution relaxation),
-    // then finish with Newton on the steady problem. The state reached is
-    // the one the initial state relaxes to, not an arbitrary root.
-    s.assign(n, std::log(theta0));
-    const double diffusion_time = 1.5 * disc0.rho * pr.half_width * pr.half_width / disc0.k;
-    double dt = 1e-6 * diffusion_time;
-    std::vector<double> f(n), theta_old(n);
-    auto steady_norm = [&](const std::vector<double>& x) {
-      disc0.residual(x.data(), f.data());
-      double m = 0.0;
-      for (double v : f)
-        m = std::max(m, std::abs(v));
-      return m;
-    };
-    double norm_prev = steady_norm(s);
-    int steps = 0;
-    bool done = false;
-    std::string last_error = first.what();
-    for (; steps < 400 && !done; ++steps)
-    {
-      for (int i = 0; i < n; ++i)
-        theta_old[i] = std::exp(s[i]);
-      std::vector<double> trial = s;
-      try
-      {
-        newton_solve(trial, &theta_old, dt);
-      }
-      catch (const core::SolverError& e)
-      {
-        last_error = e.what();
-        dt *= 0.25;
-        if (dt < 1e-14 * diffusion_time)
-          break;
-        continue;
-      }
-      s = trial;
-      const double norm = steady_norm(s);
-      dt *= std::clamp(norm_prev / std::max(norm, 1e-300), 1.2, 10.0);
-      norm_prev = norm;
-      if (dt > 1e6 * diffusion_time || norm < 1e-3)
-      {
-        try
-        {
-          std::vector<double> fin = s;
-          newton_solve(fin, nullptr, 0.0);
-          s = fin;
-          done = true;
-        }
-        catch (const core::SolverError& e)
-        {
-          last_error = e.what();
-          if (dt > 1e9 * diffusion_time)
-            break;
-        }
-      }
-    }
-    out.continuation_steps = steps;
-    if (!done)
-      throw core::SolverError("temperature chute: no steady state reached. Direct Newton: "
-                              + std::string(first.what()) + ". Pseudo-transient continuation ("
-                              + std::to_string(steps) + " steps): " + last_error);
-  }
+  const double diffusion_time = 1.5 * disc0.rho * pr.half_width * pr.half_width / disc0.k;
+  const SteadySolveStatistics st = solve_steady(
+      n, 1, 1,
+      [&](const double* x, double* f, const double* x_old, double dt) {
+        return disc0.residual(x, f, x_old, dt);
+      },
+      s, pr.newton, diffusion_time, "temperature chute");
+  out.newton_iterations = st.newton_iterations;
+  out.residual_evaluations = st.residual_evaluations;
+  out.continuation_steps = st.continuation_steps;
 
   // Post-processing on the converged state.
   const Discretisation& disc = disc0;

@@ -22,6 +22,7 @@ pybind11_add_module(_cpp MODULE
   wall_laws.cpp
   dem.cpp
   fv.cpp
+  fv_yield_stress.cpp
 )
 target_link_libraries(_cpp PRIVATE granular_core)
 install(TARGETS _cpp LIBRARY DESTINATION granular)

@@ -6,6 +6,8 @@
 #include "fv/temperature_chute.h"
 #include "fv/vertical_chute.h"
 
+#include "conversions.h"
+
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -19,30 +21,6 @@ namespace granular::wrappers
 {
 using namespace granular::fv;
 
-namespace
-{
-py::array_t<double> as_array(const std::vector<double>& v)
-{
-  return py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
-}
-
-// The enum value named `value` among `choices`, or an error naming the
-// parameter and the valid names.
-template <class E>
-E choose(const char* parameter, const std::string& value,
-         std::initializer_list<std::pair<const char*, E>> choices)
-{
-  std::string names;
-  for (const auto& [name, e] : choices)
-  {
-    if (value == name)
-      return e;
-    names += (names.empty() ? "" : ", ") + std::string(name);
-  }
-  throw granular::core::InvalidArgument(std::string(parameter) + " = '" + value
-                                        + "' is not one of " + names);
-}
-} // namespace
 
 void declare_fv(py::module_& m)
 {

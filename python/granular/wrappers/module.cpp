@@ -12,6 +12,7 @@ void declare_core(py::module_& m);
 void declare_rheology(py::module_& m);
 void declare_dem(py::module_& m);
 void declare_fv(py::module_& m);
+void declare_fv_yield_stress(py::module_& m);
 } // namespace granular::wrappers
 
 namespace
@@ -62,4 +63,5 @@ PYBIND11_MODULE(_cpp, m)
   granular::wrappers::declare_dem(dem);
   auto fv = m.def_submodule("fv", "granular::fv");
   granular::wrappers::declare_fv(fv);
+  granular::wrappers::declare_fv_yield_stress(fv);
 }
