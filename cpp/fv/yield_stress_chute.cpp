@@ -17,16 +17,15 @@ using Boundary = YieldStressChuteProblem::EnergyBoundary;
 namespace
 {
 
-// The discretised layer. Momentum residuals are scaled by the stress
-// rho g d, energy residuals by the magnitude of their terms; velocities by
-// sqrt(g d) and times by sqrt(d/g), so that all unknowns are O(1).
+// The discretised layer; velocities scale with sqrt(g d), times with
+// sqrt(d/g).
 struct Column
 {
   const Problem& pr;
   const rheology::YieldStressModel& m;
   Grid1D grid;
   int n;
-  double rho, d, U, ts, stress_scale;
+  double rho, d, U, ts;
   double sin_t, cos_t, B0, k_coef, gd_min, T_floor;
   std::vector<double> h, dz, tau_f, p_f, p_c;
 
@@ -37,7 +36,6 @@ struct Column
     d = m.d();
     U = std::sqrt(p.g * d);
     ts = std::sqrt(d / p.g);
-    stress_scale = rho * p.g * d;
     sin_t = std::sin(p.angle);
     cos_t = std::cos(p.angle);
     B0 = rho * d * d * m.eta_0();
@@ -150,21 +148,17 @@ struct Column
     return work - m.mu() * p_c[i] * rate * cooling_switch(std::exp(s[i]));
   }
 
-  // Energy residual of cell i; Tdot_h = (3/2) rho h dT/dt. Steady solves
-  // scale it by the magnitude of its terms: every term vanishes with T, so
-  // any cold state would pass an absolute tolerance. Transients scale it by
-  // the constant rho (g d)^(3/2) h/d: IDA needs a residual linear in y'.
+  // Energy residual of cell i, scaled by rho (g d)^(3/2) h/d; Tdot_h =
+  // (3/2) rho h dT/dt. Constant scaling keeps it smooth and linear in T'
+  // (IDA). Every term vanishes with T, so a converged cold state is only
+  // as accurate as the tolerance allows: results classify such states as
+  // jammed rather than report their profiles as flow.
   double energy_residual(int i, const double* s, const double* gd, const double* tau,
-                         double Tdot_h, bool relative) const
+                         double Tdot_h) const
   {
-    const double in = gradient_flux(i + 1, s, gd), out = gradient_flux(i, s, gd);
-    const double work = 0.5 * (tau[i] * gd[i] + tau[i + 1] * gd[i + 1]) * h[i];
-    const double cooling = m.mu() * p_c[i] * 0.5 * (std::abs(gd[i]) + std::abs(gd[i + 1]))
-                           * cooling_switch(std::exp(s[i])) * h[i];
-    const double scale = relative ? std::abs(in) + std::abs(out) + std::abs(work) + cooling
-                                        + std::abs(Tdot_h) + 1e-300
-                                  : rho * U * U * U * h[i] / d;
-    return (in - out + work - cooling - Tdot_h) / scale;
+    return (gradient_flux(i + 1, s, gd) - gradient_flux(i, s, gd) + source(i, s, gd, tau) * h[i]
+            - Tdot_h)
+           / (rho * U * U * U * h[i] / d);
   }
 
   // Face shear rates of the steady state: the exact momentum balance gives
@@ -297,7 +291,7 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
     {
       const double Tdot_h =
           x_old ? 1.5 * c.rho * c.h[i] * (std::exp(x[i]) - std::exp(x_old[i])) / dt : 0.0;
-      f[i] = c.energy_residual(i, x, gd.data(), c.tau_f.data(), Tdot_h, true);
+      f[i] = c.energy_residual(i, x, gd.data(), c.tau_f.data(), Tdot_h);
     }
     return 0;
   };
@@ -350,7 +344,7 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
     c.steady_shear_rates(s, gd);
     for (int i = 0; i < n; ++i)
       r[i] = c.energy_residual(i, s, gd.data(), c.tau_f.data(),
-                               1.5 * c.rho * c.h[i] * std::exp(s[i]) * sp[i] / ts, false);
+                               1.5 * c.rho * c.h[i] * std::exp(s[i]) * sp[i] / ts);
     return 0;
   };
   const double t_end = opt.t_end / ts;
@@ -358,7 +352,9 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
   const double t_first = std::min(1e-2, 1e-3 * t_end);
   for (int k = 0; k < opt.outputs; ++k)
     times.push_back(t_first * std::pow(t_end / t_first, static_cast<double>(k) / (opt.outputs - 1)));
-  const double stop_u = opt.stop_velocity > 0.0 ? opt.stop_velocity : 1e-4 * c.U;
+  // The regularised law creeps at about gd_min H or less where the layer is
+  // jammed: ten times that is the default boundary of a stop.
+  const double stop_u = opt.stop_velocity > 0.0 ? opt.stop_velocity : 10.0 * c.gd_min * pr.depth;
   const double runaway_u =
       opt.runaway_velocity > 0.0 ? opt.runaway_velocity : 1e3 * std::sqrt(pr.g * pr.depth);
   YieldStressTransient out;
@@ -386,17 +382,17 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
     // Decided only once the state has evolved for a while (t > 1 % of t_end).
     if (k == 0 || t < 1e-2 * t_end)
       return true;
-    if (u < stop_u && u <= out.u_surface[k - 1])
+    // Rates per unit of ln t (the output times are logarithmic).
+    const double dlnt = std::log(out.t[k] / out.t[k - 1]);
+    const double rate_u = std::log(u / out.u_surface[k - 1]) / dlnt;
+    const double rate_T = std::abs(std::log(Tmax / out.T_max[k - 1])) / dlnt;
+    // Stopped: slower than the stop velocity and not speeding up.
+    if (u < stop_u && rate_u < opt.steady_rate)
     {
       out.outcome = "stopped";
       return false;
     }
-    // Steady: surface velocity and largest T change by less than
-    // steady_rate per unit of ln t (the output times are logarithmic).
-    const double dlnt = std::log(out.t[k] / out.t[k - 1]);
-    const double rate_u = std::abs(std::log(u / out.u_surface[k - 1])) / dlnt;
-    const double rate_T = std::abs(std::log(Tmax / out.T_max[k - 1])) / dlnt;
-    if (rate_u < opt.steady_rate && rate_T < opt.steady_rate)
+    if (std::abs(rate_u) < opt.steady_rate && rate_T < opt.steady_rate)
     {
       out.outcome = "steady";
       return false;

@@ -94,7 +94,7 @@ struct YieldStressTransientOptions
 {
   double t_end = 0.0;   ///< [s]
   int outputs = 200;    ///< output times, logarithmically spaced
-  double stop_velocity = 0.0;    ///< surface velocity below which (and falling) it has stopped; 0: 1e-4 sqrt(g d)
+  double stop_velocity = 0.0;    ///< below it (and not speeding up) the layer has stopped; 0: 10 gd_min H
   double runaway_velocity = 0.0; ///< above which it accelerates without bound; 0: 1e3 sqrt(g H)
   /// "steady" once surface velocity and largest T change by less than this
   /// per unit of ln t

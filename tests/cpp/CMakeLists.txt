@@ -17,6 +17,7 @@ add_executable(granular_tests
   test_wall_laws.cpp
   test_banded_newton.cpp
   test_temperature_chute.cpp
+  test_time_integration.cpp
 )
 target_link_libraries(granular_tests PRIVATE granular_core Catch2::Catch2)
 

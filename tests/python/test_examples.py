@@ -241,3 +241,42 @@ def test_shear_cell_example_mpi(tmp_path):
 
     for key, res in results.items():
         np.testing.assert_array_equal(res["u"], granular.load(serial / f"regime_{key}.h5")["u"])
+
+
+def check_hysteresis_output(out: Path, stdout: str):
+    import json
+
+    assert sorted(p.name for p in out.iterdir()) == ["hysteresis.csv", "hysteresis.json", "hysteresis.png"]
+    data = json.loads((out / "hysteresis.json").read_text())
+    cases = data["cases"]
+    assert len(cases) == 9
+    for c in cases:
+        # No steady flow below theta_stop (tau < mu_y p everywhere), for
+        # every energy boundary condition.
+        assert c["stop_angle"] > c["theta_stop"]
+        if c["boundary"] != "warm base":
+            # Jammed state: unstable only above theta_start.
+            assert abs(c["start_angle"] - c["theta_start"]) < 0.1
+    rows = [line for line in stdout.splitlines() if line.split()[:1] in (["insulated"], ["cold"], ["warm"])]
+    assert len(rows) == 9
+    return data
+
+
+@serial_only
+def test_hysteresis_example_serial(tmp_path):
+    r = run_example("inclined_chute_hysteresis.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    check_hysteresis_output(tmp_path, r.stdout)
+
+
+@serial_only
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+def test_hysteresis_example_mpi(tmp_path):
+    serial = tmp_path / "serial"
+    s = run_example("inclined_chute_hysteresis.py", serial, check=True)
+    out = tmp_path / "mpi"
+    r = run_example("inclined_chute_hysteresis.py", out, ranks=2)
+    assert r.returncode == 0, r.stderr
+    check_hysteresis_output(out, r.stdout)
+    # The cases are shared among the ranks: the same table.
+    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")

@@ -177,7 +177,14 @@ SCENES: Dict[str, SceneSchema] = {
             "material": material_field(), "depth": Field(positive("m")), "angle": Field(_ANGLE),
             "z0": Field(non_negative("m")), "model": Field(Choice(tuple(_inclined.MODELS))),
             "base": wall_field("no_slip", "navier"), "slip_length_factor": Field(non_negative()),
-            "solid_fraction": SOLID_FRACTION, "g": GRAVITY, "cells": CELLS, "grading": GRADING},
+            "solid_fraction": SOLID_FRACTION, "g": GRAVITY, "cells": CELLS, "grading": GRADING,
+            "base_energy": Field(Choice(("insulated", "fixed"))),
+            "surface_energy": Field(Choice(("insulated", "fixed"))),
+            "base_temperature": Field(non_negative("m^2/s^2")),
+            "surface_temperature": Field(non_negative("m^2/s^2")),
+            "regularization": REGULARIZATION, "temperature_floor": Field(non_negative("m^2/s^2"))},
+        # A uniform initial temperature for the yield-stress model's Newton.
+        solve={"initial": Field(positive("m^2/s^2"))},
         summary=("surface_velocity", "depth_averaged_velocity", "flow_rate", "slip_velocity", "static",
                  "I_max", "solve_time")),
     "ShearCellProfile": SceneSchema(

@@ -46,7 +46,9 @@ class Regularization:
         return self.gd_min > 0.0 or math.isfinite(self.eta_max)
 
     def as_dict(self) -> dict:
-        return {"gd_min": float(self.gd_min), "eta_max": float(self.eta_max), "cap_form": self.cap_form}
+        """JSON-ready description (eta_max None: no cap, JSON has no inf)."""
+        cap = float(self.eta_max) if math.isfinite(self.eta_max) else None
+        return {"gd_min": float(self.gd_min), "eta_max": cap, "cap_form": self.cap_form}
 
 
 NONE = Regularization()

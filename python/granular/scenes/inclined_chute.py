@@ -3,26 +3,42 @@ thesis 3.7)."""
 
 from __future__ import annotations
 
+import copy
 import math
 import time
-from typing import Union
+from typing import Optional, Union
 
 from granular import _cpp
 from granular import materials as _materials
 from granular.result import Result
+from granular.rheology import Regularization
 from granular.scenes.walls import WallLike, wall_spec
+from granular.scenes.yield_stress_incline import YieldStressIncline
 
-MODELS = ("mu_i",)
+MODELS = ("mu_i", "yield_stress")
 
 
 class InclinedChute:
-    """Steady uniform flow of a layer of depth H on a base inclined at
-    ``angle`` degrees, with incompressible mu(I): ``tau = rho g sin(theta)
-    (H - z)``, ``p = rho g cos(theta) (H - z + z0)``. With z0 = 0 and a
+    """Uniform flow of a layer of depth H on a base inclined at ``angle``
+    degrees: ``tau = rho g sin(theta) (H - z)``,
+    ``p = rho g cos(theta) (H - z + z0)``.
+
+    ``model="mu_i"``: incompressible mu(I), steady. With z0 = 0 and a
     no-slip base the velocity is Bagnold's profile
     ``u = (2/3) (I_theta/d) sqrt(phi g cos theta) (H^1.5 - (H - z)^1.5)``,
     I_theta from mu(I_theta) = tan(theta). Below mu_s the layer is static;
     at or above the largest friction of mu(I) no steady flow exists (error).
+
+    ``model="yield_stress"``: the yield-stress variant of the temperature
+    model (MODELS 2.6), ``tau = mu_y p + rho d^2 |gd|^2 eta_0 f(T)`` with the
+    DEM-fitted f, the temperature T from its balance with shear heating and
+    frictional cooling ``mu p |gd|``; steady states (:meth:`solve`) and
+    transients from rest or from a flowing state (:meth:`transient`), whose
+    thresholds :mod:`granular.scenes.hysteresis` locates. The energy
+    boundaries at base and surface are insulated or at a fixed T. Transients
+    follow the temperature balance with the velocity in equilibrium with T
+    (the inertia of the mean flow is neglected; see the C++ header). Base:
+    no slip.
 
     Parameters
     ----------
@@ -33,12 +49,21 @@ class InclinedChute:
     slip_length_factor: k_lambda of a Navier base, lambda = k_lambda d.
     solid_fraction: phi.  cells, grading: grid across the depth, clustered
         towards base and surface.
+    base_energy, surface_energy: "insulated" or "fixed" (yield_stress).
+    base_temperature, surface_temperature: the fixed T [m^2/s^2].
+    regularization: minimum shear rate of the yield-stress law (default
+        1e-6 sqrt(g/d)).
+    temperature_floor: T below which frictional cooling switches off
+        [m^2/s^2] (0: 1e-8 g d); the jammed state sits near it.
     """
 
     def __init__(self, material: Union[str, "_materials.Material"] = "glass_beads", depth: float = 0.01,
                  angle: float = 25.0, z0: float = 0.0, model: str = "mu_i", base: WallLike = "no_slip",
                  slip_length_factor: float = 1.0, solid_fraction: float = 0.6, g: float = 9.81,
-                 cells: int = 400, grading: float = 1.5):
+                 cells: int = 400, grading: float = 1.5, base_energy: str = "insulated",
+                 surface_energy: str = "insulated", base_temperature: float = 0.0,
+                 surface_temperature: float = 0.0, regularization: Optional[Regularization] = None,
+                 temperature_floor: float = 0.0):
         self.material = material if isinstance(material, _materials.Material) else _materials.get(material)
         if model not in MODELS:
             raise ValueError(f"model = {model!r} is not one of {MODELS}")
@@ -47,27 +72,76 @@ class InclinedChute:
         if not (depth > 0 and math.isfinite(depth)):
             raise ValueError(f"depth = {depth!r} is outside its valid range (0, inf) m")
         self.depth, self.angle, self.z0, self.model = float(depth), float(angle), float(z0), model
-        self.law = self.material.mu_i()
         self.material._need("d", "rho_p")
+        self.solid_fraction, self.g = float(solid_fraction), float(g)
+        self.cells, self.grading = int(cells), float(grading)
+        self._yield = None
+        if model == "yield_stress":
+            if base != "no_slip":
+                raise ValueError(f"base = {base!r}: the yield-stress chute has a no-slip base")
+            self._yield = YieldStressIncline(self, base_energy, surface_energy, base_temperature,
+                                             surface_temperature, regularization, temperature_floor)
+        else:
+            self.law = self.material.mu_i()
         if base == "coulomb":
             raise ValueError("base = 'coulomb': a rough base for steady uniform flow is no_slip, navier or a "
                              "wall law (a Coulomb base either holds the layer or lets it slide away)")
         self.base = wall_spec(base, self.material.d, None, slip_length_factor, what="base")
-        self.solid_fraction, self.g = float(solid_fraction), float(g)
-        self.cells, self.grading = int(cells), float(grading)
 
     def describe(self) -> dict:
-        return {"scene": "InclinedChute", "depth": self.depth, "angle": self.angle, "z0": self.z0,
-                "model": self.model, "material": self.material.as_dict(), "base": self.base.as_dict(),
-                "solid_fraction": self.solid_fraction, "g": self.g, "cells": self.cells,
-                "grading": self.grading}
+        out = {"scene": "InclinedChute", "depth": self.depth, "angle": self.angle, "z0": self.z0,
+               "model": self.model, "material": self.material.as_dict(), "base": self.base.as_dict(),
+               "solid_fraction": self.solid_fraction, "g": self.g, "cells": self.cells,
+               "grading": self.grading}
+        if self._yield is not None:
+            out["yield_stress"] = self._yield.describe()
+        return out
 
-    def solve(self) -> Result:
+    def with_angle(self, angle: float) -> "InclinedChute":
+        """The same chute at another angle (degrees)."""
+        if not (0.0 < angle < 90.0):
+            raise ValueError(f"angle = {angle!r} is outside its valid range (0, 90) degrees")
+        other = copy.copy(self)
+        other.angle = float(angle)
+        return other
+
+    def thresholds(self) -> tuple:
+        """(theta_stop, theta_start) of the yield-stress model for this depth
+        and z0, in degrees (MODELS 7)."""
+        return self._need_yield("thresholds").thresholds()
+
+    def _need_yield(self, what: str) -> YieldStressIncline:
+        if self._yield is None:
+            raise ValueError(f"{what} needs model='yield_stress' (this chute has model={self.model!r})")
+        return self._yield
+
+    def transient(self, t_end: float, initial="rest", **options) -> Result:
+        """Transient of the yield-stress model from `initial` ("rest": T =
+        1e-6 g d; a Result, e.g. a flowing steady state; a T array on the
+        cell centres) until `t_end` [s] or until an outcome is decided:
+        diagnostics["outcome"] is "stopped", "steady", "accelerating" or
+        "undecided". The Result carries the final profiles and the history
+        t, surface_velocity, T_max, T_base, flow_rate. Options: outputs,
+        relative_tolerance, absolute_tolerance, stop_velocity,
+        runaway_velocity, steady_rate."""
+        return self._need_yield("transient").transient(self.angle, t_end, initial, **options)
+
+    def solve(self, initial=None) -> Result:
         """Returns a Result with z (faces, base to surface), u, tau, p, phi,
         mu_star, I, shear_rate, and diagnostics surface_velocity,
         depth_averaged_velocity, flow_rate (per unit width [kg/(m s)]),
         slip_velocity (at the base), wall_shear_stress, wall_normal_stress
-        (at the base), plug_edge, static (bool), I_min, I_max."""
+        (at the base), plug_edge, static (bool), I_min, I_max.
+
+        With model="yield_stress": the steady state reached by Newton (with
+        pseudo-transient continuation) from `initial` (a Result, T array or
+        uniform T); fields u, tau, p, shear_rate, theta, I; diagnostics
+        state ("flowing"/"jammed"), yield_height, heating_height,
+        theta_stop, theta_start, T_max, heat fluxes and energy_residual."""
+        if self._yield is not None:
+            return self._yield.solve(self.angle, initial)
+        if initial is not None:
+            raise ValueError("initial applies to model='yield_stress' only")
         m, b = self.material, self.base
         t0 = time.perf_counter()
         s = _cpp.fv.solve_inclined_chute(

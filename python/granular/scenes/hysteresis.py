@@ -1,0 +1,132 @@
+"""Where a yield-stress layer starts, stops and accelerates (MODELS 2.6, 7).
+
+For an :class:`~granular.InclinedChute` with ``model="yield_stress"``:
+
+* start angle: the smallest angle at which a layer released from rest
+  (T = 1e-6 g d) flows (transient outcome "steady" or "accelerating");
+* stop angle: the smallest angle at which a flowing layer (the state found
+  just above the start angle) keeps flowing;
+* acceleration angle: the smallest angle at which the layer from rest
+  accelerates without bound (no steady flow);
+* the steady flowing branch by natural continuation in the angle, down and
+  up from the start angle, with where it ends.
+
+All located by bisection to ``tolerance`` degrees and compared with the
+model's own thresholds theta_stop = atan(mu_y (z0 + H)/H) and
+theta_start = atan(mu (z0 + H)/H). A hysteresis window is reported when the
+stop angle lies below the start angle by more than the tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+
+from granular.errors import SolverError
+
+FLOWING = ("steady", "accelerating")
+
+
+def _bisect(flows: Callable[[float], bool], lo: float, hi: float, tolerance: float) -> float:
+    """The boundary angle between `lo` (flows(lo) False) and `hi` (True)."""
+    while hi - lo > tolerance:
+        mid = 0.5 * (lo + hi)
+        if flows(mid):
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def flow_thresholds(chute, tolerance: float = 0.02, t_end: Optional[float] = None,
+                    span: float = 2.0, continuation_step: float = 0.05) -> Dict:
+    """Start, stop and acceleration angles of `chute` (degrees) from
+    transients, and its steady flowing branch (see the module docstring).
+
+    tolerance: bisection width [deg]. t_end: longest transient [s] (default
+    2e5 sqrt(d/g); transients end as soon as their outcome is decided).
+    span: how far [deg] below theta_stop and above theta_start to bracket.
+    Returns a dict: theta_stop, theta_start (theory), start_angle,
+    stop_angle, acceleration_angle (None if none below theta_start + span),
+    hysteresis (bool), hysteresis_width, branch_angles, branch_surface_velocity,
+    branch_low_end, branch_high_end, runs (number of transients), and the
+    energy boundary conditions.
+    """
+    if not (tolerance > 0 and math.isfinite(tolerance)):
+        raise ValueError(f"tolerance = {tolerance!r} is outside its valid range (0, inf) deg")
+    theta_stop, theta_start = chute.thresholds()
+    d, g = chute.material.d, chute.g
+    t_end = float(t_end) if t_end is not None else 2e5 * math.sqrt(d / g)
+    lo, hi = max(theta_stop - span, 0.5 * theta_stop), min(theta_start + span, 89.0)
+    runs = {"count": 0}
+    states: Dict[float, object] = {}
+
+    def transient(angle: float, initial):
+        runs["count"] += 1
+        return chute.with_angle(angle).transient(t_end, initial=initial)
+
+    def from_rest(angle: float):
+        r = transient(angle, "rest")
+        states[angle] = r
+        return r.diagnostics["outcome"]
+
+    if from_rest(lo) in FLOWING:
+        raise SolverError(f"the layer flows from rest already at {lo:.4g} deg, below theta_stop - span")
+    if from_rest(hi) not in FLOWING:
+        raise SolverError(f"the layer does not flow from rest at {hi:.4g} deg (theta_start + span)")
+    start = _bisect(lambda a: from_rest(a) in FLOWING, lo, hi, tolerance)
+
+    # A flowing state just above the start angle: its final temperature
+    # field seeds the runs at lower angles.
+    flowing_angle = min(a for a, r in states.items() if r.diagnostics["outcome"] in FLOWING)
+    flowing = states[flowing_angle]
+    stop = _bisect(lambda a: transient(a, flowing).diagnostics["outcome"] in FLOWING, lo, flowing_angle,
+                   tolerance)
+
+    acceleration = None
+    if states[hi].diagnostics["outcome"] == "accelerating":
+        acceleration = _bisect(lambda a: from_rest(a) == "accelerating", flowing_angle, hi, tolerance)
+
+    angles, velocities, low_end, high_end = _continuation(chute, flowing, flowing_angle, lo, hi,
+                                                          continuation_step, tolerance)
+    window = start - stop
+    return {"theta_stop": theta_stop, "theta_start": theta_start, "start_angle": start,
+            "stop_angle": stop, "acceleration_angle": acceleration,
+            "hysteresis": bool(window > 2 * tolerance), "hysteresis_width": window,
+            "branch_angles": np.asarray(angles), "branch_surface_velocity": np.asarray(velocities),
+            "branch_low_end": low_end, "branch_high_end": high_end, "runs": runs["count"],
+            "tolerance": tolerance, "depth": chute.depth, "z0": chute.z0,
+            "base_energy": chute._yield.base_energy, "surface_energy": chute._yield.surface_energy}
+
+
+def _continuation(chute, seed, seed_angle: float, lo: float, hi: float, step: float,
+                  tolerance: float):
+    """Natural continuation of the steady flowing branch from `seed` down to
+    where it ends (jams or Newton fails) and up to where it fails (no
+    steady state); the step halves at each failure down to `tolerance`."""
+    points: List[tuple] = []
+    ends = {}
+    for direction in (-1.0, 1.0):
+        angle, state, h = seed_angle, seed, step
+        while h >= tolerance:
+            trial = angle + direction * h
+            if not (lo <= trial <= hi):
+                break
+            try:
+                r = chute.with_angle(trial).solve(initial=state)
+                ok = r.diagnostics["state"] == "flowing"
+            except SolverError:
+                ok = False
+            if ok:
+                angle, state = trial, r
+                points.append((trial, r.diagnostics["surface_velocity"]))
+            else:
+                h *= 0.5
+        ends[direction] = angle
+    points.sort()
+    return [p[0] for p in points], [p[1] for p in points], ends[-1.0], ends[1.0]
+
+
+__all__ = ["flow_thresholds"]
