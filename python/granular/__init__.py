@@ -16,10 +16,11 @@ from granular.options import clear_options, get_option, set_options  # noqa: E40
 from granular.result import Result, load  # noqa: E402
 from granular.scenes import InclinedChute, ShearCellProfile, VerticalChute  # noqa: E402
 from granular import study  # noqa: E402
+from granular.advisor import advise  # noqa: E402
 
 __version__ = info()["version"]
 
 __all__ = [
-    "VerticalChute", "InclinedChute", "ShearCellProfile", "rheology", "dem", "materials", "study", "info", "Result", "load", "set_options", "get_option", "clear_options",
+    "VerticalChute", "InclinedChute", "ShearCellProfile", "advise", "rheology", "dem", "materials", "study", "info", "Result", "load", "set_options", "get_option", "clear_options",
     "GranularError", "PETScError", "SUNDIALSError", "SolverError", "__version__",
 ]

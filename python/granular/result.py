@@ -33,7 +33,7 @@ FORMAT_VERSION = 1
 # in when the Result is made.
 _META_DEFAULTS: Dict[str, Any] = {
     "scene": {}, "parameters": {}, "model_level": None, "regularization": None,
-    "solver_options": {}, "solver_statistics": {},
+    "solver_options": {}, "solver_statistics": {}, "model_selection": None,
 }
 _META_KEYS = ("version", "created") + tuple(_META_DEFAULTS)
 _ARRAY_KINDS = "biuf"  # bool, signed/unsigned int, float: what HDF5 stores plainly

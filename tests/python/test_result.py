@@ -72,7 +72,8 @@ def test_file_layout(shared_dir):
         assert f.attrs["format"] == "granular.result" and f.attrs["format_version"] == 1
         assert set(f) == {"meta", "grid", "fields", "diagnostics", "history"}
         assert set(f["meta"].attrs) == {"version", "created", "scene", "parameters", "model_level",
-                                        "regularization", "solver_options", "solver_statistics"}
+                                        "regularization", "solver_options", "solver_statistics",
+                                        "model_selection"}
         assert json.loads(f["meta"].attrs["model_level"]) == "mu(I)"
         assert f["diagnostics"].attrs["flow_rate"] == 0.25
         assert f["diagnostics/wall_stress"].shape == (2,)

@@ -39,6 +39,7 @@ from granular import rheology
 from granular.io.schema import AnyOf, Choice, Field, Integer, Names, Number, NumberList, Table, Tagged
 from granular.scenes import InclinedChute, ShearCellProfile, VerticalChute
 from granular.scenes import inclined_chute as _inclined
+from granular.scenes import shear_cell as _shear
 from granular.scenes import vertical_chute as _vertical
 
 INF = math.inf
@@ -161,7 +162,7 @@ SCENES: Dict[str, SceneSchema] = {
         VerticalChute,
         parameters={
             "material": material_field(), "half_width": Field(positive("m")),
-            "geometry": Field(Choice(("slot", "pipe"))), "model": Field(Choice(tuple(_vertical.MODELS))),
+            "geometry": Field(Choice(("slot", "pipe"))), "model": Field(Choice(tuple(_vertical.MODELS) + ("auto",))),
             "wall": wall_field("coulomb", "no_slip", "navier"), "wall_friction": Field(positive()),
             "slip_length_factor": Field(non_negative()), "solid_fraction": SOLID_FRACTION, "g": GRAVITY,
             "cells": CELLS, "grading": GRADING, "wall_temperature": Field(positive("m^2/s^2")),
@@ -193,7 +194,8 @@ SCENES: Dict[str, SceneSchema] = {
             "material": material_field(), "height": Field(positive("m")), "gap": Field(positive("m")),
             "velocity": Field(positive("m/s")), "pressure": Field(positive("Pa")),
             "sidewall": Field(WALL_LAW, build=build_wall), "lateral_ratio": Field(positive()),
-            "solid_fraction": SOLID_FRACTION, "g": GRAVITY, "cells": CELLS},
+            "solid_fraction": SOLID_FRACTION, "g": GRAVITY, "cells": CELLS,
+            "model": Field(Choice(tuple(_shear.MODELS) + ("auto",)))},
         summary=("regime", "bottom_shear_stress", "stress_ratio_slope", "shear_peak_height", "decay_length",
                  "sheared_fraction", "solve_time")),
 }

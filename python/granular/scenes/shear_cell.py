@@ -14,6 +14,9 @@ from granular import materials as _materials
 from granular.result import Result
 from granular.rheology.wall_laws import WallLaw
 
+#: Model levels, cheapest first (granular.advisor); "auto" picks among them.
+MODELS = ("mu_i",)
+
 
 def decay_length(z, u, V) -> float:
     """e-folding length of u(z)/V from a log-linear fit over the part of the
@@ -47,12 +50,19 @@ class ShearCellProfile:
     height: H [m]; gap: W [m]; velocity: V [m/s]; pressure: P [Pa].
     sidewall: a granular.rheology.WallLaw or None.
     lateral_ratio: K, sidewall normal stress over sigma_zz.
+    model: "mu_i" or "auto" (:func:`granular.advisor.solve_auto`: the
+        mu(I) profile with its assumptions checked on the result and the
+        outcome in the Result; no higher level exists yet, so a failed check
+        is a warning).
     """
 
     def __init__(self, material: Union[str, "_materials.Material"] = "glass_beads", height: float = 0.02,
                  gap: float = 0.005, velocity: float = 0.05, pressure: float = 1000.0,
                  sidewall: Optional[WallLaw] = None, lateral_ratio: float = 1.0, solid_fraction: float = 0.6,
-                 g: float = 9.81, cells: int = 1600):
+                 g: float = 9.81, cells: int = 1600, model: str = "mu_i"):
+        if model not in MODELS + ("auto",):
+            raise ValueError(f"model = {model!r} is not one of {MODELS + ('auto',)}")
+        self.model = model
         self.material = material if isinstance(material, _materials.Material) else _materials.get(material)
         self.law = self.material.mu_i()
         self.material._need("d", "rho_p")
@@ -67,7 +77,7 @@ class ShearCellProfile:
                 "pressure": self.pressure, "lateral_ratio": self.lateral_ratio,
                 "sidewall": None if self.sidewall is None else self.sidewall.as_dict(),
                 "material": self.material.as_dict(), "solid_fraction": self.solid_fraction, "g": self.g,
-                "cells": self.cells}
+                "cells": self.cells, "model": self.model}
 
     def solve(self) -> Result:
         """Returns a Result with z (bottom to top), u, sigma_zx, sigma_zz,
@@ -77,6 +87,10 @@ class ShearCellProfile:
         rate), sheared_fraction, static_from, decay_length, regime ("A"
         ratio falling with height, "B" rising, "C" nearly uniform: relative
         change below 10 %)."""
+        if self.model == "auto":
+            from granular.advisor import solve_auto  # here: the advisor imports the scenes
+
+            return solve_auto(self)
         m = self.material
         t0 = time.perf_counter()
         s = _cpp.fv.solve_shear_cell(self.height, self.gap, self.velocity, self.pressure, self.lateral_ratio,

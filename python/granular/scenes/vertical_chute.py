@@ -54,10 +54,14 @@ class VerticalChute:
         "granular_temperature" (MODELS 2.5: Eyring viscosity set by theta,
         theta from its balance with shear heating and frictional cooling;
         needs the material's temperature constants, e.g. "silo_hopper", and an
-        imposed pressure, which the fully developed reduction leaves open).
+        imposed pressure, which the fully developed reduction leaves open)
+        or "auto": the level :func:`granular.advise` recommends for the
+        operating point given to :meth:`solve`, checked on its own result
+        and escalated when its assumptions fail (:func:`granular.advisor.solve_auto`).
     wall_temperature: granular_temperature model: theta at the wall
-        [m^2/s^2] (an insulated wall needs the pressure as an unknown: not
-        yet available).
+        [m^2/s^2] (default 1.0 when model="granular_temperature"; model="auto"
+        moves to that level only when it is given; an insulated wall needs
+        the pressure as an unknown: not yet available).
     regularization: granular_temperature model: the viscosity cap (default
         TEMPERATURE_CHUTE_CONTRAST times the hot limit).
     wall: "coulomb", "no_slip", "navier" or a granular.rheology.WallLaw.
@@ -73,10 +77,19 @@ class VerticalChute:
                  geometry: str = "slot", model: str = "mu_i", wall: WallLike = "coulomb",
                  wall_friction: Optional[float] = None, slip_length_factor: float = 1.0,
                  solid_fraction: float = 0.6, g: float = 9.81, cells: int = 400, grading: float = 2.0,
-                 wall_temperature: Union[float, str] = 1.0, regularization=None):
+                 wall_temperature: Union[float, str, None] = None, regularization=None):
+        # Kept so that the same chute can be built at another model level
+        # (model="auto" and granular.advisor).
+        self._arguments = dict(material=material, half_width=half_width, geometry=geometry, model=model,
+                               wall=wall, wall_friction=wall_friction, slip_length_factor=slip_length_factor,
+                               solid_fraction=solid_fraction, g=g, cells=cells, grading=grading,
+                               wall_temperature=wall_temperature, regularization=regularization)
+        if model == "auto":
+            self._init_auto()
+            return
         self.material = _material(material)
         if model not in MODELS:
-            raise ValueError(f"model = {model!r} is not one of {MODELS}")
+            raise ValueError(f"model = {model!r} is not one of {MODELS + ('auto',)}")
         if geometry not in ("slot", "pipe"):
             raise ValueError(f"geometry = {geometry!r} is not one of ('slot', 'pipe')")
         if not (half_width > 0 and math.isfinite(half_width)):
@@ -98,10 +111,40 @@ class VerticalChute:
         self.solid_fraction, self.g = float(solid_fraction), float(g)
         self.cells, self.grading = int(cells), float(grading)
 
+    def _init_auto(self) -> None:
+        """model="auto": resolved at solve time. The cheapest level this chute
+        can be built at validates the arguments and provides the attributes."""
+        self.model = "auto"
+        errors = []
+        for model in MODELS:
+            try:
+                base = self._with_model(model)
+            except ValueError as err:
+                errors.append(f"{model}: {err}")
+                continue
+            self.__dict__.update(base.__dict__)
+            self._arguments = dict(base._arguments, model="auto")
+            self.model = "auto"
+            return
+        raise ValueError("model = 'auto': this chute cannot be built at any model level: " + "; ".join(errors))
+
+    def _with_model(self, model: str) -> "VerticalChute":
+        """The same chute at another model level (ValueError naming what that
+        level lacks)."""
+        if model == self.model:
+            return self
+        other = VerticalChute(**dict(self._arguments, model=model))
+        if model == "granular_temperature" and self._arguments["wall_temperature"] is None:
+            raise ValueError("model = 'granular_temperature' needs the fixed wall temperature, which this "
+                             "chute was not given (wall_temperature=... m^2/s^2)")
+        return other
+
     def _init_temperature(self, wall, wall_temperature, slip_length_factor, regularization):
         from granular.rheology import Regularization
 
         m = self.material
+        if wall_temperature is None:
+            wall_temperature = 1.0
         if not m.temperature:
             raise ValueError(f"model = 'granular_temperature' needs the material's temperature constants; "
                              f"{m.name!r} has none (try 'silo_hopper')")
@@ -157,6 +200,10 @@ class VerticalChute:
             raise ValueError("give exactly one of flow_rate, plug_velocity, pressure "
                              f"(got {sorted(given) or 'none'})")
         (constraint, value), = given.items()
+        if self.model == "auto":
+            from granular.advisor import solve_auto  # here: the advisor imports the scenes
+
+            return solve_auto(self, **given)
         if self.model == "granular_temperature":
             if constraint != "pressure":
                 raise ValueError("the granular_temperature model needs an imposed pressure: the fully "

@@ -95,9 +95,18 @@ void declare_fv(py::module_& m)
       [](const std::string& geometry, double half_width,
          const rheology::EyringTemperatureModel& model, double g, double pressure,
          const std::string& wall_temperature, double theta_wall, double slip_length, int cells,
-         double grading, double theta_initial, double residual_tolerance, int max_iterations) {
+         double grading, double theta_initial, double residual_tolerance, int max_iterations,
+         const std::string& constraint, double flow_rate, double edge_temperature,
+         const py::array_t<double, py::array::c_style | py::array::forcecast>& theta_guess) {
         TemperatureChuteProblem pr;
         using TP = TemperatureChuteProblem;
+        pr.constraint = choose<TP::Constraint>("constraint", constraint,
+                                               {{"pressure", TP::Constraint::pressure},
+                                                {"flow_rate", TP::Constraint::flow_rate},
+                                                {"edge_temperature", TP::Constraint::edge_temperature}});
+        pr.flow_rate = flow_rate;
+        pr.edge_temperature = edge_temperature;
+        pr.theta_guess = as_vector(theta_guess);
         pr.geometry = choose<TP::Geometry>("geometry", geometry,
                                            {{"slot", TP::Geometry::slot}, {"pipe", TP::Geometry::pipe}});
         pr.half_width = half_width;
@@ -129,6 +138,7 @@ void declare_fv(py::module_& m)
         out["viscosity"] = as_array(s.viscosity);
         out["u_wall"] = s.u_wall;
         out["flow_rate"] = s.flow_rate;
+        out["pressure"] = s.pressure;
         out["wall_heat_flux"] = s.wall_heat_flux;
         out["source_integral"] = s.source_integral;
         out["energy_residual"] = s.energy_residual;
@@ -140,7 +150,9 @@ void declare_fv(py::module_& m)
       py::arg("geometry"), py::arg("half_width"), py::arg("model"), py::arg("g"),
       py::arg("pressure"), py::arg("wall_temperature"), py::arg("theta_wall"),
       py::arg("slip_length"), py::arg("cells"), py::arg("grading"), py::arg("theta_initial"),
-      py::arg("residual_tolerance"), py::arg("max_iterations"));
+      py::arg("residual_tolerance"), py::arg("max_iterations"), py::arg("constraint") = "pressure",
+      py::arg("flow_rate") = 0.0, py::arg("edge_temperature") = 0.0,
+      py::arg("theta_guess") = py::array_t<double>(0));
 
   m.def(
       "solve_shear_cell",
