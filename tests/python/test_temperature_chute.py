@@ -68,9 +68,80 @@ def test_runaway_root_is_flagged():
     assert r.diagnostics["theta_max_over_wall"] > 10
 
 
+def test_imposed_flow_rate_finds_the_pressure():
+    # Fixed wall temperature: the bordered solve (p unknown) at the flow rate
+    # of a pressure-imposed solve gives back that pressure.
+    p = 1.2 * RHO * G * B / MU
+    direct = chute(cells=100).solve(pressure=p)
+    back = chute(cells=100).solve(flow_rate=direct.diagnostics["flow_rate"])
+    assert back.diagnostics["pressure"] == pytest.approx(p, rel=1e-8)
+    assert back.diagnostics["flow_rate"] == pytest.approx(direct.diagnostics["flow_rate"], rel=1e-10)
+    assert back.diagnostics["state"] == "cold"
+    # Beyond the cold branch only the runaway root carries the flow: refused.
+    with pytest.raises(granular.SolverError, match="cold branch"):
+        chute(cells=100).solve(flow_rate=1e3 * direct.diagnostics["flow_rate"])
+
+
+def insulated(**kw):
+    return chute(wall_temperature="insulated", cells=100, **kw)
+
+
+def test_insulated_family_two_roots_and_a_window():
+    from granular.scenes.temperature_slot import insulated_family
+
+    fam = insulated_family(insulated())
+    alpha = np.array([s["alpha"] for s in fam])
+    q = np.array([s["flow_rate"] for s in fam])
+    # Zero wall flux: the discrete energy balance closes exactly and the
+    # quadrature one to the discretisation error.
+    assert all(s["wall_heat_flux"] == 0.0 for s in fam)
+    assert max(abs(s["energy_residual"]) for s in fam) < 1e-2
+    # alpha rises from the uniform state's 2/3 to a maximum below 1 and falls:
+    # one flow rate per state (monotone), two states per pressure below the max.
+    assert alpha[0] == pytest.approx(2.0 / 3.0, abs=0.01)
+    k = int(np.argmax(alpha))
+    assert 0 < k < len(alpha) - 1 and 2.0 / 3.0 < alpha[k] < 1.0
+    assert np.all(np.diff(q) > 0)
+    # A pressure with both roots on the traced family.
+    target = 0.5 * (max(alpha[0], alpha[-1]) + alpha[k])
+    cold = insulated().solve(pressure=target * RHO * G * B / MU)
+    hot = insulated(temperature_root="hot").solve(pressure=target * RHO * G * B / MU)
+    for r in (cold, hot):
+        assert r.diagnostics["alpha"] == pytest.approx(target, rel=1e-9)
+    assert cold.diagnostics["state"] == "cold" and hot.diagnostics["state"] == "hot_runaway"
+    assert hot.diagnostics["flow_rate"] > 10 * cold.diagnostics["flow_rate"]
+    assert hot["theta"].max() > cold["theta"].max()
+    # The wall is the hottest place, the core creeps.
+    th = cold["theta"]
+    assert th[-1] == pytest.approx(th.max()) and th[0] < th[-1]
+    assert cold["u"][0] > 0
+    # Above the family's maximum: no steady state, said so.
+    with pytest.raises(granular.SolverError, match="above the family's maximum"):
+        insulated().solve(pressure=1.01 * alpha[k] * RHO * G * B / MU)
+    with pytest.raises(granular.SolverError, match="cold end"):
+        insulated().solve(pressure=0.6 * RHO * G * B / MU)
+
+
+def test_insulated_imposed_flow_rate():
+    r = insulated().solve(flow_rate=50.0)
+    d = r.diagnostics
+    assert d["flow_rate"] == pytest.approx(50.0, rel=1e-9)
+    assert d["wall_heat_flux"] == 0.0
+    # The integrated (quadrature) energy balance closes at second order.
+    finer = chute(wall_temperature="insulated", cells=200).solve(flow_rate=50.0).diagnostics
+    assert abs(finer["energy_residual"]) < abs(d["energy_residual"]) / 3
+    # Same state back from its pressure, on its root.
+    again = insulated(temperature_root="cold" if d["state"] == "cold" else "hot").solve(pressure=d["pressure"])
+    assert again.diagnostics["flow_rate"] == pytest.approx(50.0, rel=1e-6)
+    # Not a uniform section: the spurious state of a flat guess has no wall band.
+    assert d["theta_contrast"] > 1.5
+
+
 def test_bad_input():
-    with pytest.raises(ValueError, match="imposed pressure"):
-        chute().solve(flow_rate=1.0)
+    with pytest.raises(ValueError, match="plug_velocity"):
+        chute().solve(plug_velocity=1.0)
+    with pytest.raises(ValueError, match="temperature_root"):
+        chute(temperature_root="warm")
     with pytest.raises(ValueError, match="temperature constants"):
         granular.VerticalChute("glass_beads", model="granular_temperature")
     with pytest.raises(ValueError, match="no_slip' or 'navier"):
@@ -78,4 +149,4 @@ def test_bad_input():
     with pytest.raises(ValueError, match="wall_temperature"):
         chute(wall_temperature=-1.0)
     with pytest.raises(ValueError, match="insulated"):
-        chute(wall_temperature="insulated")
+        chute(wall_temperature="adiabatic")

@@ -53,15 +53,22 @@ class VerticalChute:
         the column from phi; solid_fraction is then unused) or
         "granular_temperature" (MODELS 2.5: Eyring viscosity set by theta,
         theta from its balance with shear heating and frictional cooling;
-        needs the material's temperature constants, e.g. "silo_hopper", and an
-        imposed pressure, which the fully developed reduction leaves open)
+        needs the material's temperature constants, e.g. "silo_hopper"; the
+        fully developed reduction leaves the pressure open: impose it, or
+        impose the flow rate and the pressure is solved for)
         or "auto": the level :func:`granular.advise` recommends for the
         operating point given to :meth:`solve`, checked on its own result
         and escalated when its assumptions fail (:func:`granular.advisor.solve_auto`).
     wall_temperature: granular_temperature model: theta at the wall
         [m^2/s^2] (default 1.0 when model="granular_temperature"; model="auto"
-        moves to that level only when it is given; an insulated wall needs
-        the pressure as an unknown: not yet available).
+        moves to that level only when it is given) or "insulated": zero heat
+        flux, so the balance int gd (tau - mu p) dy = 0 ties the pressure to
+        the level of theta (MODELS 2.5). Then solve(flow_rate=...) finds the
+        pressure; solve(pressure=...) has no steady state above the largest
+        alpha = mu p/tau_wall of the family and two below it, the cold and
+        the hot runaway root (granular.scenes.temperature_slot).
+    temperature_root: "cold" (default) or "hot": the root taken at an
+        imposed pressure with an insulated wall.
     regularization: granular_temperature model: the viscosity cap (default
         TEMPERATURE_CHUTE_CONTRAST times the hot limit).
     wall: "coulomb", "no_slip", "navier" or a granular.rheology.WallLaw.
@@ -77,13 +84,18 @@ class VerticalChute:
                  geometry: str = "slot", model: str = "mu_i", wall: WallLike = "coulomb",
                  wall_friction: Optional[float] = None, slip_length_factor: float = 1.0,
                  solid_fraction: float = 0.6, g: float = 9.81, cells: int = 400, grading: float = 2.0,
-                 wall_temperature: Union[float, str, None] = None, regularization=None):
+                 wall_temperature: Union[float, str, None] = None, regularization=None,
+                 temperature_root: str = "cold"):
         # Kept so that the same chute can be built at another model level
         # (model="auto" and granular.advisor).
         self._arguments = dict(material=material, half_width=half_width, geometry=geometry, model=model,
                                wall=wall, wall_friction=wall_friction, slip_length_factor=slip_length_factor,
                                solid_fraction=solid_fraction, g=g, cells=cells, grading=grading,
-                               wall_temperature=wall_temperature, regularization=regularization)
+                               wall_temperature=wall_temperature, regularization=regularization,
+                               temperature_root=temperature_root)
+        if temperature_root not in ("cold", "hot"):
+            raise ValueError(f"temperature_root = {temperature_root!r} is not one of 'cold', 'hot'")
+        self.temperature_root = temperature_root
         if model == "auto":
             self._init_auto()
             return
@@ -156,14 +168,11 @@ class VerticalChute:
             raise ValueError(f"wall = {wall!r}: the granular_temperature model takes 'no_slip' or 'navier'")
         self.wall = wall_spec(wall, m.d, None, slip_length_factor)
         if wall_temperature == "insulated":
-            # With zero heat flux at the wall the integrated balance int Q = 0
-            # fixes the pressure (MODELS 2.5): an imposed pressure has no
-            # steady state in general. The pressure-as-unknown solve with root
-            # selection is not available yet.
-            raise ValueError("wall_temperature = 'insulated' makes the pressure part of the solution "
-                             "(int Q dy = 0); this solve takes an imposed pressure, so give a wall "
-                             "temperature in (0, inf) m^2/s^2")
-        if isinstance(wall_temperature, (int, float)) and wall_temperature > 0 and math.isfinite(wall_temperature):
+            # Zero heat flux: the integrated balance int Q = 0 ties the
+            # pressure to the level of theta (MODELS 2.5); see
+            # granular.scenes.temperature_slot.
+            self.wall_temperature = "insulated"
+        elif isinstance(wall_temperature, (int, float)) and wall_temperature > 0 and math.isfinite(wall_temperature):
             self.wall_temperature = float(wall_temperature)
         else:
             raise ValueError(f"wall_temperature = {wall_temperature!r} is outside its valid range: "
@@ -173,7 +182,8 @@ class VerticalChute:
         if self.model == "granular_temperature":
             return {"scene": "VerticalChute", "geometry": self.geometry, "half_width": self.half_width,
                     "model": self.model, "material": self.material.as_dict(), "wall": self.wall.as_dict(),
-                    "wall_temperature": self.wall_temperature, "eyring": self.eyring.as_dict(), "g": self.g,
+                    "wall_temperature": self.wall_temperature, "temperature_root": self.temperature_root,
+                    "eyring": self.eyring.as_dict(), "g": self.g,
                     "cells": self.cells, "grading": self.grading}
         return {"scene": "VerticalChute", "geometry": self.geometry, "half_width": self.half_width,
                 "model": self.model, "material": self.material.as_dict(), "wall": self.wall.as_dict(),
@@ -205,11 +215,7 @@ class VerticalChute:
 
             return solve_auto(self, **given)
         if self.model == "granular_temperature":
-            if constraint != "pressure":
-                raise ValueError("the granular_temperature model needs an imposed pressure: the fully "
-                                 "developed reduction leaves it undetermined (use e.g. the Janssen "
-                                 "asymptote p = rho g D / (4 mu_w), or a 2D solution)")
-            return self._solve_temperature(float(value))
+            return self._solve_temperature(constraint, float(value))
         m, w = self.material, self.wall
         t0 = time.perf_counter()
         s = _cpp.fv.solve_vertical_chute(
@@ -246,12 +252,24 @@ class VerticalChute:
                             "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed}})
 
 
-    def _solve_temperature(self, pressure: float) -> Result:
+    def _solve_temperature(self, constraint: str, value: float) -> Result:
+        from granular.scenes import temperature_slot
+
+        if constraint == "plug_velocity":
+            raise ValueError("the granular_temperature model takes an imposed flow_rate or pressure, "
+                             "not plug_velocity")
+        insulated = self.wall_temperature == "insulated"
         t0 = time.perf_counter()
-        s = _cpp.fv.solve_temperature_chute(
-            self.geometry, self.half_width, self.eyring._cpp, self.g, pressure, "fixed", self.wall_temperature,
-            self.wall.slip_length, self.cells, self.grading, 0.0, 1e-10, 200)
+        if insulated:
+            s = temperature_slot.solve_insulated(self, **{constraint: value}, root=self.temperature_root)
+        elif constraint == "flow_rate":
+            s = temperature_slot.solve_fixed_flow_rate(self, value)
+        else:
+            s = _cpp.fv.solve_temperature_chute(
+                self.geometry, self.half_width, self.eyring._cpp, self.g, value, "fixed", self.wall_temperature,
+                self.wall.slip_length, self.cells, self.grading, 0.0, 1e-10, 200)
         elapsed = time.perf_counter() - t0
+        pressure = float(s["pressure"])
         y, u = s["y"], s["u"]
         dist = self.half_width - y[::-1]
         theta = s["theta"]
@@ -268,8 +286,12 @@ class VerticalChute:
             "theta_max_over_wall": float(theta.max() / theta_ref),
             # With a fixed wall temperature the physical (cold) root keeps the
             # section near or below the wall value; a section far hotter than
-            # its wall is the runaway root MODELS 2.5 warns of.
-            "state": "hot_runaway" if theta.max() > 10.0 * theta_ref else "cold",
+            # its wall is the runaway root MODELS 2.5 warns of. With an
+            # insulated wall the family says which root it is.
+            "state": (("hot_runaway" if s["root"] == "hot" else "cold") if insulated else
+                      "hot_runaway" if theta.max() > 10.0 * theta_ref else "cold"),
+            "alpha": temperature_slot.alpha_of(self, pressure),
+            "theta_contrast": float(theta.max() / theta.min()),
             "newton_iterations": s["newton_iterations"], "continuation_steps": s["continuation_steps"],
             "solve_time": elapsed,
         }
@@ -279,7 +301,7 @@ class VerticalChute:
                   "viscosity": s["viscosity"], "shear_rate": s["shear_rate"], "I": I,
                   "mu_star": s["tau"] / pressure}
         return Result(fields=fields, grid={"y": y}, diagnostics=diag,
-                      meta={"scene": self.describe(), "parameters": {"pressure": pressure},
+                      meta={"scene": self.describe(), "parameters": {constraint: value},
                             "model_level": "1D fully developed, granular temperature (Eyring)",
                             "regularization": self.eyring.regularization.as_dict(),
                             "solver_statistics": {"newton_iterations": s["newton_iterations"],
