@@ -344,6 +344,15 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
         throw core::SolverError("vertical chute: could not bracket the pressure");
       p = std::exp(core::brent(F, lo, hi, "vertical chute: pressure from the constraint",
                                1e-16, 4e-16).x);
+      // The bracket may close on the edge where the closure stops (phi
+      // reaching phi_min at the wall) rather than on a root: refuse that.
+      const double reached = target_at(p);
+      if (!(std::abs(reached / value - 1.0) < 1e-6))
+        throw core::SolverError(
+            "vertical chute: the imposed " + std::string(constraint == ChuteConstraint::flow_rate ? "flow_rate" : "plug_velocity")
+            + " = " + fmt(value) + " is out of reach: the largest the section delivers is about "
+            + fmt(std::isfinite(reached) ? reached : target_at(p * (1.0 + 1e-9)))
+            + (compressible ? " (beyond it the phi closure would loosen the wall layer past phi_min, I > 1)" : ""));
     }
     check_wall_ratio(p);
     const Profile prof = make_profile(pr, p);

@@ -62,3 +62,17 @@ def test_closure_needs_dilatancy_constants():
     with pytest.raises(ValueError, match="phi_max, phi_min"):
         granular.VerticalChute(granular.materials.get("steel_grit").replace(mu_2=0.7, I_0=0.3),
                                model="phi_closure")
+
+
+def test_flow_rate_beyond_the_closure_is_refused():
+    # A no-slip slot delivers at most what it carries when the wall layer
+    # reaches phi_min (I = 1): larger flow rates are refused, not clipped.
+    beads = granular.materials.get("glass_beads").replace(phi_max=0.64, phi_min=0.44)
+    c = granular.VerticalChute(beads, half_width=0.02, wall="no_slip", model="phi_closure")
+    ok = c.solve(flow_rate=100.0)
+    assert ok.diagnostics["flow_rate"] == pytest.approx(100.0, rel=1e-10)
+    with pytest.raises(granular.SolverError, match="out of reach.*phi_min") as err:
+        c.solve(flow_rate=150.0)
+    largest = float(str(err.value).split("delivers is about ")[1].split()[0])
+    assert 100.0 < largest < 150.0
+    assert c.solve(flow_rate=0.999 * largest).diagnostics["I_max"] == pytest.approx(1.0, abs=0.02)
