@@ -24,6 +24,7 @@ add_library(granular_core STATIC
   fv/inclined_chute.cpp
   fv/temperature_chute.cpp
   fv/shear_cell.cpp
+  fv/temperature_shear_cell.cpp
   dem_stochastic/wall_model.cpp
 )
 target_include_directories(granular_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -35,7 +35,6 @@ Criteria and thresholds (module constants, justified where defined):
 
 from __future__ import annotations
 
-import copy
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -352,9 +351,7 @@ class _ShearCell(_Adapter):
     def sibling(self, level: str):
         if level == self.scene.model:
             return self.scene
-        other = copy.copy(self.scene)
-        other.model = level
-        return other
+        return self.scene._with_model(level)
 
     def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
         return {"solid_fraction_variation": phi_variation(self.material, result["I"]),

@@ -202,13 +202,20 @@ def test_shear_cell_auto_checks_its_only_level():
     sel = model_selection(r)
     assert [(t["model"], t["outcome"]) for t in sel["tried"]] == [("mu_i", "accepted")]
     np.testing.assert_array_equal(r["u"], granular.ShearCellProfile(BEADS).solve()["u"])
-    # Coarser grains: the same sheared layer is under 5 d; no level above mu_i.
+    # Coarser grains: the same sheared layer is under 5 d; the non-local level
+    # needs temperature constants these beads lack.
     coarse = BEADS.replace(d=2e-3)
-    with pytest.warns(ModelSelectionWarning, match="sheared_thickness_d rejects and no level of ShearCellProfile"):
+    with pytest.warns(ModelSelectionWarning, match="granular_temperature would relax it but is not available"):
         r = granular.ShearCellProfile(coarse, model="auto").solve()
     t = model_selection(r)["tried"][0]["criteria"]["sheared_thickness_d"]
     z = r["z"][r["shear_rate"] > 0]
     assert t["value"] == pytest.approx((z.max() - z.min()) / coarse.d) and t["passed"] is False
+    # With them, auto escalates to the granular-temperature profile.
+    warm = coarse.replace(temperature={"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4})
+    with no_model_warnings():
+        r = granular.ShearCellProfile(warm, model="auto", cells=200).solve()
+    assert [t["model"] for t in model_selection(r)["tried"]] == ["mu_i", "granular_temperature"]
+    assert r.diagnostics["model"] == "granular_temperature" and "theta" in r
 
 
 def test_auto_in_a_scene_file_and_bad_model():

@@ -195,7 +195,10 @@ SCENES: Dict[str, SceneSchema] = {
             "velocity": Field(positive("m/s")), "pressure": Field(positive("Pa")),
             "sidewall": Field(WALL_LAW, build=build_wall), "lateral_ratio": Field(positive()),
             "solid_fraction": SOLID_FRACTION, "g": GRAVITY, "cells": CELLS,
-            "model": Field(Choice(tuple(_shear.MODELS) + ("auto",)))},
+            "model": Field(Choice(tuple(_shear.MODELS) + ("auto",))),
+            "bottom_temperature": Field(positive("m^2/s^2")),
+            "top_temperature": Field(AnyOf((positive("m^2/s^2"), Choice(("insulated",))))),
+            "regularization": REGULARIZATION, "grading": GRADING},
         summary=("regime", "bottom_shear_stress", "stress_ratio_slope", "shear_peak_height", "decay_length",
                  "sheared_fraction", "solve_time")),
 }

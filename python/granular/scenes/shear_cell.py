@@ -15,7 +15,7 @@ from granular.result import Result
 from granular.rheology.wall_laws import WallLaw
 
 #: Model levels, cheapest first (granular.advisor); "auto" picks among them.
-MODELS = ("mu_i",)
+MODELS = ("mu_i", "granular_temperature")
 
 
 def decay_length(z, u, V) -> float:
@@ -27,6 +27,21 @@ def decay_length(z, u, V) -> float:
         return math.inf
     slope = np.polyfit(np.asarray(z)[ok], np.log(s[ok]), 1)[0]
     return float(-1.0 / slope) if slope < 0 else math.inf
+
+
+def profile_diagnostics(z, ratio, gd, u, V, H) -> dict:
+    """Where the cell shears: stress_ratio_slope (mean d(sigma_zx/sigma_zz)/dz),
+    shear_peak_height, sheared_fraction, decay_length and the regime ("A"
+    ratio largest in the lower half, "B" in the upper, "C" nearly uniform:
+    relative spread below 10 %)."""
+    slope = float(np.polyfit(z, ratio, 1)[0])
+    # The ratio need not be monotone (sidewall friction lowers it, the light
+    # top raises it again): classify by its spread and by where it is
+    # largest, which is where the shear concentrates.
+    spread = (ratio.max() - ratio.min()) / max(abs(ratio).max(), 1e-300)
+    regime = "C" if spread < 0.1 else ("A" if z[int(np.argmax(ratio))] < 0.5 * H else "B")
+    return {"stress_ratio_slope": slope, "shear_peak_height": float(z[int(np.argmax(gd))]),
+            "sheared_fraction": float(np.mean(gd > 0)), "decay_length": decay_length(z, u, V), "regime": regime}
 
 
 class ShearCellProfile:
@@ -50,34 +65,60 @@ class ShearCellProfile:
     height: H [m]; gap: W [m]; velocity: V [m/s]; pressure: P [Pa].
     sidewall: a granular.rheology.WallLaw or None.
     lateral_ratio: K, sidewall normal stress over sigma_zz.
-    model: "mu_i" or "auto" (:func:`granular.advisor.solve_auto`: the
-        mu(I) profile with its assumptions checked on the result and the
-        outcome in the Result; no higher level exists yet, so a failed check
-        is a warning).
+    model: "mu_i", "granular_temperature" (MODELS 2.5: Eyring viscosity
+        set by theta, theta from its balance; needs the material's
+        temperature constants; the velocity creeps into the bulk instead of
+        stopping) or "auto" (:func:`granular.advisor.solve_auto`: the
+        cheapest level, its assumptions checked on the result, escalated
+        when they fail).
+    bottom_temperature: theta at the moving wall [m^2/s^2] (granular_temperature;
+        default 1.0).
+    top_temperature: "insulated" or theta at the top wall [m^2/s^2].
+    regularization: the viscosity cap of the temperature model (default
+        TEMPERATURE_CONTRAST times the hot limit).
+    grading: clustering of the temperature model's grid towards both walls.
     """
 
     def __init__(self, material: Union[str, "_materials.Material"] = "glass_beads", height: float = 0.02,
                  gap: float = 0.005, velocity: float = 0.05, pressure: float = 1000.0,
                  sidewall: Optional[WallLaw] = None, lateral_ratio: float = 1.0, solid_fraction: float = 0.6,
-                 g: float = 9.81, cells: int = 1600, model: str = "mu_i"):
+                 g: float = 9.81, cells: int = 1600, model: str = "mu_i",
+                 bottom_temperature: Optional[float] = None, top_temperature: Union[str, float] = "insulated",
+                 regularization=None, grading: float = 1.5):
+        self._arguments = dict(material=material, height=height, gap=gap, velocity=velocity, pressure=pressure,
+                               sidewall=sidewall, lateral_ratio=lateral_ratio, solid_fraction=solid_fraction,
+                               g=g, cells=cells, model=model, bottom_temperature=bottom_temperature,
+                               top_temperature=top_temperature, regularization=regularization, grading=grading)
         if model not in MODELS + ("auto",):
             raise ValueError(f"model = {model!r} is not one of {MODELS + ('auto',)}")
         self.model = model
         self.material = material if isinstance(material, _materials.Material) else _materials.get(material)
-        self.law = self.material.mu_i()
         self.material._need("d", "rho_p")
         if sidewall is not None and not isinstance(sidewall, WallLaw):
             raise ValueError(f"sidewall must be a granular.rheology.WallLaw or None, got {type(sidewall).__name__}")
         self.height, self.gap, self.velocity, self.pressure = float(height), float(gap), float(velocity), float(pressure)
         self.sidewall, self.lateral_ratio = sidewall, float(lateral_ratio)
         self.solid_fraction, self.g, self.cells = float(solid_fraction), float(g), int(cells)
+        self.grading = float(grading)
+        self._temperature = None
+        if model == "granular_temperature":
+            from granular.scenes.shear_cell_temperature import TemperatureShearCell
+
+            self._temperature = TemperatureShearCell(self, bottom_temperature, top_temperature, regularization)
+        else:
+            self.law = self.material.mu_i()
+
+    def _with_model(self, model: str) -> "ShearCellProfile":
+        """The same cell at another model level (granular.advisor)."""
+        return ShearCellProfile(**dict(self._arguments, model=model))
 
     def describe(self) -> dict:
         return {"scene": "ShearCellProfile", "height": self.height, "gap": self.gap, "velocity": self.velocity,
                 "pressure": self.pressure, "lateral_ratio": self.lateral_ratio,
                 "sidewall": None if self.sidewall is None else self.sidewall.as_dict(),
                 "material": self.material.as_dict(), "solid_fraction": self.solid_fraction, "g": self.g,
-                "cells": self.cells, "model": self.model}
+                "cells": self.cells, "model": self.model,
+                **({} if self._temperature is None else {"temperature": self._temperature.describe()})}
 
     def solve(self) -> Result:
         """Returns a Result with z (bottom to top), u, sigma_zx, sigma_zz,
@@ -91,6 +132,8 @@ class ShearCellProfile:
             from granular.advisor import solve_auto  # here: the advisor imports the scenes
 
             return solve_auto(self)
+        if self._temperature is not None:
+            return self._temperature.solve()
         m = self.material
         t0 = time.perf_counter()
         s = _cpp.fv.solve_shear_cell(self.height, self.gap, self.velocity, self.pressure, self.lateral_ratio,
@@ -98,17 +141,10 @@ class ShearCellProfile:
                                      m.d, m.rho_p, self.solid_fraction, self.g, self.cells)
         elapsed = time.perf_counter() - t0
         z, ratio, gd = s["z"], s["mu_star"], s["shear_rate"]
-        slope = float(np.polyfit(z, ratio, 1)[0])
-        # The ratio need not be monotone (sidewall friction lowers it, the
-        # light top raises it again): classify by its spread and by where it
-        # is largest, which is where the shear concentrates.
-        spread = (ratio.max() - ratio.min()) / max(abs(ratio).max(), 1e-300)
-        regime = "C" if spread < 0.1 else ("A" if z[int(np.argmax(ratio))] < 0.5 * self.height else "B")
-        diag = {"bottom_shear_stress": s["bottom_shear_stress"], "top_shear_stress": s["top_shear_stress"],
-                "stress_ratio_slope": slope, "shear_peak_height": float(z[int(np.argmax(gd))]),
-                "sheared_fraction": float(np.mean(gd > 0)), "static_from": s["static_from"],
-                "decay_length": decay_length(z, s["u"], self.velocity), "regime": regime,
-                "shooting_evaluations": s["shooting_evaluations"], "solve_time": elapsed}
+        diag = dict(profile_diagnostics(z, ratio, gd, s["u"], self.velocity, self.height),
+                    bottom_shear_stress=s["bottom_shear_stress"], top_shear_stress=s["top_shear_stress"],
+                    static_from=s["static_from"], shooting_evaluations=s["shooting_evaluations"],
+                    solve_time=elapsed)
         fields = {k: s[k] for k in ("u", "sigma_zx", "sigma_zz", "mu_star", "I", "shear_rate", "sidewall_shear")}
         return Result(fields=fields, grid={"z": z}, diagnostics=diag,
                       meta={"scene": self.describe(), "model_level": "1D depth profile, incompressible mu(I)",

@@ -23,6 +23,7 @@ pybind11_add_module(_cpp MODULE
   dem.cpp
   fv.cpp
   fv_yield_stress.cpp
+  fv_temperature_shear_cell.cpp
 )
 target_link_libraries(_cpp PRIVATE granular_core)
 install(TARGETS _cpp LIBRARY DESTINATION granular)

@@ -13,6 +13,7 @@ void declare_rheology(py::module_& m);
 void declare_dem(py::module_& m);
 void declare_fv(py::module_& m);
 void declare_fv_yield_stress(py::module_& m);
+void declare_fv_temperature_shear_cell(py::module_& m);
 } // namespace granular::wrappers
 
 namespace
@@ -64,4 +65,5 @@ PYBIND11_MODULE(_cpp, m)
   auto fv = m.def_submodule("fv", "granular::fv");
   granular::wrappers::declare_fv(fv);
   granular::wrappers::declare_fv_yield_stress(fv);
+  granular::wrappers::declare_fv_temperature_shear_cell(fv);
 }

@@ -1,0 +1,71 @@
+// Binding of the shear-cell depth profile with the granular-temperature
+// model (granular::fv).
+#include "fv/temperature_shear_cell.h"
+
+#include "conversions.h"
+
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+namespace granular::wrappers
+{
+using namespace granular::fv;
+
+void declare_fv_temperature_shear_cell(py::module_& m)
+{
+  m.def(
+      "solve_temperature_shear_cell",
+      [](double height, double gap, double velocity, double pressure, double lateral_ratio,
+         const rheology::EyringTemperatureModel& model, std::shared_ptr<const rheology::WallLaw> sidewall,
+         double d, double rho_p, double g, const std::string& bottom, double theta_bottom,
+         const std::string& top, double theta_top, int cells, double grading) {
+        using P = TemperatureShearCellProblem;
+        P pr;
+        pr.height = height;
+        pr.gap = gap;
+        pr.velocity = velocity;
+        pr.pressure = pressure;
+        pr.lateral_ratio = lateral_ratio;
+        pr.model = std::make_shared<rheology::EyringTemperatureModel>(model);
+        pr.sidewall = std::move(sidewall);
+        pr.d = d;
+        pr.rho_p = rho_p;
+        pr.g = g;
+        const auto choices = {std::pair<const char*, P::Boundary>{"fixed", P::Boundary::fixed},
+                              std::pair<const char*, P::Boundary>{"insulated", P::Boundary::insulated}};
+        pr.bottom = choose<P::Boundary>("bottom_temperature", bottom, choices);
+        pr.top = choose<P::Boundary>("top_temperature", top, choices);
+        pr.theta_bottom = theta_bottom;
+        pr.theta_top = theta_top;
+        pr.cells = cells;
+        pr.grading = grading;
+        const TemperatureShearCellSolution s = solve_temperature_shear_cell(pr);
+        py::dict out;
+        out["z"] = as_array(s.z);
+        out["u"] = as_array(s.u);
+        out["sigma_zx"] = as_array(s.sigma_zx);
+        out["sigma_zz"] = as_array(s.sigma_zz);
+        out["theta"] = as_array(s.theta);
+        out["shear_rate"] = as_array(s.shear_rate);
+        out["sidewall_shear"] = as_array(s.sidewall_shear);
+        out["z_centres"] = as_array(s.z_centres);
+        out["theta_centres"] = as_array(s.theta_centres);
+        out["u_centres"] = as_array(s.u_centres);
+        out["bottom_shear_stress"] = s.bottom_shear_stress;
+        out["top_shear_stress"] = s.top_shear_stress;
+        out["bottom_heat_flux"] = s.bottom_heat_flux;
+        out["top_heat_flux"] = s.top_heat_flux;
+        out["source_integral"] = s.source_integral;
+        out["energy_residual"] = s.energy_residual;
+        out["newton_iterations"] = s.newton_iterations;
+        out["residual_evaluations"] = s.residual_evaluations;
+        out["continuation_steps"] = s.continuation_steps;
+        return out;
+      },
+      py::arg("height"), py::arg("gap"), py::arg("velocity"), py::arg("pressure"),
+      py::arg("lateral_ratio"), py::arg("model"), py::arg("sidewall"), py::arg("d"), py::arg("rho_p"),
+      py::arg("g"), py::arg("bottom_temperature"), py::arg("theta_bottom"), py::arg("top_temperature"),
+      py::arg("theta_top"), py::arg("cells"), py::arg("grading"));
+}
+
+} // namespace granular::wrappers
