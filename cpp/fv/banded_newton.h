@@ -22,6 +22,9 @@ struct NewtonOptions
   double step_tolerance = 1e-13;     ///< scaled step length at stagnation
   int max_iterations = 200;
   bool line_search = true;
+  /// Pseudo-transient steps allowed after a failed Newton solve (the
+  /// steady solvers of fv/pseudo_transient.h); 0: Newton alone.
+  int max_continuation_steps = 400;
 };
 
 struct NewtonStatistics

@@ -10,8 +10,10 @@ namespace granular::fv
 
 SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F,
                                    std::vector<double>& x, const NewtonOptions& options,
-                                   double time_scale, const std::string& what, int max_steps)
+                                   double time_scale, const std::string& what)
 {
+  const int max_steps = options.max_continuation_steps;
+  core::require(max_steps >= 0, "max_continuation_steps", max_steps, "[0, inf)");
   core::require(std::isfinite(time_scale) && time_scale > 0.0, "time_scale", time_scale, "(0, inf)");
   SteadySolveStatistics out;
   auto newton_solve = [&](std::vector<double>& y, const double* old, double dt) {
@@ -29,6 +31,8 @@ SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidu
   }
   catch (const core::SolverError& first)
   {
+    if (max_steps == 0)
+      throw core::SolverError(what + ": Newton failed (no continuation allowed): " + first.what());
     x = guess;
     double dt = 1e-6 * time_scale;
     std::vector<double> f(n), old(n);

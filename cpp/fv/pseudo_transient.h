@@ -29,11 +29,11 @@ struct SteadySolveStatistics
 
 /// Solves the steady problem from the guess in x (banded, bandwidths mu and
 /// ml); time_scale sets the pseudo-time steps (the first is 1e-6 of it).
-/// Throws SolverError naming `what`, with the direct and the continuation
-/// failures; x then holds the last iterate.
+/// At most options.max_continuation_steps pseudo-time steps (0: Newton
+/// alone). Throws SolverError naming `what`, with the direct and the
+/// continuation failures; x then holds the last iterate.
 SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F,
                                    std::vector<double>& x, const NewtonOptions& options,
-                                   double time_scale, const std::string& what,
-                                   int max_steps = 400);
+                                   double time_scale, const std::string& what);
 
 } // namespace granular::fv

@@ -97,7 +97,8 @@ void declare_fv(py::module_& m)
          const std::string& wall_temperature, double theta_wall, double slip_length, int cells,
          double grading, double theta_initial, double residual_tolerance, int max_iterations,
          const std::string& constraint, double flow_rate, double edge_temperature,
-         const py::array_t<double, py::array::c_style | py::array::forcecast>& theta_guess) {
+         const py::array_t<double, py::array::c_style | py::array::forcecast>& theta_guess,
+         int max_continuation_steps) {
         TemperatureChuteProblem pr;
         using TP = TemperatureChuteProblem;
         pr.constraint = choose<TP::Constraint>("constraint", constraint,
@@ -107,6 +108,7 @@ void declare_fv(py::module_& m)
         pr.flow_rate = flow_rate;
         pr.edge_temperature = edge_temperature;
         pr.theta_guess = as_vector(theta_guess);
+        pr.newton.max_continuation_steps = max_continuation_steps;
         pr.geometry = choose<TP::Geometry>("geometry", geometry,
                                            {{"slot", TP::Geometry::slot}, {"pipe", TP::Geometry::pipe}});
         pr.half_width = half_width;
@@ -152,7 +154,7 @@ void declare_fv(py::module_& m)
       py::arg("slip_length"), py::arg("cells"), py::arg("grading"), py::arg("theta_initial"),
       py::arg("residual_tolerance"), py::arg("max_iterations"), py::arg("constraint") = "pressure",
       py::arg("flow_rate") = 0.0, py::arg("edge_temperature") = 0.0,
-      py::arg("theta_guess") = py::array_t<double>(0));
+      py::arg("theta_guess") = py::array_t<double>(0), py::arg("max_continuation_steps") = 400);
 
   m.def(
       "solve_shear_cell",

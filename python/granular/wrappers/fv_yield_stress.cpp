@@ -55,7 +55,7 @@ void declare_fv_yield_stress(py::module_& m)
                        const rheology::YieldStressModel& model, const std::string& base_energy,
                        double T_base, const std::string& surface_energy, double T_surface,
                        double T_floor, int cells, double grading, double residual_tolerance,
-                       int max_iterations) {
+                       int max_iterations, int max_continuation_steps) {
              Problem pr;
              pr.depth = depth;
              pr.angle = angle;
@@ -71,12 +71,14 @@ void declare_fv_yield_stress(py::module_& m)
              pr.grading = grading;
              pr.newton.residual_tolerance = residual_tolerance;
              pr.newton.max_iterations = max_iterations;
+             pr.newton.max_continuation_steps = max_continuation_steps;
              return pr;
            }),
            py::arg("depth"), py::arg("angle"), py::arg("z0"), py::arg("g"), py::arg("model"),
            py::arg("base_energy"), py::arg("T_base"), py::arg("surface_energy"),
            py::arg("T_surface"), py::arg("T_floor"), py::arg("cells"), py::arg("grading"),
-           py::arg("residual_tolerance"), py::arg("max_iterations"))
+           py::arg("residual_tolerance"), py::arg("max_iterations"),
+           py::arg("max_continuation_steps") = 400)
       .def_readwrite("angle", &Problem::angle)
       .def_readonly("cells", &Problem::cells);
 
