@@ -280,3 +280,19 @@ def test_hysteresis_example_mpi(tmp_path):
     check_hysteresis_output(out, r.stdout)
     # The cases are shared among the ranks: the same table.
     assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
+
+
+@serial_only
+def test_stability_map_example_serial(tmp_path):
+    import json
+
+    r = run_example("stability_map.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stability_map.json", "stability_map.png"]
+    assert (tmp_path / "stability_map.png").stat().st_size > 20_000
+    maps = json.loads((tmp_path / "stability_map.json").read_text())
+    (lo, hi), = granular.materials.get("glass_beads").mu_i().well_posed_window()
+    assert [c["theory"] for c in maps["mu_i"]["comparison"]] == pytest.approx([lo, hi])
+    assert all(c["steps"] <= 1 for c in maps["mu_i"]["comparison"])
+    assert maps["partially_regularised"]["numeric_edges"] == []
+    assert r.stdout.count("stability map: glass beads") == 1
