@@ -8,6 +8,8 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 #include <type_traits>
 
 namespace granular::core
@@ -57,10 +59,21 @@ private:
 };
 
 /// A solver that ran but did not converge (iterations, residual, where).
+/// It may carry the last iterate, as named arrays (e.g. "theta" on the
+/// cell centres), so that a caller can look at where it stopped.
 class SolverError : public Error
 {
 public:
+  using Iterate = std::vector<std::pair<std::string, std::vector<double>>>;
   using Error::Error;
+  SolverError(const std::string& message, Iterate last_iterate)
+      : Error(message), last_iterate_(std::move(last_iterate))
+  {
+  }
+  const Iterate& last_iterate() const { return last_iterate_; }
+
+private:
+  Iterate last_iterate_;
 };
 
 /// Builds the text of a PETScError from the error code, PETSc's message for

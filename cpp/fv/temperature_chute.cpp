@@ -202,8 +202,20 @@ TemperatureChuteSolution solve_temperature_chute(const Problem& pr)
   };
   const int m = pressure_unknown ? n + 1 : n;
   const int band = pressure_unknown ? n : 1;
-  const SteadySolveStatistics st =
-      solve_steady(m, band, band, residual, s, pr.newton, diffusion_time, "temperature chute");
+  SteadySolveStatistics st;
+  try
+  {
+    st = solve_steady(m, band, band, residual, s, pr.newton, diffusion_time, "temperature chute");
+  }
+  catch (const core::SolverError& e)
+  {
+    core::SolverError::Iterate last{{"y_centres", disc.grid.centres}, {"theta", {}}};
+    for (int i = 0; i < n; ++i)
+      last[1].second.push_back(std::exp(s[i]));
+    if (pressure_unknown)
+      last.push_back({"pressure", {p_scale * std::exp(s[n])}});
+    throw core::SolverError(e.what(), std::move(last));
+  }
   out.newton_iterations = st.newton_iterations;
   out.residual_evaluations = st.residual_evaluations;
   out.continuation_steps = st.continuation_steps;

@@ -179,9 +179,27 @@ TemperatureShearCellSolution solve_temperature_shear_cell(const Problem& pr)
     x[3 * i + 2] = std::log(theta0);
   }
   const double diffusion_time = 1.5 * L.rho * pr.height * pr.height / L.k;
-  const SteadySolveStatistics st = solve_steady(
-      N, 4, 4, [&](const double* a, double* f, const double* old, double dt) { return L.residual(a, f, old, dt); },
-      x, pr.newton, diffusion_time, "temperature shear cell");
+  SteadySolveStatistics st;
+  try
+  {
+    st = solve_steady(
+        N, 4, 4,
+        [&](const double* a, double* f, const double* old, double dt) { return L.residual(a, f, old, dt); }, x,
+        pr.newton, diffusion_time, "temperature shear cell");
+  }
+  catch (const core::SolverError& e)
+  {
+    core::SolverError::Iterate last{{"z", L.grid.faces}, {"sigma_zx", {}}, {"z_centres", L.grid.centres},
+                                    {"u", {}}, {"theta", {}}};
+    for (int j = 0; j <= n; ++j)
+      last[1].second.push_back(x[3 * j]);
+    for (int i = 0; i < n; ++i)
+    {
+      last[3].second.push_back(x[3 * i + 1]);
+      last[4].second.push_back(std::exp(x[3 * i + 2]));
+    }
+    throw core::SolverError(e.what(), std::move(last));
+  }
 
   TemperatureShearCellSolution out;
   out.newton_iterations = st.newton_iterations;

@@ -298,8 +298,18 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
   // Pseudo-time scale: conduction across the layer at the shear rate of
   // a Bagnold layer, (3/2) H^2 / (k_0 d^2 sqrt(g/d)).
   const double time_scale = 1.5 * pr.depth * pr.depth / (pr.model->k_0() * c.d * c.d / c.ts);
-  const SteadySolveStatistics st = solve_steady(n, 1, 1, residual, s, pr.newton, time_scale,
-                                                "yield-stress chute");
+  SteadySolveStatistics st;
+  try
+  {
+    st = solve_steady(n, 1, 1, residual, s, pr.newton, time_scale, "yield-stress chute");
+  }
+  catch (const core::SolverError& e)
+  {
+    core::SolverError::Iterate last{{"z_centres", c.grid.centres}, {"T", {}}};
+    for (double v : s)
+      last[1].second.push_back(std::exp(v));
+    throw core::SolverError(e.what(), std::move(last));
+  }
   std::vector<double> gd;
   c.steady_shear_rates(s.data(), gd);
   YieldStressChuteState state;
@@ -414,7 +424,12 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
     const auto& T = out.T_max;
     const bool growing = T.size() >= 3 && T.back() > 10.0 * T.front() && T.back() > T[T.size() - 2];
     if (!growing)
-      throw;
+    {
+      core::SolverError::Iterate last{{"z_centres", c.grid.centres}, {"T", {}}, {"t", {out.t.empty() ? 0.0 : out.t.back()}}};
+      for (double v : y)
+        last[1].second.push_back(std::exp(v));
+      throw core::SolverError(e.what(), std::move(last));
+    }
     out.outcome = "accelerating";
   }
   c.steady_shear_rates(y.data(), gd);

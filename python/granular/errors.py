@@ -21,7 +21,15 @@ class SUNDIALSError(GranularError):
 
 class SolverError(GranularError):
     """A solver ran but did not converge: the message gives the iterations,
-    the residual and where the iteration stopped."""
+    the residual and where the iteration stopped.
+
+    ``last_iterate``: the state where it stopped, as a dict of NumPy arrays
+    named by field (e.g. ``"theta"`` on the cell centres); empty when the
+    solver has no such state."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.last_iterate = {}
 
 
 __all__ = ["GranularError", "PETScError", "SUNDIALSError", "SolverError"]

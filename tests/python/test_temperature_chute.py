@@ -150,3 +150,20 @@ def test_bad_input():
         chute(wall_temperature=-1.0)
     with pytest.raises(ValueError, match="insulated"):
         chute(wall_temperature="adiabatic")
+
+
+def test_newton_failure_carries_the_last_iterate():
+    from granular import _cpp
+
+    c = chute(cells=50)
+    # Plain Newton (no continuation) from the wall value at a low load fails;
+    # the error names the reason and carries where it stopped.
+    with pytest.raises(granular.SolverError, match="no continuation allowed") as err:
+        _cpp.fv.solve_temperature_chute("slot", B, c.eyring._cpp, G, 0.5 * RHO * G * B / MU, "fixed", 1.0, 0.0,
+                                        50, 2.0, 0.0, 1e-10, 200, max_continuation_steps=0)
+    last = err.value.last_iterate
+    assert set(last) == {"y_centres", "theta"}
+    assert last["theta"].shape == (50,) and np.all(np.isfinite(last["theta"])) and np.all(last["theta"] > 0)
+    assert np.all(np.diff(last["y_centres"]) > 0) and last["y_centres"][-1] < B
+    # Errors raised in Python have the attribute too (empty).
+    assert granular.SolverError("x").last_iterate == {}

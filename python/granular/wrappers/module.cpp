@@ -2,6 +2,7 @@
 // directly except through the public classes of the granular package.
 #include "core/error.h"
 
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 namespace py = pybind11;
@@ -49,7 +50,14 @@ PYBIND11_MODULE(_cpp, m)
     }
     catch (const granular::core::SolverError& e)
     {
-      raise_granular("SolverError", e.what());
+      // The exception carries the last iterate as a dict of arrays.
+      py::object cls = py::module_::import("granular.errors").attr("SolverError");
+      py::dict iterate;
+      for (const auto& [name, values] : e.last_iterate())
+        iterate[py::str(name)] = py::array_t<double>(static_cast<py::ssize_t>(values.size()), values.data());
+      py::object error = cls(e.what());
+      error.attr("last_iterate") = iterate;
+      PyErr_SetObject(cls.ptr(), error.ptr());
     }
     catch (const granular::core::Error& e)
     {
