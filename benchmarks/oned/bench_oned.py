@@ -64,6 +64,14 @@ is then timed at a lower accuracy than the package). quad's 21-point
 Gauss-Kronrod rule per interval is at round-off for these smooth integrands,
 so SciPy's time hardly depends on the tolerance.
 
+Granular temperature (MODELS 2.5): VerticalChute(model="granular_temperature")
+in a no-slip slot (silo material, b = 50 d, alpha = 0.95, theta_w = 1) and
+ShearCellProfile(model="granular_temperature") of regime A (assumed Eyring
+constants), against scipy.integrate.solve_bvp on the same BVP (theta, its
+flux, u, and sigma_zx for the cell) from the uniform guess the package
+starts from; references: the package at 100 times the cells. Where
+solve_bvp finds no solution at any tolerance the row says so (not timed).
+
 Writes benchmarks/results/oned.json. Never pass/fail on time.
 """
 
@@ -104,6 +112,15 @@ SC_H, SC_W, SC_V, SC_K = 45 * SC.d, 10 * SC.d, 0.1, 1.0
 SC_SIDEWALL = dict(mu_inf=0.5, c=0.01, zeta=1.0)
 SC_REGIMES = {"A": (500.0, True), "B": (50.0, False)}  # top pressure [Pa], sidewall friction
 REFINE, CHECK = 100, 200  # reference and its check: the package on REFINE and CHECK times the cells
+# Granular temperature (MODELS 2.5): the silo material of thesis Table 3.1 in
+# a slot of half-width 50 d at alpha = mu p / (rho g b) = 0.95 with the wall at
+# theta = 1 m^2/s^2; the shear cell above (sidewall law, 500 Pa) with assumed
+# Eyring constants, moving wall at theta = 1, insulated top.
+SILO = granular.materials.get("silo_hopper")
+TC_B, TC_THETA_W = 0.05, 1.0
+TC_P = 0.95 * SILO.temperature["rho"] * G * TC_B / SILO.temperature["mu"]
+SC_TEMPERATURE = {"rho": RHO, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}
+BVP_TOLS = [10.0**-k for k in range(3, 11)]
 FLOOR = 50 * np.finfo(float).eps  # round-off of the error itself: below it, errors are equal
 
 
@@ -375,8 +392,74 @@ def numpy_incline(z0, slip_length, faces):
     return None, slip_length * float(gd(np.zeros(1))[0]) + np.r_[0.0, np.cumsum(pieces)]
 
 
+def eyring(material):
+    hot = material.temperature["rho"] * material.d**2 * material.temperature["eta_0"]
+    return material.eyring(rh.Regularization(eta_max=1e12 * hot))
+
+
+def scipy_temperature_chute(faces, tol):
+    """theta' = q/k, q' = -(tau/eta)(tau - mu p), u' = -tau/eta on [0, b]
+    with q(0) = 0, theta(b) = theta_w, u(b) = 0 by solve_bvp from a uniform
+    guess on the output points."""
+    ey = eyring(SILO)
+    k, mu, rho = float(ey.conductivity()), ey.mu, ey.rho
+    faces = np.asarray(faces)
+
+    def rhs(y, Y):
+        tau = rho * G * y
+        gd = tau / ey.viscosity(np.maximum(Y[0], 1e-9))
+        return np.vstack([Y[1] / k, -gd * (tau - mu * TC_P), -gd])
+
+    def bc(a, b):
+        return np.array([a[1], b[0] - TC_THETA_W, b[2]])
+
+    guess = np.vstack([np.full(faces.size, TC_THETA_W), np.zeros(faces.size), np.zeros(faces.size)])
+    sol = integrate.solve_bvp(rhs, bc, faces, guess, tol=tol, bc_tol=tol, max_nodes=200000)
+    if not sol.success:
+        return None, np.full(faces.size, np.inf)
+    return None, sol.sol(faces)[2]
+
+
+def scipy_temperature_shear_cell(faces, tol):
+    """(theta, q, u, sigma_zx) on [0, H]: theta' = q/k,
+    q' = -gd (sigma - mu szz), u' = -gd, sigma' = -(2/W) mu_w(v, I) K szz,
+    gd = sigma/eta(theta); theta(0) = 1, q(H) = 0, u(0) = V, u(H) = 0, by
+    solve_bvp from a uniform guess (theta = 1, linear u, the sigma that
+    carries it) on the output points."""
+    ey = eyring(SC.replace(temperature=SC_TEMPERATURE))
+    k, mu, rho = float(ey.conductivity()), ey.mu, ey.rho
+    law = rh.SaturatingWallFriction(**SC_SIDEWALL)
+    faces = np.asarray(faces)
+    P = SC_REGIMES["A"][0]
+
+    def rhs(z, Y):
+        theta, q, u, sig = Y
+        szz = P + rho * G * (SC_H - z)
+        gd = sig / ey.viscosity(np.maximum(theta, 1e-9))
+        wn = SC_K * szz
+        v = np.abs(u) / np.sqrt(wn / RHO_P)
+        I = np.abs(gd) * SC.d / np.sqrt(szz / RHO_P)
+        mu_w = np.sign(u) * law.friction(v, I)
+        return np.vstack([q / k, -gd * (sig - mu * szz), -gd, -(2 / SC_W) * mu_w * wn])
+
+    def bc(a, b):
+        return np.array([a[0] - 1.0, b[1], a[2] - SC_V, b[2]])
+
+    tau0 = float(ey.viscosity(1.0)) * SC_V / SC_H
+    guess = np.vstack([np.ones(faces.size), np.zeros(faces.size), SC_V * (1 - faces / SC_H),
+                       np.full(faces.size, tau0)])
+    sol = integrate.solve_bvp(rhs, bc, faces, guess, tol=tol, bc_tol=tol, max_nodes=200000)
+    if not sol.success:
+        return None, np.full(faces.size, np.inf)
+    return float(sol.sol(0.0)[3]), sol.sol(faces)[2]
+
+
 # ---------------------------------------------------------------- cases
-def cases(cells):
+def cases(cells, only=""):
+    return {name: c for name, c in _cases(cells).items() if only in name}
+
+
+def _cases(cells):
     law = rh.SaturatingWallFriction(**LAW)
     out = {}
     for geometry in ("slot", "pipe"):
@@ -422,16 +505,37 @@ def cases(cells):
             package=lambda cell: cell.solve(), make=make,
             scipy=lambda faces, tol, P=P, friction=friction: scipy_shear_cell(P, friction, faces, tol), numpy=None,
             grid="z", **refined(make, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"))
+
+    def make_tc(n):
+        return granular.VerticalChute(SILO, half_width=TC_B, model="granular_temperature", wall="no_slip",
+                                      wall_temperature=TC_THETA_W, cells=n)
+    out["VerticalChute granular_temperature slot, no_slip"] = dict(
+        package=lambda chute: chute.solve(pressure=TC_P), make=make_tc, scipy=scipy_temperature_chute,
+        numpy=None, tols=BVP_TOLS, grid="y",
+        **refined(make_tc, cells, lambda chute: chute.solve(pressure=TC_P), "y", "flow_rate"))
+    warm = SC.replace(temperature=SC_TEMPERATURE)
+
+    def make_tsc(n):
+        return granular.ShearCellProfile(warm, height=SC_H, gap=SC_W, velocity=SC_V, pressure=SC_REGIMES["A"][0],
+                                         sidewall=sidewall, lateral_ratio=SC_K, model="granular_temperature",
+                                         cells=n)
+    out["ShearCellProfile granular_temperature A"] = dict(
+        package=lambda cell: cell.solve(), make=make_tsc, scipy=scipy_temperature_shear_cell, numpy=None,
+        tols=BVP_TOLS, grid="z", **refined(make_tsc, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"))
     return out
 
 
 def refined(make, cells, solve, grid, scalar):
     """The package on REFINE times the cells as the reference, read on the
     coarse faces (the grids are nested: every REFINE-th face is a coarse
-    one), and on CHECK times them to check it."""
-    fine = solve(make(REFINE * cells))
+    one), and on CHECK times them to check it. The fine solve runs on first
+    use (only the cases run pay for it)."""
+    cache = {}
 
     def reference(faces):
+        if "fine" not in cache:
+            cache["fine"] = solve(make(REFINE * cells))
+        fine = cache["fine"]
         # nested: the same faces (to an ulp: z_k = k H/n is rounded differently)
         assert np.max(np.abs(fine[grid][::REFINE] - faces)) <= 4 * np.finfo(float).eps * faces[-1]
         return fine.diagnostics[scalar], fine["u"][::REFINE]
@@ -456,6 +560,7 @@ def main():
     ap.add_argument("--cells", type=int, default=200)
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="3 repeats, writes nothing")
+    ap.add_argument("--only", default="", help="run the cases whose name contains this (writes nothing)")
     args = ap.parse_args()
     repeat = 3 if args.quick else args.repeat
     warnings.filterwarnings("ignore", category=integrate.IntegrationWarning)
@@ -463,12 +568,14 @@ def main():
     print(f"{'':40s} {'granular':>18s} {'SciPy (quad, solve_ivp) + brentq':>31s} {'NumPy Gauss-5':>24s}")
     print(f"{'case':40s} {'[1/s]':>9s} {'error':>8s} {'[1/s]':>8s} {'error':>8s} {'tol':>7s} {'ratio':>6s} "
           f"{'[1/s]':>8s} {'error':>8s} {'ratio':>6s}  reference (its check)")
-    for name, c in cases(args.cells).items():
+    for name, c in cases(args.cells, args.only).items():
         chute = c["make"](args.cells)
         r = c["package"](chute)
         faces = r[c["grid"]]
         scalar = c.get("scalar", "pressure")  # the scalar unknown: pressure, or the bottom shear stress
         p_pkg = r.diagnostics.get(scalar)
+        if c.get("tols") is not None and scalar == "flow_rate":
+            p_pkg = None  # solve_bvp gives the profile; its flow rate is not compared
         p_ref, u_ref = c["reference"](faces)
         err_pkg, perr_pkg = errors(p_pkg, r["u"], p_ref, u_ref)
         # The reference against an independent one: the package at 20000
@@ -481,13 +588,23 @@ def main():
                                np.interp(faces, finer[c["grid"]], finer["u"]), p_ref, u_ref)
         check_name = f"granular, {n_check} cells"
         ladder = []
-        for tol in TOLS:
+        for tol in c.get("tols", TOLS):
             p, u = c["scipy"](faces, tol)
             ladder.append((tol, *errors(p, u, p_ref, u_ref)))
         ok = [row for row in ladder if row[1] <= max(err_pkg, FLOOR)]
         matched = bool(ok)
         tol, err_sp, perr_sp = ok[0] if matched else min(ladder, key=lambda row: row[1])
         t_pkg = timed(lambda: c["package"](chute), repeat)
+        if not math.isfinite(err_sp):
+            # SciPy found no solution at any tolerance: nothing to time.
+            rows[name] = {"cells": args.cells, "granular_solves_per_s": 1 / t_pkg, "granular_error": err_pkg,
+                          f"granular_{scalar}_error": perr_pkg, "scipy_failed": True,
+                          "scipy_note": "solve_bvp did not converge from the uniform guess at any tolerance",
+                          "reference": c["reference_name"],
+                          "reference_check": {"against": check_name, "difference": check}}
+            print(f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e}   SciPy solve_bvp: no solution from the uniform "
+                  f"guess at any tolerance  {c['reference_name']} ({check:.0e})")
+            continue
         t_sp = timed(lambda: c["scipy"](faces, tol), repeat)
         if c["numpy"] is not None:
             err_np, perr_np = errors(*c["numpy"](faces), p_ref, u_ref)
@@ -508,7 +625,7 @@ def main():
         flag = "" if matched else "  (SciPy not as accurate: its best)"
         print(f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e} {1 / t_sp:8.0f} {err_sp:8.1e} {tol:7.0e} "
               f"{t_sp / t_pkg:6.1f} {np_text}  {c['reference_name']} ({check:.0e}){flag}")
-    if args.quick:
+    if args.quick or args.only:
         return
     path = write("oned", {"cells": args.cells, "repeat": repeat, "threads": 1,
                           "note": "solves per second on one core; error = max |u - u_ref| / max |u_ref| over the "
