@@ -84,7 +84,7 @@ class ShearCellProfile:
                  sidewall: Optional[WallLaw] = None, lateral_ratio: float = 1.0, solid_fraction: float = 0.6,
                  g: float = 9.81, cells: int = 1600, model: str = "mu_i",
                  bottom_temperature: Optional[float] = None, top_temperature: Union[str, float] = "insulated",
-                 regularization=None, grading: float = 1.5):
+                 regularization=None, grading: float = 2.5):
         self._arguments = dict(material=material, height=height, gap=gap, velocity=velocity, pressure=pressure,
                                sidewall=sidewall, lateral_ratio=lateral_ratio, solid_fraction=solid_fraction,
                                g=g, cells=cells, model=model, bottom_temperature=bottom_temperature,
