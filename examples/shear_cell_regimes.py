@@ -26,8 +26,15 @@ friction; the regime diagnosed at each point is marked. The thin top layer
 of regime B needs a fine grid: 12800 cells (the length within a few %;
 1600 with --quick, which keeps the regimes, not that length).
 
-Writes to --out: regime_A.h5, regime_B.h5, regime_C.h5 (granular.load reads
-them) and shear_cell_regimes.png (profiles, stress ratios, decay length
+The granular-temperature model (MODELS 2.5; Eyring constants assumed here:
+eta_0 = k_0 = 1 1/s, theta* = 10 m^2/s^2, mu = 0.4, theta = 1 m^2/s^2 at the
+moving wall, insulated top) replaces the rigid zones by creep: with the
+sidewall friction of A the velocity falls over about a grain from the
+moving wall and the layer above creeps; its decay length is swept against
+the load too.
+
+Writes to --out: regime_A.h5, regime_B.h5, regime_C.h5, temperature_A.h5
+(granular.load reads them) and shear_cell_regimes.png (profiles, stress ratios, decay length
 against pressure); prints a summary table. Under mpirun the pressure sweep
 is shared among the ranks; rank 0 writes the figure and reports.
 """
@@ -45,6 +52,7 @@ BEADS = granular.materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2
 D = BEADS.d
 W, H, V = 10 * D, 45 * D, 0.1
 SIDEWALL = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
+TEMPERATURE = {"rho": BEADS.rho_p * 0.6, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}  # assumed
 REGIMES = {"A": ("sidewall friction, 500 Pa", 500.0, SIDEWALL),
            "B": ("frictionless sidewalls, 50 Pa", 50.0, None),
            "C": ("frictionless sidewalls, 1e5 Pa", 1e5, None)}
@@ -55,18 +63,27 @@ def cell(pressure, sidewall, cells):
                                      cells=cells).solve()
 
 
+def temperature_cell(pressure, cells):
+    return granular.ShearCellProfile(BEADS.replace(temperature=TEMPERATURE), height=H, gap=W, velocity=V,
+                                     pressure=pressure, sidewall=SIDEWALL, model="granular_temperature",
+                                     cells=cells).solve()
+
+
 def sweep(pressures, cells, comm):
     """Decay length / d at each pressure, without and with sidewall friction;
     the solves are dealt out to the ranks and gathered on all of them."""
-    tasks = [(k, wall) for wall in (0, 1) for k in range(len(pressures))]
-    mine = {(k, wall): cell(pressures[k], SIDEWALL if wall else None, cells).diagnostics
+    # wall 0: frictionless, 1: sidewall friction, 2: sidewall friction with
+    # the granular-temperature model (on its own, coarser grid).
+    tasks = [(k, wall) for wall in (0, 1, 2) for k in range(len(pressures))]
+    mine = {(k, wall): (temperature_cell(pressures[k], cells // 8) if wall == 2 else
+                        cell(pressures[k], SIDEWALL if wall else None, cells)).diagnostics
             for k, wall in tasks[comm.Get_rank()::comm.Get_size()]}
     found = {key: g for part in comm.allgather(mine) for key, g in part.items()}
     return {wall: (np.array([found[k, wall]["decay_length"] / D for k in range(len(pressures))]),
-                   [found[k, wall]["regime"] for k in range(len(pressures))]) for wall in (0, 1)}
+                   [found[k, wall]["regime"] for k in range(len(pressures))]) for wall in (0, 1, 2)}
 
 
-def plot(runs, pressures, lengths, path):
+def plot(runs, warm, pressures, lengths, path):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -79,6 +96,9 @@ def plot(runs, pressures, lengths, path):
         a.plot(z, u, color=color, label=label)
         b.semilogy(z[u > 0], u[u > 0], color=color, label=label)
         c.plot(z, r["mu_star"], color=color, label=label)
+    zt, ut = warm["z"] / D, warm["u"] / V
+    a.plot(zt, ut, "k--", label="A, granular temperature")
+    b.semilogy(zt[ut > 0], ut[ut > 0], "k--", label="A, granular temperature (creep)")
     a.set(xlim=(0, H / D), ylim=(0, 1.02), xlabel="height z/d", ylabel="u/V",
           title="(a) velocity profiles (bottom wall moving)")
     b.set(xlim=(0, H / D), ylim=(1e-6, 1.5), xlabel="height z/d", ylabel="u/V",
@@ -88,11 +108,12 @@ def plot(runs, pressures, lengths, path):
         c.text(25.0, mu, f" {text}", color="grey", fontsize=8, va="bottom")
     c.set(xlim=(0, H / D), ylim=(0, 0.8), xlabel="height z/d", ylabel="sigma_zx / sigma_zz",
           title="(c) stress ratio: falls (A), rises (B), nearly uniform (C)")
-    for wall, label, style in ((0, "frictionless sidewalls", "o-"), (1, "sidewall friction", "s--")):
+    for wall, label, style in ((0, "frictionless sidewalls", "o-"), (1, "sidewall friction", "s--"),
+                               (2, "sidewall friction, granular temperature", "k^:")):
         ell, regime = lengths[wall]
         e.loglog(pressures, np.where(np.isfinite(ell), ell, np.nan), style, ms=4, label=label)
         for P, l, g in zip(pressures, ell, regime):
-            if np.isfinite(l):
+            if np.isfinite(l) and wall < 2:
                 e.annotate(g, (P, l), textcoords="offset points", xytext=(3, 4), fontsize=7)
     e.set(xlabel="top pressure P [Pa]", ylabel="decay length / d",
           title="(d) decay length against the load (letters: regime)")
@@ -114,11 +135,13 @@ def main():
     cells = 1600 if args.quick else 12800
     runs = {key: cell(P, sidewall, cells) for key, (_, P, sidewall) in REGIMES.items()}
     files = [r.save(out / f"regime_{key}.h5", comm=comm) for key, r in runs.items()]
+    warm = temperature_cell(REGIMES["A"][1], cells // 8)
+    files.append(warm.save(out / "temperature_A.h5", comm=comm))
     pressures = np.geomspace(20.0, 1e5, 4 if args.quick else 15)
     lengths = sweep(pressures, cells, comm)
     if comm.Get_rank() != 0:
         return
-    plot(runs, pressures, lengths, out / "shear_cell_regimes.png")
+    plot(runs, warm, pressures, lengths, out / "shear_cell_regimes.png")
     print(f"shear cell: {BEADS.name}, W = {W / D:g} d, H = {H / D:g} d, V = {V:g} m/s, {cells} cells")
     print(f"  {'regime':36s} {'diagnosed':>9s} {'slope [1/d]':>12s} {'shear peak [d]':>15s} "
           f"{'decay length [d]':>17s}")
@@ -130,6 +153,11 @@ def main():
         ell = lengths[wall][0]
         print(f"  decay length, {label}: {ell[0]:.3g} d at {pressures[0]:g} Pa to {ell[-1]:.3g} d at "
               f"{pressures[-1]:g} Pa")
+    ell = lengths[2][0]
+    g = warm.diagnostics
+    print(f"  granular temperature, sidewall friction, {cells // 8} cells: e-folding {g['decay_length'] / D:.3g} d "
+          f"at 500 Pa, creep at mid-height {g['creep_velocity'] / V:.2e} V; from {ell[0]:.3g} d at "
+          f"{pressures[0]:g} Pa to {ell[-1]:.3g} d at {pressures[-1]:g} Pa")
     print(f"  -> {', '.join(f.name for f in files)}, shear_cell_regimes.png in {out}")
 
 

@@ -185,8 +185,8 @@ def check_shear_cell_output(out: Path, stdout: str):
 
     import numpy as np
 
-    files = ["regime_A.h5", "regime_B.h5", "regime_C.h5", "shear_cell_regimes.png"]
-    assert sorted(p.name for p in out.iterdir()) == files
+    files = ["regime_A.h5", "regime_B.h5", "regime_C.h5", "shear_cell_regimes.png", "temperature_A.h5"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(files)
     assert (out / "shear_cell_regimes.png").stat().st_size > 10_000
     results = {}
     for key, (pressure, friction) in zip("ABC", ((500.0, True), (50.0, False), (1e5, False))):
@@ -216,6 +216,13 @@ def check_shear_cell_output(out: Path, stdout: str):
         assert float(row[-2]) == pytest.approx(g["shear_peak_height"] / 0.004, rel=1e-2, abs=1e-3)
         assert float(row[-1]) == pytest.approx(g["decay_length"] / 0.004, rel=1e-2)
     assert stdout.count("decay length, ") == 2
+    # The granular-temperature profile creeps: u falls monotonically from V
+    # and stays positive up to the top wall.
+    warm = granular.load(out / "temperature_A.h5")
+    u = warm["u"]
+    assert u[0] == pytest.approx(0.1) and u[-1] == 0.0 and np.all(np.diff(u) <= 0) and np.all(u[:-1] > 0)
+    assert warm.meta["scene"]["model"] == "granular_temperature"
+    assert stdout.count("granular temperature, sidewall friction") == 1
     return results
 
 
