@@ -169,3 +169,33 @@ def test_load_rejects_other_files(foreign_files, shared_dir):
         load(text)
     with pytest.raises(FileNotFoundError):
         load(shared_dir / "missing.h5")
+
+
+def test_every_1d_scene_reports_the_wall_diagnostics():
+    # The diagnostics every 1D solve carries (issue: 1D fully developed flows).
+    from granular import rheology
+
+    need = {"shear_band_width", "shear_band_width_95", "slip_velocity", "slip_length", "flow_rate",
+            "wall_shear_stress", "wall_normal_stress", "I_min", "I_max"}
+    d = 4e-3
+    beads = granular.materials.get("glass_beads_shear_cell").replace(
+        mu_s=0.38, mu_2=0.64, I_0=0.279,
+        temperature={"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4})
+    side = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
+    cell = dict(height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=side)
+    results = [
+        granular.VerticalChute(wall_friction=0.5).solve(flow_rate=30.0),
+        granular.VerticalChute(model="phi_closure", wall_friction=0.5).solve(flow_rate=80.0),
+        granular.VerticalChute("silo_hopper", half_width=0.05, model="granular_temperature", wall="no_slip",
+                               wall_temperature=1.0, cells=100).solve(pressure=0.95 * 1000 * 9.81 * 0.05 / 0.3),
+        granular.InclinedChute().solve(),
+        granular.InclinedChute("dem_yield_stress", depth=0.02, angle=25.5, z0=1e-3, model="yield_stress",
+                               cells=60).solve(),
+        granular.ShearCellProfile(beads, **cell).solve(),
+        granular.ShearCellProfile(beads, model="granular_temperature", cells=200, **cell).solve(),
+    ]
+    for r in results:
+        assert need <= set(r.diagnostics), (r.meta["scene"]["scene"], need - set(r.diagnostics))
+        assert r.meta["solver_statistics"], r.meta["scene"]["scene"]
+        assert 0 <= r.diagnostics["shear_band_width"] and r.diagnostics["I_min"] <= r.diagnostics["I_max"]
+        assert r.diagnostics["flow_rate"] > 0

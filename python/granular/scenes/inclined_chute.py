@@ -12,6 +12,7 @@ from granular import _cpp
 from granular import materials as _materials
 from granular.result import Result
 from granular.rheology import Regularization
+from granular.scenes.profiles import wall_diagnostics
 from granular.scenes.walls import WallLike, wall_spec
 from granular.scenes.yield_stress_incline import YieldStressIncline
 
@@ -150,7 +151,8 @@ class InclinedChute:
         elapsed = time.perf_counter() - t0
         rho = m.rho_p * self.solid_fraction
         sheared = s["shear_rate"] > 0
-        diag = {"surface_velocity": s["u_surface"], "depth_averaged_velocity": s["flow_rate"] / (rho * self.depth),
+        diag = {**wall_diagnostics(s["z"], s["u"], s["shear_rate"][0]),
+                "surface_velocity": s["u_surface"], "depth_averaged_velocity": s["flow_rate"] / (rho * self.depth),
                 "flow_rate": s["flow_rate"], "slip_velocity": s["u_base"],
                 "wall_shear_stress": float(s["tau"][0]), "wall_normal_stress": float(s["p"][0]),
                 "plug_edge": s["plug_edge"], "static": bool(s["static_bed"]),

@@ -26,4 +26,19 @@ def shear_band_width(distance_from_wall, u, level: float = 0.99) -> float:
     return float(x[k - 1] + t * (x[k] - x[k - 1]))
 
 
-__all__ = ["shear_band_width"]
+def wall_diagnostics(distance_from_wall, u, wall_shear_rate: float) -> dict:
+    """shear_band_width (level 0.99) and shear_band_width_95 from the wall,
+    slip_velocity (u at the wall, relative to it) and slip_length
+    (slip_velocity / |wall_shear_rate|: 0 without slip, inf for a plug that
+    slides without shearing). u[0] is the velocity of the layer at the wall,
+    relative to the wall."""
+    u = np.asarray(u, dtype=float)
+    slip = float(u[0])
+    gd = abs(float(wall_shear_rate))
+    return {"shear_band_width": shear_band_width(distance_from_wall, u, 0.99),
+            "shear_band_width_95": shear_band_width(distance_from_wall, u, 0.95),
+            "slip_velocity": slip,
+            "slip_length": 0.0 if slip == 0.0 else (slip / gd if gd > 0 else float("inf"))}
+
+
+__all__ = ["shear_band_width", "wall_diagnostics"]

@@ -13,6 +13,7 @@ from granular import _cpp
 from granular import materials as _materials
 from granular.result import Result
 from granular.rheology.wall_laws import WallLaw
+from granular.scenes.profiles import wall_diagnostics
 
 #: Model levels, cheapest first (granular.advisor); "auto" picks among them.
 MODELS = ("mu_i", "granular_temperature")
@@ -29,19 +30,31 @@ def decay_length(z, u, V) -> float:
     return float(-1.0 / slope) if slope < 0 else math.inf
 
 
-def profile_diagnostics(z, ratio, gd, u, V, H) -> dict:
+def profile_diagnostics(z, ratio, gd, u, V, H, sigma_zx, sigma_zz, I, rho: float) -> dict:
     """Where the cell shears: stress_ratio_slope (mean d(sigma_zx/sigma_zz)/dz),
     shear_peak_height, sheared_fraction, decay_length and the regime ("A"
     ratio largest in the lower half, "B" in the upper, "C" nearly uniform:
-    relative spread below 10 %)."""
+    relative spread below 10 %); shear_band_width(_95), slip_velocity,
+    slip_length from the moving wall (profiles.wall_diagnostics); flow_rate
+    (rho int u dz, per unit width of the gap), wall_shear_stress and
+    wall_normal_stress at the moving wall, I_min/I_max (sheared part)."""
     slope = float(np.polyfit(z, ratio, 1)[0])
     # The ratio need not be monotone (sidewall friction lowers it, the light
     # top raises it again): classify by its spread and by where it is
     # largest, which is where the shear concentrates.
     spread = (ratio.max() - ratio.min()) / max(abs(ratio).max(), 1e-300)
     regime = "C" if spread < 0.1 else ("A" if z[int(np.argmax(ratio))] < 0.5 * H else "B")
-    return {"stress_ratio_slope": slope, "shear_peak_height": float(z[int(np.argmax(gd))]),
-            "sheared_fraction": float(np.mean(gd > 0)), "decay_length": decay_length(z, u, V), "regime": regime}
+    out = {"stress_ratio_slope": slope, "shear_peak_height": float(z[int(np.argmax(gd))]),
+           "sheared_fraction": float(np.mean(gd > 0)), "decay_length": decay_length(z, u, V), "regime": regime}
+    # From the moving bottom wall, in its frame: V - u rises from 0 (both
+    # walls are rough: no slip).
+    out.update(wall_diagnostics(z, V - np.asarray(u), gd[0]))
+    u = np.asarray(u)
+    sheared = np.asarray(gd) > 0
+    out.update(flow_rate=float(rho * np.sum(0.5 * (u[1:] + u[:-1]) * np.diff(z))),  # per unit gap width
+               wall_shear_stress=float(sigma_zx[0]), wall_normal_stress=float(sigma_zz[0]),
+               I_min=float(np.min(I[sheared])) if sheared.any() else 0.0, I_max=float(np.max(I)))
+    return out
 
 
 class ShearCellProfile:
@@ -141,7 +154,8 @@ class ShearCellProfile:
                                      m.d, m.rho_p, self.solid_fraction, self.g, self.cells)
         elapsed = time.perf_counter() - t0
         z, ratio, gd = s["z"], s["mu_star"], s["shear_rate"]
-        diag = dict(profile_diagnostics(z, ratio, gd, s["u"], self.velocity, self.height),
+        diag = dict(profile_diagnostics(z, ratio, gd, s["u"], self.velocity, self.height, s["sigma_zx"],
+                                        s["sigma_zz"], s["I"], self.material.rho_p * self.solid_fraction),
                     bottom_shear_stress=s["bottom_shear_stress"], top_shear_stress=s["top_shear_stress"],
                     static_from=s["static_from"], shooting_evaluations=s["shooting_evaluations"],
                     solve_time=elapsed)

@@ -59,7 +59,8 @@ class TemperatureShearCell:
         z, gd = s["z"], s["shear_rate"]
         ratio = s["sigma_zx"] / s["sigma_zz"]
         I = np.abs(gd) * m.d / np.sqrt(s["sigma_zz"] / m.rho_p)
-        diag = dict(profile_diagnostics(z, ratio, gd, s["u"], c.velocity, c.height),
+        diag = dict(profile_diagnostics(z, ratio, gd, s["u"], c.velocity, c.height, s["sigma_zx"], s["sigma_zz"],
+                                        I, self.eyring.rho),
                     bottom_shear_stress=s["bottom_shear_stress"], top_shear_stress=s["top_shear_stress"],
                     creep_velocity=float(np.interp(0.5 * c.height, z, s["u"])),
                     theta_max=float(s["theta"].max()), theta_min=float(s["theta"].min()),

@@ -297,6 +297,8 @@ class VerticalChute:
         }
         rho = self.eyring.rho
         I = s["shear_rate"] * self.material.d / np.sqrt(pressure / rho)
+        sheared = s["shear_rate"] > 0
+        diag.update(I_min=float(I[sheared].min()) if sheared.any() else 0.0, I_max=float(I.max()))
         fields = {"u": u, "tau": s["tau"], "p": np.full(y.size, pressure), "theta": theta,
                   "viscosity": s["viscosity"], "shear_rate": s["shear_rate"], "I": I,
                   "mu_star": s["tau"] / pressure}

@@ -15,6 +15,7 @@ from granular import _cpp
 from granular.errors import SolverError
 from granular.result import Result
 from granular.rheology import Regularization
+from granular.scenes.profiles import wall_diagnostics
 from granular.rheology.temperature import PowerLawTemperatureFunction, YieldStressModel
 
 ENERGY_BOUNDARIES = ("insulated", "fixed")
@@ -117,10 +118,11 @@ class YieldStressIncline:
         p = np.maximum(s["p"], 1e-300)
         I = s["shear_rate"] * m.d / np.sqrt(p / m.rho_p)
         flowing = s["shear_rate"] > 1e3 * self.regularization.gd_min
-        diag = {"state": "jammed" if jammed else "flowing", "angle": angle,
+        diag = {**wall_diagnostics(s["z"], s["u"], s["shear_rate"][0]),
+                "state": "jammed" if jammed else "flowing", "angle": angle,
                 "surface_velocity": s["u_surface"], "flow_rate": s["flow_rate"],
                 "depth_averaged_velocity": s["flow_rate"] / (self.model.rho * c.depth),
-                "slip_velocity": 0.0, "wall_shear_stress": float(s["tau"][0]),
+                "wall_shear_stress": float(s["tau"][0]),
                 "wall_normal_stress": float(s["p"][0]),
                 "yield_height": s["yield_height"], "heating_height": s["heating_height"],
                 "theta_stop": theta_stop, "theta_start": theta_start,
