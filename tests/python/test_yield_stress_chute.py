@@ -111,9 +111,9 @@ def test_bad_input():
         chute().solve(initial=np.ones(3))
 
 
-def test_result_saves(tmp_path):
+def test_result_saves(shared_dir):
     r = chute().solve()
-    path = r.save(tmp_path / "ys.h5")
+    path = r.save(shared_dir / "ys.h5")
     back = granular.load(path)
     assert np.array_equal(back["u"], r["u"])
     assert back.diagnostics["state"] == "flowing"

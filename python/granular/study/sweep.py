@@ -236,6 +236,9 @@ class Sweep:
         round of ``comm.size`` cases rank 0 gathers them and appends them to
         the file, so a sweep killed half-way loses at most the running round.
         """
+        # Every rank must have closed the file (e.g. after reading a table)
+        # before rank 0 opens it to write: HDF5 locks it.
+        self.comm.Barrier()
         done = self._root(self._prepare)
         todo = [i for i, k in enumerate(self.keys) if k not in done]
         rank, size = self.comm.Get_rank(), self.comm.Get_size()

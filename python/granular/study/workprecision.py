@@ -75,6 +75,11 @@ HOT_TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12)  # 1e-10: the scene's; 1e-12: 
 CELL_BEADS = _materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2=0.64, I_0=0.279)
 CELL_REGIMES = {"regime A (500 Pa, sidewall friction)": (500.0, True),
                 "regime B (50 Pa, frictionless sidewalls)": (50.0, False)}
+# Yield-stress incline (tests/python/test_yield_stress_chute.py): H = 20 d,
+# z0 = d, 25.5 deg, insulated; and the shear cell of regime A with the
+# granular-temperature model (Eyring constants assumed, as in the example).
+YIELD_H, YIELD_Z0, YIELD_ANGLE = 0.02, 1e-3, 25.5
+CELL_TEMPERATURE = {"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}
 
 
 @dataclass
@@ -192,6 +197,36 @@ def _shear_cell(pressure: float, friction: bool) -> Callable[[int], dict]:
     return solve
 
 
+def _yield_incline(grading: float) -> Callable[[int], dict]:
+    from granular import InclinedChute
+
+    def solve(n: int) -> dict:
+        r = InclinedChute("dem_yield_stress", depth=YIELD_H, angle=YIELD_ANGLE, z0=YIELD_Z0, model="yield_stress",
+                          cells=n, grading=grading).solve()
+        st = r.meta["solver_statistics"]
+        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["surface_velocity"],
+                # (a transient where Newton failed adds its steps)
+                "counters": {k: int(st.get(k, 0)) for k in ("newton_iterations", "residual_evaluations", "steps")}}
+    return solve
+
+
+def _shear_cell_temperature(grading: float) -> Callable[[int], dict]:
+    from granular import ShearCellProfile
+    from granular.rheology import SaturatingWallFriction
+
+    beads = CELL_BEADS.replace(temperature=CELL_TEMPERATURE)
+    sidewall = SaturatingWallFriction(0.5, 0.01, 1.0)
+
+    def solve(n: int) -> dict:
+        d = beads.d
+        r = ShearCellProfile(beads, height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=sidewall,
+                             model="granular_temperature", cells=n, grading=grading).solve()
+        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["bottom_shear_stress"],
+                "counters": {"newton_iterations": r.diagnostics["newton_iterations"],
+                             "continuation_steps": r.diagnostics["continuation_steps"]}}
+    return solve
+
+
 def one_d_cases(quick: bool) -> Dict[str, Case]:
     """The 1D scenes and models, coarse to fine (cells doubling: nested grids)."""
     ladder = lambda lo, k: [lo * 2**i for i in range(k)]  # noqa: E731
@@ -245,6 +280,23 @@ def one_d_cases(quick: bool) -> Dict[str, Case]:
              scene={"material": "glass_beads_shear_cell (mu_s 0.38, mu_2 0.64, I_0 0.279)",
                     "height": 45 * CELL_BEADS.d, "gap": 10 * CELL_BEADS.d, "velocity": 0.1,
                     "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0) in regime A"}),
+        Case("inclined_chute_yield_stress", "Inclined chute, yield-stress model, insulated: Richardson",
+             ladder(25, 4) if quick else ladder(25, 7),
+             [Line("graded grid (1.5, default)", _yield_incline(1.5), default=True),
+              Line("uniform grid", _yield_incline(0.0))],
+             "surface_velocity", 2.0, "cell-centred finite volumes for ln T, face shear rates from the "
+             "regularised law, banded Newton with pseudo-transient continuation (a transient where Newton "
+             "fails)", scene={"material": "dem_yield_stress", "depth": YIELD_H, "z0": YIELD_Z0,
+                              "angle": YIELD_ANGLE, "base_energy": "insulated", "surface_energy": "insulated"}),
+        Case("shear_cell_temperature", "Shear-cell depth profile, granular temperature: Richardson",
+             ladder(50, 4) if quick else ladder(25, 7),
+             [Line("graded grid (2.5, default)", _shear_cell_temperature(2.5), default=True),
+              Line("graded grid (1.5)", _shear_cell_temperature(1.5))],
+             "bottom_shear_stress", 2.0, "finite volumes (sigma_zx at faces, u and ln theta at centres) in one "
+             "banded Newton system with pseudo-transient continuation",
+             scene={"material": "glass_beads_shear_cell (Eyring constants assumed)", "height": 45 * CELL_BEADS.d,
+                    "gap": 10 * CELL_BEADS.d, "velocity": 0.1, "pressure": 500.0,
+                    "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0)"}),
     ]
     return {c.name: c for c in out}
 
