@@ -303,3 +303,28 @@ def test_stability_map_example_serial(tmp_path):
     assert all(c["steps"] <= 1 for c in maps["mu_i"]["comparison"])
     assert maps["partially_regularised"]["numeric_edges"] == []
     assert r.stdout.count("stability map: glass beads") == 1
+
+
+@serial_only
+def test_solver_maps_example_serial(tmp_path):
+    import json
+
+    r = run_example("solver_maps.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    names = ["newton_map.png", "regularisation_map.png", "solver_maps.json", "time_step_map.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == names
+    for name in names:
+        if name.endswith(".png"):
+            assert (tmp_path / name).stat().st_size > 20_000
+    maps = json.loads((tmp_path / "solver_maps.json").read_text())
+    newton = maps["newton"]
+    assert newton["chute"]["checks"]["theory_violations"] == []
+    assert newton["chute"]["checks"]["rescued_states"] == ["hot_runaway"]
+    assert newton["incline"]["checks"]["flowing_below_theta_start"] == []
+    steps = maps["time_step"]
+    assert 1.9 < steps["slope_dt_vs_h_min"] < 2.2
+    assert all(0.5 < x < 2.0 for x in steps["ratio_to_von_neumann"])
+    assert all(b["converged"] for b in steps["march"]["backward_euler"])
+    reg = maps["regularisation"]["checks"]
+    assert reg["max_error_at_or_above_threshold"] <= 1e-12 and reg["error_monotone_below_threshold"]
+    assert r.stdout.count("solver maps: granular-temperature slot") == 1
