@@ -159,18 +159,53 @@ void validate(const Problem& pr)
                                 "theta free (int Q dz = 0 fixes no pressure here): fix theta on a wall");
 }
 
-} // namespace
-
-TemperatureShearCellSolution solve_temperature_shear_cell(const Problem& pr)
+double interpolate(double z, const std::vector<double>& zs, const std::vector<double>& v)
 {
-  validate(pr);
-  const Layer L(pr);
-  const int n = L.n, N = 3 * n + 1;
-  // Guess: uniform theta at the fixed wall value, a linear velocity and the
-  // uniform shear stress that carries it at that viscosity.
+  if (z <= zs.front())
+    return v.front();
+  if (z >= zs.back())
+    return v.back();
+  const std::size_t k = static_cast<std::size_t>(std::upper_bound(zs.begin(), zs.end(), z) - zs.begin());
+  const double t = (z - zs[k - 1]) / (zs[k] - zs[k - 1]);
+  return v[k - 1] + t * (v[k] - v[k - 1]);
+}
+
+// Initial state by grid sequencing: the solution on half the cells (itself
+// so seeded), interpolated (ln theta linearly); at or below 32 cells, or if
+// the coarse solve fails, a uniform theta at the fixed wall value, a linear
+// velocity and the uniform shear stress that carries it at that viscosity.
+// From a uniform guess fine grids need long pseudo-transient marches (the
+// moving-wall band is a grain thick); from the coarse state Newton converges
+// directly.
+std::vector<double> initial_guess(const Problem& pr, const Layer& L)
+{
+  const int n = L.n;
+  std::vector<double> x(3 * n + 1);
+  if (n > 32)
+  {
+    Problem coarse = pr;
+    coarse.cells = n / 2;
+    try
+    {
+      const TemperatureShearCellSolution c = solve_temperature_shear_cell(coarse);
+      std::vector<double> log_theta;
+      for (double t : c.theta_centres)
+        log_theta.push_back(std::log(t));
+      for (int j = 0; j <= n; ++j)
+        x[3 * j] = interpolate(L.grid.faces[j], c.z, c.sigma_zx);
+      for (int i = 0; i < n; ++i)
+      {
+        x[3 * i + 1] = interpolate(L.grid.centres[i], c.z_centres, c.u_centres);
+        x[3 * i + 2] = interpolate(L.grid.centres[i], c.z_centres, log_theta);
+      }
+      return x;
+    }
+    catch (const core::SolverError&)
+    {
+    }
+  }
   const double theta0 = pr.bottom == Boundary::fixed ? pr.theta_bottom : pr.theta_top;
   const double tau0 = L.m.viscosity(theta0).value * pr.velocity / pr.height;
-  std::vector<double> x(N);
   for (int j = 0; j <= n; ++j)
     x[3 * j] = tau0;
   for (int i = 0; i < n; ++i)
@@ -178,6 +213,17 @@ TemperatureShearCellSolution solve_temperature_shear_cell(const Problem& pr)
     x[3 * i + 1] = pr.velocity * (1.0 - L.grid.centres[i] / pr.height);
     x[3 * i + 2] = std::log(theta0);
   }
+  return x;
+}
+
+} // namespace
+
+TemperatureShearCellSolution solve_temperature_shear_cell(const Problem& pr)
+{
+  validate(pr);
+  const Layer L(pr);
+  const int n = L.n, N = 3 * n + 1;
+  std::vector<double> x = initial_guess(pr, L);
   const double diffusion_time = 1.5 * L.rho * pr.height * pr.height / L.k;
   SteadySolveStatistics st;
   try

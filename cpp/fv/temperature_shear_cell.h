@@ -15,7 +15,8 @@
 // Finite volumes on a grid graded towards both walls: sigma_zx and the
 // kinematic relation at the faces, u and ln theta at the cell centres, all
 // in one banded Newton system (KINSOL; pseudo-transient continuation of the
-// theta balance where Newton fails from the guess).
+// theta balance where Newton fails from the guess), seeded by grid
+// sequencing (the solution on half the cells, interpolated).
 #pragma once
 
 #include "fv/banded_newton.h"
