@@ -69,7 +69,9 @@ in a no-slip slot (silo material, b = 50 d, alpha = 0.95, theta_w = 1) and
 ShearCellProfile(model="granular_temperature") of regime A (assumed Eyring
 constants), against scipy.integrate.solve_bvp on the same BVP (theta, its
 flux, u, and sigma_zx for the cell) from the uniform guess the package
-starts from; references: the package at 100 times the cells. Where
+starts from; InclinedChute(model="yield_stress") (dem_yield_stress, H = 20 d,
+z0 = d, 25.5 deg, insulated) against solve_bvp on (T, its flux, u) with the
+unregularised law; references: the package at 100 times the cells. Where
 solve_bvp finds no solution at any tolerance the row says so (not timed).
 
 Writes benchmarks/results/oned.json. Never pass/fail on time.
@@ -454,6 +456,45 @@ def scipy_temperature_shear_cell(faces, tol):
     return float(sol.sol(0.0)[3]), sol.sol(faces)[2]
 
 
+YS = granular.materials.get("dem_yield_stress")
+YS_H, YS_Z0, YS_ANGLE = 0.02, 1e-3, 25.5
+
+
+def scipy_yield_stress(faces, tol):
+    """(T, F = k dT/dz, u) on [0, H]: T' = F/k, F' = -(tau gd - mu p gd T/(T + T_floor)),
+    u' = gd, with gd = sqrt((tau - mu_y p)+ / (rho d^2 10 (T/(g d))^-1.75)) and
+    k = k_0 rho d^2 sqrt(gd^2 + gd_min^2); F(0) = F(H) = 0 (insulated), u(0) = 0;
+    by solve_bvp from the package's default uniform guess T = 0.1 g d."""
+    d, rho = YS.d, YS.rho_p * PHI
+    mu_y, mu = YS.yield_stress["mu_y"], YS.yield_stress["mu"]
+    th = math.radians(YS_ANGLE)
+    gd_min, T_floor = 1e-6 * math.sqrt(G / d), 1e-8 * G * d
+    faces = np.asarray(faces)
+
+    def rates(z, T):
+        tau = rho * G * math.sin(th) * (YS_H - z)
+        p = rho * G * math.cos(th) * (YS_H - z + YS_Z0)
+        with np.errstate(over="ignore"):  # T -> 0 in the plug: f -> inf, gd -> 0
+            f = 10.0 * (np.maximum(T, 1e-300) / (G * d)) ** -1.75
+        gd = np.sqrt(np.maximum(tau - mu_y * p, 0.0) / (rho * d * d * f))
+        return tau, p, gd
+
+    def rhs(z, Y):
+        T, F, u = Y
+        tau, p, gd = rates(z, T)
+        k = rho * d * d * np.hypot(gd, gd_min)
+        return np.vstack([F / k, -(tau * gd - mu * p * gd * T / (T + T_floor)), gd])
+
+    def bc(a, b):
+        return np.array([a[1], b[1], a[2]])
+
+    guess = np.vstack([np.full(faces.size, 0.1 * G * d), np.zeros(faces.size), np.zeros(faces.size)])
+    sol = integrate.solve_bvp(rhs, bc, faces, guess, tol=tol, bc_tol=tol, max_nodes=200000)
+    if not sol.success:
+        return None, np.full(faces.size, np.inf)
+    return None, sol.sol(faces)[2]
+
+
 # ---------------------------------------------------------------- cases
 def cases(cells, only=""):
     return {name: c for name, c in _cases(cells).items() if only in name}
@@ -519,6 +560,11 @@ def _cases(cells):
         return granular.ShearCellProfile(warm, height=SC_H, gap=SC_W, velocity=SC_V, pressure=SC_REGIMES["A"][0],
                                          sidewall=sidewall, lateral_ratio=SC_K, model="granular_temperature",
                                          cells=n)
+    def make_ys(n):
+        return granular.InclinedChute(YS, depth=YS_H, angle=YS_ANGLE, z0=YS_Z0, model="yield_stress", cells=n)
+    out["InclinedChute yield_stress, insulated"] = dict(
+        package=lambda chute: chute.solve(), make=make_ys, scipy=scipy_yield_stress, numpy=None, tols=BVP_TOLS,
+        grid="z", **refined(make_ys, cells, lambda chute: chute.solve(), "z", "surface_velocity"))
     out["ShearCellProfile granular_temperature A"] = dict(
         package=lambda cell: cell.solve(), make=make_tsc, scipy=scipy_temperature_shear_cell, numpy=None,
         tols=BVP_TOLS, grid="z", **refined(make_tsc, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"))
