@@ -18,6 +18,7 @@ add_executable(granular_tests
   test_banded_newton.cpp
   test_temperature_chute.cpp
   test_time_integration.cpp
+  test_ergun.cpp
 )
 target_link_libraries(granular_tests PRIVATE granular_core Catch2::Catch2)
 

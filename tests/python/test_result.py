@@ -52,7 +52,9 @@ def assert_same(a: Result, b: Result) -> None:
             np.testing.assert_array_equal(value, b.diagnostics[name])
         else:
             assert b.diagnostics[name] == value and type(b.diagnostics[name]) is type(value), name
-    assert a.meta == b.meta
+    # Two Results made at different moments differ in their creation time.
+    drop = lambda meta: {k: v for k, v in meta.items() if k != "created"}  # noqa: E731
+    assert drop(a.meta) == drop(b.meta)
 
 
 def test_round_trip(shared_dir):

@@ -7,6 +7,7 @@ exists. Invalid parameters raise ValueError naming the parameter and range.
 
 from granular.rheology.closure import PhiClosure
 from granular.rheology.friction import FrictionLaw, LinearMuI, MuI, PartiallyRegularizedMuI
+from granular.rheology.gas import ErgunLaw, fluidisation_gradient, wen_fan_peclet
 from granular.rheology.inertial import InertialRheology, LinearDilatancy
 from granular.rheology.regularization import Regularization
 from granular.rheology.wall_laws import (
@@ -31,4 +32,5 @@ __all__ = [
     "TemperatureFunction", "PowerLawTemperatureFunction", "BagnoldTemperatureFunction",
     "CallableTemperatureFunction", "YieldStressModel",
     "WallLaw", "ConstantWallFriction", "SaturatingWallFriction", "TabulatedWallLaw", "GeneralizedWallLaw",
+    "ErgunLaw", "fluidisation_gradient", "wen_fan_peclet",
 ]

@@ -5,6 +5,7 @@
 #include "array_map.h"
 
 #include "rheology/dilatancy.h"
+#include "rheology/ergun.h"
 #include "rheology/friction_laws.h"
 #include "rheology/inertial_rheology.h"
 #include "rheology/phi_closure.h"
@@ -143,6 +144,30 @@ void declare_inertial(py::module_& m)
       .def("shear_rate", [](const InertialRheology& r, const Array& tau, const Array& p) {
         return map_arrays<1>([&](double a, double b) { return A1{r.shear_rate(a, b)}; }, tau, p);
       });
+
+  py::class_<ErgunLaw>(m, "ErgunLaw")
+      .def(py::init<double, double, double>(), py::arg("eta_g"), py::arg("rho_g"), py::arg("d"))
+      .def("pressure_gradient", [](const ErgunLaw& e, const Array& U, const Array& eps) {
+        return map_arrays<3>([&](double a, double b) { return pack(e.pressure_gradient(a, b)); }, U, eps);
+      })
+      .def("superficial_velocity", [](const ErgunLaw& e, const Array& G, const Array& eps) {
+        return map_arrays<3>([&](double a, double b) { return pack(e.superficial_velocity(a, b)); }, G, eps);
+      })
+      .def("inertial_ratio", [](const ErgunLaw& e, const Array& U, const Array& eps) {
+        return map_arrays<1>([&](double a, double b) { return A1{e.inertial_ratio(a, b)}; }, U, eps);
+      })
+      .def("viscous_coefficient", [](const ErgunLaw& e, const Array& eps) {
+        return map_arrays<1>([&](double a) { return A1{e.viscous_coefficient(a)}; }, eps);
+      })
+      .def("inertial_coefficient", [](const ErgunLaw& e, const Array& eps) {
+        return map_arrays<1>([&](double a) { return A1{e.inertial_coefficient(a)}; }, eps);
+      })
+      .def_property_readonly("eta_g", &ErgunLaw::eta_g)
+      .def_property_readonly("rho_g", &ErgunLaw::rho_g)
+      .def_property_readonly("d", &ErgunLaw::d);
+  m.def("fluidisation_gradient", &fluidisation_gradient, py::arg("rho_s"), py::arg("rho_g"), py::arg("eps"),
+        py::arg("g"));
+  m.def("wen_fan_peclet", &wen_fan_peclet, py::arg("reynolds"), py::arg("schmidt"));
 
   py::class_<LinearDilatancy>(m, "LinearDilatancy")
       .def(py::init<double, double, double>(), py::arg("phi_max"),
