@@ -71,6 +71,8 @@ def test_errors_decrease_with_resolution(quick):
     ("inclined_chute_bagnold", "graded grid (1.5, default)", (1.4, 1.8)),  # sqrt singularity: 1.5
     ("inclined_chute_bagnold", "uniform grid", (1.45, 1.55)),
     ("vertical_chute_temperature", "Newton tol 1e-10 (default)", (1.9, 2.1)),  # finite volumes: 2
+    ("inclined_chute_yield_stress", "graded grid (1.5, default)", (1.8, 2.3)),  # finite volumes: 2
+    ("shear_cell_temperature", "graded grid (2.5, default)", (1.8, 2.2)),      # finite volumes: 2
     ("stochastic_wall", "64 grains, longer runs (default)", (0.3, 0.8)),  # Monte Carlo: 1/2
 ])
 def test_observed_orders(quick, case, line, band):

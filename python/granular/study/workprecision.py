@@ -644,7 +644,8 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
 
 # ---------------------------------------------------------------- driver
 CASES = ("vertical_chute_mu_i", "vertical_chute_phi_closure", "vertical_chute_temperature",
-         "inclined_chute_bagnold", "shear_cell", "stochastic_wall")
+         "inclined_chute_bagnold", "inclined_chute_yield_stress", "shear_cell", "shear_cell_temperature",
+         "stochastic_wall")
 
 
 def _plain(x):
