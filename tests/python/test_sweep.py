@@ -175,3 +175,20 @@ def test_bad_files(foreign_files, shared_dir):
     Sweep(tagged, {"i": [0]}, shared_dir / "s.h5", progress=False).run()
     with pytest.raises(ValueError, match=r"over parameters \['i'\], not \['j'\]"):
         Sweep(lambda j: tagged(j), {"j": [0]}, shared_dir / "s.h5", progress=False).run()
+
+
+def test_collective_mode_and_case_communicators(shared_dir):
+    # mode "collective": one case at a time on all ranks (run may use the
+    # communicator it is given); mode "cases": each case on COMM_SELF.
+    def summed(i: int, comm) -> granular.Result:
+        return granular.Result({"x": np.array([comm.allreduce(float(i))])}, diagnostics={"size": comm.Get_size()})
+
+    cases = {"i": [1, 2, 3]}
+    df = Sweep(summed, cases, shared_dir / "collective.h5", progress=False, mode="collective").run()
+    assert (df["status"] == "ok").all() and (df["size"] == COMM.size).all()
+    again = Sweep(summed, cases, shared_dir / "collective.h5", progress=False, mode="collective")
+    assert [float(again.result(i=i)["x"][0]) for i in cases["i"]] == [COMM.size * i for i in cases["i"]]
+    df = Sweep(summed, cases, shared_dir / "own.h5", progress=False).run()
+    assert (df["size"] == 1).all()
+    with pytest.raises(ValueError, match="mode"):
+        Sweep(summed, cases, shared_dir / "x.h5", mode="everywhere")

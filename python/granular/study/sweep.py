@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import builtins
 import hashlib
+import inspect
 import itertools
 import json
 import math
@@ -130,8 +131,9 @@ class Sweep:
     Parameters
     ----------
     run: takes a case's parameters as keyword arguments, returns a Result.
-        Under MPI each case runs on one rank alone, so ``run`` must not use
-        collective operations on ``comm``.
+        If it has a parameter named ``comm``, it is given the communicator
+        of its case: MPI.COMM_SELF in mode "cases", ``comm`` in mode
+        "collective".
     parameters: a dict name -> values (the Cartesian product, the last name
         varying fastest) or a list of dicts (explicit cases with the same
         names). Values are JSON scalars.
@@ -140,13 +142,27 @@ class Sweep:
     comm: the communicator to spread cases over (default MPI.COMM_WORLD).
     progress: a progress bar on rank 0 (stderr).
     retry_failed: run again the cases that failed in an earlier run.
+    mode: "cases" (default): each case on one rank, on its own
+        communicator, the cases dealt out round-robin; "collective": one
+        large case at a time on all the ranks of ``comm`` (every rank calls
+        ``run``; rank 0's Result is recorded, each case as it finishes).
     """
 
     def __init__(self, run: Callable[..., Result], parameters: Parameters, path: PathLike,
-                 comm: Any = None, progress: bool = True, retry_failed: bool = False) -> None:
+                 comm: Any = None, progress: bool = True, retry_failed: bool = False,
+                 mode: str = "cases") -> None:
+        from mpi4py import MPI
+
         if comm is None:
-            from mpi4py import MPI
             comm = MPI.COMM_WORLD
+        if mode not in ("cases", "collective"):
+            raise ValueError(f"mode = {mode!r} is not one of 'cases', 'collective'")
+        self.mode = mode
+        self.case_comm = MPI.COMM_SELF if mode == "cases" else comm
+        try:
+            self.takes_comm = "comm" in inspect.signature(run).parameters
+        except (TypeError, ValueError):  # builtins without a signature
+            self.takes_comm = False
         self.run_case, self.comm, self.path = run, comm, Path(path)
         self.progress, self.retry_failed = bool(progress), bool(retry_failed)
         self.cases: List[Dict[str, Any]] = _cases(parameters)
@@ -205,7 +221,8 @@ class Sweep:
                                   "rank": self.comm.Get_rank()}
         t0 = time.perf_counter()
         try:
-            result = self.run_case(**self.cases[index])
+            extra = {"comm": self.case_comm} if self.takes_comm else {}
+            result = self.run_case(**self.cases[index], **extra)
             if not isinstance(result, Result):
                 raise TypeError(f"run returned {type(result).__name__}, expected a granular.Result")
             record.update(status="ok", result=result.to_dict())
@@ -232,9 +249,11 @@ class Sweep:
     def run(self) -> "pd.DataFrame":
         """Run the cases not yet in the file; the table of all cases (every rank).
 
-        Collective over ``comm``: cases go round-robin to the ranks; after each
-        round of ``comm.size`` cases rank 0 gathers them and appends them to
-        the file, so a sweep killed half-way loses at most the running round.
+        Collective over ``comm``: in mode "cases" the cases go round-robin to
+        the ranks; after each round of ``comm.size`` cases rank 0 gathers them
+        and appends them to the file, so a sweep killed half-way loses at most
+        the running round. In mode "collective" every case runs on all ranks
+        and is appended when it finishes.
         """
         # Every rank must have closed the file (e.g. after reading a table)
         # before rank 0 opens it to write: HDF5 locks it.
@@ -246,11 +265,13 @@ class Sweep:
 
         bar = tqdm(total=len(self.cases), initial=len(self.cases) - len(todo), unit="case",
                    desc="sweep", file=sys.stderr, disable=not self.progress or rank != 0)
+        if self.mode == "collective":
+            rank, size = 0, 1  # every rank runs every case; rank 0 records its own
         try:
             for start in range(0, len(todo), size):
                 batch = todo[start:start + size]
                 record = self._compute(batch[rank]) if rank < len(batch) else None
-                records = self.comm.gather(record, root=0)
+                records = [record] if self.mode == "collective" else self.comm.gather(record, root=0)
                 self._root(lambda: self._store([r for r in records if r is not None]))
                 bar.update(len(batch))
         finally:
