@@ -33,6 +33,10 @@ struct InclinedChuteProblem
   double z0 = 0.0;     ///< surface shift [m]
   std::shared_ptr<const rheology::FrictionLaw> law;
   double d = 0.0, rho_p = 0.0, phi = 0.6, g = 9.81;
+  /// Compressible phi closure (MODELS 2.4, Pouliquen form): with
+  /// phi_max > 0, phi = phi_max - (phi_max - phi_min) I(tau/p) (phi unused),
+  /// the weight of the layer from phi.
+  double phi_max = 0.0, phi_min = 0.0;
   Base base = Base::no_slip;
   double slip_length = 0.0;
   std::shared_ptr<const rheology::WallLaw> wall_law;
@@ -42,7 +46,7 @@ struct InclinedChuteProblem
 
 struct InclinedChuteSolution
 {
-  std::vector<double> z, u, tau, p, mu_star, I, shear_rate;
+  std::vector<double> z, u, tau, p, mu_star, I, shear_rate, phi;
   double u_base = 0.0, u_surface = 0.0, flow_rate = 0.0; ///< flow rate per unit width [kg/(m s)]
   double plug_edge = 0.0; ///< lowest z of the surface plug (H without one)
   bool static_bed = false; ///< mu* <= mu_s everywhere: the bed does not flow

@@ -375,9 +375,12 @@ class _Incline(_Adapter):
         s, m = self.scene, self.material
         if level == getattr(s, "model", "mu_i"):
             return s
-        if level == "mu_i":
+        if level in ("mu_i", "phi_closure"):
             m._need("mu_s", "mu_2", "I_0")
-            return InclinedChute(m, depth=s.depth, angle=s.angle, z0=s.z0, model="mu_i", base="no_slip",
+            base = s.base.law if s.base.law is not None else s.base.kind
+            return InclinedChute(m, depth=s.depth, angle=s.angle, z0=s.z0, model=level,
+                                 base=base if getattr(s, "model", "mu_i") != "yield_stress" else "no_slip",
+                                 slip_length_factor=(s.base.slip_length / m.d if s.base.kind == "navier" else 1.0),
                                  solid_fraction=s.solid_fraction, g=s.g, cells=s.cells, grading=s.grading)
         raise ValueError(f"the advisor builds no {level!r} chute from a {s.model!r} one")
 

@@ -58,3 +58,42 @@ def test_surface_plug_with_z0_and_navier_base():
     noslip = granular.InclinedChute(beads, depth=H, angle=25.0).solve()
     assert nav.diagnostics["surface_velocity"] == pytest.approx(
         noslip.diagnostics["surface_velocity"] + nav.diagnostics["slip_velocity"], rel=1e-12)
+
+
+def test_phi_closure_uniform_without_surface_shift():
+    # z0 = 0: tau/p = tan(theta) everywhere, so phi is uniform at
+    # phi(I_theta) and the profile is Bagnold's at that solid fraction.
+    beads = granular.materials.get("glass_beads")
+    H, angle = 0.01, 25.0
+    r = granular.InclinedChute(beads, model="phi_closure", depth=H, angle=angle, cells=400).solve()
+    th = math.radians(angle)
+    I = float(beads.mu_i().inertial_number(math.tan(th)))
+    phi = beads.phi_max - (beads.phi_max - beads.phi_min) * I
+    np.testing.assert_allclose(r["phi"], phi, rtol=1e-13)
+    z = r["z"]
+    u = 2.0 / 3.0 * I / beads.d * math.sqrt(phi * 9.81 * math.cos(th)) * (H**1.5 - (H - z) ** 1.5)
+    np.testing.assert_allclose(r["u"], u, rtol=1e-6, atol=1e-9 * u.max())
+    assert r.meta["model_level"].endswith("compressible phi closure (mu(I) + linear dilatancy)")
+
+
+def test_phi_closure_balances_with_surface_shift():
+    beads = granular.materials.get("glass_beads")
+    H, angle, z0 = 0.01, 25.0, 1e-3
+    r = granular.InclinedChute(beads, model="phi_closure", depth=H, angle=angle, z0=z0, cells=800).solve()
+    z, phi, u = r["z"], r["phi"], r["u"]
+    assert np.all((phi >= beads.phi_min) & (phi <= beads.phi_max))
+    # Dense plug at the surface, looser near the base where tau/p is largest.
+    assert phi[-1] == beads.phi_max and phi[0] < phi[-1]
+    th = math.radians(angle)
+    trap = lambda f: float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(z)))  # noqa: E731
+    weight = beads.rho_p * trap(phi)
+    assert r["tau"][0] == pytest.approx(9.81 * math.sin(th) * weight, rel=1e-5)
+    assert r["p"][0] == pytest.approx(9.81 * math.cos(th) * (weight + beads.rho_p * beads.phi_max * z0), rel=1e-5)
+    # Mass flux: the flow rate is rho_p int phi u dz.
+    assert r.diagnostics["flow_rate"] == pytest.approx(beads.rho_p * trap(phi * u), rel=1e-5)
+    # Vanishing dilatancy: the incompressible layer at phi_max.
+    stiff = beads.replace(phi_min=beads.phi_max - 1e-7)
+    near = granular.InclinedChute(stiff, model="phi_closure", depth=H, angle=angle, z0=z0, cells=800).solve()
+    dense = granular.InclinedChute(beads, depth=H, angle=angle, z0=z0, solid_fraction=beads.phi_max,
+                                   cells=800).solve()
+    np.testing.assert_allclose(near["u"], dense["u"], rtol=1e-5, atol=1e-9)

@@ -8,6 +8,8 @@ import math
 import time
 from typing import Optional, Union
 
+import numpy as np
+
 from granular import _cpp
 from granular import materials as _materials
 from granular.result import Result
@@ -16,7 +18,7 @@ from granular.scenes.profiles import wall_diagnostics
 from granular.scenes.walls import WallLike, wall_spec
 from granular.scenes.yield_stress_incline import YieldStressIncline
 
-MODELS = ("mu_i", "yield_stress")
+MODELS = ("mu_i", "phi_closure", "yield_stress")
 
 
 class InclinedChute:
@@ -24,7 +26,11 @@ class InclinedChute:
     degrees: ``tau = rho g sin(theta) (H - z)``,
     ``p = rho g cos(theta) (H - z + z0)``.
 
-    ``model="mu_i"``: incompressible mu(I), steady. With z0 = 0 and a
+    ``model="mu_i"``: incompressible mu(I), steady. ``model="phi_closure"``:
+    the compressible closure (MODELS 2.4), phi = phi_max - (phi_max -
+    phi_min) I(tau/p) from the material's dilatancy constants and the weight
+    of the layer from phi (solid_fraction unused); with z0 = 0 phi is
+    uniform, phi(I_theta). With z0 = 0 and a
     no-slip base the velocity is Bagnold's profile
     ``u = (2/3) (I_theta/d) sqrt(phi g cos theta) (H^1.5 - (H - z)^1.5)``,
     I_theta from mu(I_theta) = tan(theta). Below mu_s the layer is static;
@@ -84,6 +90,8 @@ class InclinedChute:
                                              surface_temperature, regularization, temperature_floor)
         else:
             self.law = self.material.mu_i()
+            if model == "phi_closure":
+                self.material._need("phi_max", "phi_min")
         if base == "coulomb":
             raise ValueError("base = 'coulomb': a rough base for steady uniform flow is no_slip, navier or a "
                              "wall law (a Coulomb base either holds the layer or lets it slide away)")
@@ -144,26 +152,31 @@ class InclinedChute:
         if initial is not None:
             raise ValueError("initial applies to model='yield_stress' only")
         m, b = self.material, self.base
+        compressible = self.model == "phi_closure"
         t0 = time.perf_counter()
         s = _cpp.fv.solve_inclined_chute(
             self.depth, math.radians(self.angle), self.z0, self.law._cpp, m.d, m.rho_p, self.solid_fraction,
-            self.g, b.kind, b.slip_length, None if b.law is None else b.law._cpp, self.cells, self.grading)
+            self.g, b.kind, b.slip_length, None if b.law is None else b.law._cpp, self.cells, self.grading,
+            m.phi_max if compressible else 0.0, m.phi_min if compressible else 0.0)
         elapsed = time.perf_counter() - t0
-        rho = m.rho_p * self.solid_fraction
         sheared = s["shear_rate"] > 0
+        # Mass per unit area of the layer: rho_p int phi dz (trapezoid on the faces).
+        phi = s["phi"]
+        mass = m.rho_p * float(np.sum(0.5 * (phi[1:] + phi[:-1]) * np.diff(s["z"])))
         diag = {**wall_diagnostics(s["z"], s["u"], s["shear_rate"][0]),
-                "surface_velocity": s["u_surface"], "depth_averaged_velocity": s["flow_rate"] / (rho * self.depth),
+                "surface_velocity": s["u_surface"], "depth_averaged_velocity": s["flow_rate"] / mass,
                 "flow_rate": s["flow_rate"], "slip_velocity": s["u_base"],
                 "wall_shear_stress": float(s["tau"][0]), "wall_normal_stress": float(s["p"][0]),
                 "plug_edge": s["plug_edge"], "static": bool(s["static_bed"]),
                 "I_min": float(s["I"][sheared].min()) if sheared.any() else 0.0,
-                "I_max": float(s["I"].max()), "solve_time": elapsed}
-        import numpy as np
-
-        fields = {"u": s["u"], "tau": s["tau"], "p": s["p"], "phi": np.full(s["z"].size, self.solid_fraction),
+                "I_max": float(s["I"].max()), "phi_min": float(phi.min()), "phi_max": float(phi.max()),
+                "solve_time": elapsed}
+        fields = {"u": s["u"], "tau": s["tau"], "p": s["p"], "phi": phi,
                   "mu_star": s["mu_star"], "I": s["I"], "shear_rate": s["shear_rate"]}
+        level = ("compressible phi closure (mu(I) + linear dilatancy)" if compressible
+                 else "incompressible mu(I)")
         return Result(fields=fields, grid={"z": s["z"]}, diagnostics=diag,
-                      meta={"scene": self.describe(), "model_level": "1D fully developed, incompressible mu(I)",
+                      meta={"scene": self.describe(), "model_level": "1D fully developed, " + level,
                             "solver_statistics": {"time": elapsed}})
 
 

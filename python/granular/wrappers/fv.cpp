@@ -199,7 +199,8 @@ void declare_fv(py::module_& m)
       "solve_inclined_chute",
       [](double depth, double angle, double z0, std::shared_ptr<const rheology::FrictionLaw> law,
          double d, double rho_p, double phi, double g, const std::string& base, double slip_length,
-         std::shared_ptr<const rheology::WallLaw> wall_law, int cells, double grading) {
+         std::shared_ptr<const rheology::WallLaw> wall_law, int cells, double grading, double phi_max,
+         double phi_min) {
         InclinedChuteProblem pr;
         pr.depth = depth;
         pr.angle = angle;
@@ -216,6 +217,8 @@ void declare_fv(py::module_& m)
         pr.wall_law = std::move(wall_law);
         pr.cells = cells;
         pr.grading = grading;
+        pr.phi_max = phi_max;
+        pr.phi_min = phi_min;
         const InclinedChuteSolution s = solve_inclined_chute(pr);
         py::dict out;
         out["z"] = as_array(s.z);
@@ -225,6 +228,7 @@ void declare_fv(py::module_& m)
         out["mu_star"] = as_array(s.mu_star);
         out["I"] = as_array(s.I);
         out["shear_rate"] = as_array(s.shear_rate);
+        out["phi"] = as_array(s.phi);
         out["u_base"] = s.u_base;
         out["u_surface"] = s.u_surface;
         out["flow_rate"] = s.flow_rate;
@@ -234,7 +238,8 @@ void declare_fv(py::module_& m)
       },
       py::arg("depth"), py::arg("angle"), py::arg("z0"), py::arg("law"), py::arg("d"),
       py::arg("rho_p"), py::arg("phi"), py::arg("g"), py::arg("base"), py::arg("slip_length"),
-      py::arg("wall_law"), py::arg("cells"), py::arg("grading"));
+      py::arg("wall_law"), py::arg("cells"), py::arg("grading"), py::arg("phi_max") = 0.0,
+      py::arg("phi_min") = 0.0);
 }
 
 } // namespace granular::wrappers
