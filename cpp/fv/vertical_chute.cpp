@@ -32,6 +32,8 @@ void validate(const Problem& pr)
   {
     require(pr.phi_max > 0.0 && pr.phi_max <= 1.0, "phi_max", pr.phi_max, "(0, 1]");
     require(pr.phi_min > 0.0 && pr.phi_min < pr.phi_max, "phi_min", pr.phi_min, "(0, phi_max)");
+    require(std::isfinite(pr.dilatancy_slope) && pr.dilatancy_slope >= 0.0, "dilatancy_slope",
+            pr.dilatancy_slope, "[0, inf) (0: phi_max - phi_min)");
   }
   require(std::isfinite(pr.g) && pr.g > 0.0, "g", pr.g, "(0, inf) m/s^2");
   if (pr.wall == Problem::Wall::coulomb)
@@ -51,20 +53,27 @@ struct Profile
   bool compressible = false;
   std::vector<double> y, t, dt; ///< closure: tau and dtau/dy on a fine table
 
+  double slope() const
+  {
+    return pr->dilatancy_slope > 0.0 ? pr->dilatancy_slope : pr->phi_max - pr->phi_min;
+  }
   double phi_of(double mu_star) const
   {
     if (!compressible)
       return pr->phi;
     const double I = pr->law->inertial_number(mu_star);
-    if (I > 1.0)
-      throw core::SolverError("vertical chute (phi closure): I = " + fmt(I)
-                              + " > 1, looser than phi_min: the closure does not hold");
-    return pr->phi_max - (pr->phi_max - pr->phi_min) * I;
+    const double I_max = (pr->phi_max - pr->phi_min) / slope();
+    if (I > I_max)
+      throw core::SolverError("vertical chute (phi closure): I = " + fmt(I) + " > " + fmt(I_max)
+                              + ", looser than phi_min: the closure does not hold");
+    return pr->phi_max - slope() * I;
   }
+  // Net downward body force per volume at solid fraction phi.
+  double body_force(double phi) const { return pr->rho_p * phi * pr->g - pr->gas_pressure_gradient; }
   double tau(double yy) const
   {
     if (!compressible)
-      return pr->rho_p * pr->phi * pr->g * c * yy;
+      return body_force(pr->phi) * c * yy;
     // Cubic Hermite between table points, with the slopes from the ODE.
     const auto it = std::upper_bound(y.begin(), y.end(), yy);
     const std::size_t k = std::clamp<std::size_t>(it - y.begin(), 1, y.size() - 1) - 1;
@@ -78,10 +87,13 @@ struct Profile
     return pr->law->inertial_number(tau(yy) / p) * vel_scale / pr->d;
   }
   double phi(double yy) const { return phi_of(tau(yy) / p); }
-  /// Mass inside y per unit depth (slot) or per radian (pipe), over g.
+  /// Mass inside y per unit depth (slot) or per radian (pipe), times g:
+  /// (a tau)' = a (rho_p phi g - G), a = 1 (slot) or r (pipe), so the mass
+  /// is (a tau + G int a) / g.
   double flux_weight(double yy) const
   {
-    return tau(yy) * (pr->geometry == Problem::Geometry::slot ? 1.0 : yy);
+    const bool slot = pr->geometry == Problem::Geometry::slot;
+    return tau(yy) * (slot ? 1.0 : yy) + pr->gas_pressure_gradient * (slot ? yy : 0.5 * yy * yy);
   }
 };
 
@@ -89,7 +101,7 @@ struct Profile
 double stress_slope(const Profile& prof, double yy, double tt)
 {
   const Problem& pr = *prof.pr;
-  const double w = pr.rho_p * pr.g * prof.phi_of(tt / prof.p);
+  const double w = prof.body_force(prof.phi_of(tt / prof.p));
   if (pr.geometry == Problem::Geometry::slot)
     return w;
   return yy > 0.0 ? w - tt / yy : 0.5 * w;
@@ -107,7 +119,7 @@ Profile make_profile(const Problem& pr, double p)
   if (!prof.compressible)
   {
     prof.tau_w = prof.tau(pr.half_width);
-    prof.plug = std::min(pr.half_width, mu_s * p / (pr.rho_p * pr.phi * pr.g * prof.c));
+    prof.plug = std::min(pr.half_width, mu_s * p / (prof.body_force(pr.phi) * prof.c));
     return prof;
   }
   // Integrate the stress from the centre (tau = 0) by RK4 on a fine table.
@@ -172,9 +184,8 @@ double flow_rate_of(const Problem& pr, const Profile& prof, double u_w, const Mo
   // Q = int rho u dA with u = u_w + int_y^b gd: by parts, the inner mass
   // m(s) = tau(s) a(s) / g weights the shear rate.
   const double b = pr.half_width;
-  const double a_w = pr.geometry == Problem::Geometry::slot ? 1.0 : b;
   const double factor = pr.geometry == Problem::Geometry::slot ? 2.0 : 2.0 * M_PI;
-  return factor * (u_w * prof.tau_w * a_w + m.B) / pr.g;
+  return factor * (u_w * prof.flux_weight(b) + m.B) / pr.g;
 }
 
 // Slip velocity for walls that set it from the state at the wall;
@@ -227,8 +238,16 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
   // closure, between the loosest and the densest column.
   const double phi_hi = compressible ? pr.phi_max : pr.phi;
   const double phi_lo = compressible ? pr.phi_min : pr.phi;
-  const double tau_w_max = pr.rho_p * phi_hi * pr.g * c * pr.half_width;
-  const double tau_w_min = pr.rho_p * phi_lo * pr.g * c * pr.half_width;
+  // With gas the loosest column must still weigh more than the gas carries.
+  const double G = pr.gas_pressure_gradient;
+  require(std::isfinite(G) && G >= 0.0, "gas_pressure_gradient", G, "[0, inf) Pa/m");
+  if (!(pr.rho_p * phi_lo * pr.g - G > 0.0))
+    throw core::SolverError("vertical chute: the gas pressure gradient " + fmt(G)
+                            + " Pa/m reaches the weight of the loosest packing, rho_p phi g = "
+                            + fmt(pr.rho_p * phi_lo * pr.g) + " Pa/m: the bed fluidises (below "
+                            "fluidisation only)");
+  const double tau_w_max = (pr.rho_p * phi_hi * pr.g - G) * c * pr.half_width;
+  const double tau_w_min = (pr.rho_p * phi_lo * pr.g - G) * c * pr.half_width;
   const double mu_sup = pr.law->mu_sup();
   int evaluations = 0;
 
@@ -267,9 +286,16 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
           return 1.0; // too loose for the closure: the ratio is too high
         }
       };
-      p = core::brent(F, tau_w_min / pr.mu_w, tau_w_max / pr.mu_w,
-                      "vertical chute (phi closure): pressure at the Coulomb wall", 0.0, 4e-16)
-              .x;
+      // A dense plug (mu_w below mu_s) sits at the upper end of the
+      // bracket, where F vanishes to round-off: take it as it is.
+      const double p_dense = tau_w_max / pr.mu_w;
+      const double F_dense = F(p_dense);
+      if (std::abs(F_dense) <= 64.0 * std::numeric_limits<double>::epsilon() * pr.mu_w)
+        p = p_dense;
+      else
+        p = core::brent(F, tau_w_min / pr.mu_w, p_dense,
+                        "vertical chute (phi closure): pressure at the Coulomb wall", 0.0, 4e-16)
+                .x;
     }
     const Profile prof = make_profile(pr, p);
     const Moments m = moments(prof, grid);
@@ -350,9 +376,9 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
       if (!(std::abs(reached / value - 1.0) < 1e-6))
         throw core::SolverError(
             "vertical chute: the imposed " + std::string(constraint == ChuteConstraint::flow_rate ? "flow_rate" : "plug_velocity")
-            + " = " + fmt(value) + " is out of reach: the largest the section delivers is about "
-            + fmt(std::isfinite(reached) ? reached : target_at(p * (1.0 + 1e-9)))
-            + (compressible ? " (beyond it the phi closure would loosen the wall layer past phi_min, I > 1)" : ""));
+            + " = " + fmt(value) + " is out of reach: the closest the section comes is about "
+            + fmt(std::isfinite(reached) ? reached : target_at(p * (1.0 + 1e-9))) + " (at p = " + fmt(p) + " Pa)"
+            + (compressible ? "; beyond it the phi closure would loosen the wall layer past phi_min" : ""));
     }
     check_wall_ratio(p);
     const Profile prof = make_profile(pr, p);

@@ -58,7 +58,14 @@ struct VerticalChuteProblem
   double rho_p = 0.0; ///< grain density [kg/m^3]
   double phi = 0.6;   ///< solid fraction (incompressible: bulk density rho_p phi)
   double phi_max = 0.0, phi_min = 0.0; ///< phi_closure: solid fraction at I = 0 and I = 1
+  /// phi_closure: dphi/dI magnitude; 0: phi_max - phi_min (phi_min at I = 1).
+  /// The closure holds up to phi_min, at I = (phi_max - phi_min)/slope.
+  double dilatancy_slope = 0.0;
   double g = 9.81;    ///< gravity [m/s^2]
+  /// Upward gas pressure gradient DP/L [Pa/m] carried by the bed (MODELS 5):
+  /// the body force on the solids is rho_p phi g - DP/L; it must stay
+  /// positive (below fluidisation) everywhere.
+  double gas_pressure_gradient = 0.0;
   Wall wall = Wall::coulomb;
   double mu_w = 0.0;        ///< Coulomb wall friction
   double slip_length = 0.0; ///< Navier slip length [m]

@@ -73,6 +73,6 @@ def test_flow_rate_beyond_the_closure_is_refused():
     assert ok.diagnostics["flow_rate"] == pytest.approx(100.0, rel=1e-10)
     with pytest.raises(granular.SolverError, match="out of reach.*phi_min") as err:
         c.solve(flow_rate=150.0)
-    largest = float(str(err.value).split("delivers is about ")[1].split()[0])
+    largest = float(str(err.value).split("comes is about ")[1].split()[0])
     assert 100.0 < largest < 150.0
     assert c.solve(flow_rate=0.999 * largest).diagnostics["I_max"] == pytest.approx(1.0, abs=0.02)

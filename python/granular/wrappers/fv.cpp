@@ -38,8 +38,11 @@ void declare_fv(py::module_& m)
          double phi_max, double phi_min, double g, const std::string& wall, double mu_w,
          double slip_length,
          std::shared_ptr<const rheology::WallLaw> wall_law, int cells, double grading,
-         const std::string& constraint, double value) {
+         const std::string& constraint, double value, double dilatancy_slope,
+         double gas_pressure_gradient) {
         VerticalChuteProblem pr;
+        pr.dilatancy_slope = dilatancy_slope;
+        pr.gas_pressure_gradient = gas_pressure_gradient;
         using VP = VerticalChuteProblem;
         pr.geometry = choose<VP::Geometry>("geometry", geometry,
                                            {{"slot", VP::Geometry::slot}, {"pipe", VP::Geometry::pipe}});
@@ -88,7 +91,7 @@ void declare_fv(py::module_& m)
       py::arg("rho_p"), py::arg("phi"), py::arg("phi_max"), py::arg("phi_min"), py::arg("g"),
       py::arg("wall"), py::arg("mu_w"), py::arg("slip_length"),
       py::arg("wall_law"), py::arg("cells"), py::arg("grading"), py::arg("constraint"),
-      py::arg("value"));
+      py::arg("value"), py::arg("dilatancy_slope") = 0.0, py::arg("gas_pressure_gradient") = 0.0);
 
   m.def(
       "solve_temperature_chute",

@@ -1,0 +1,263 @@
+"""Fully developed moving bed with countercurrent gas (MODELS 5; thesis ch. 5).
+
+Solids descend under gravity in a slot or pipe; gas rises through them by
+Ergun's law with the pressure gradient uniform across the section. The gas
+carries part of the weight (the solids feel rho_s phi g - DP/L), and the
+local porosity, which dilatancy opens in the wall shear band, sets the local
+gas flux: the gas bypasses along the walls.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional, Union
+
+import numpy as np
+
+from granular import _cpp
+from granular import materials as _materials
+from granular.errors import SolverError
+from granular.result import Result
+from granular.rheology import ErgunLaw, WallLaw
+
+#: The wall law of thesis Table 5.1 is mu_w = 3 (v'/(c_w + v'))^5 with
+#: c_w = 1 as printed; it has no friction at rest, and the wall holds the
+#: bed's mu_0 = 1 only at v' ~ 4, a slip of metres per second: no slow bed
+#: exists with it (the solids flow rate has a minimum far above Fr_s ~ 1).
+#: The default is a constant wall friction just above mu_0 instead, which
+#: makes a dilated wall shear band; pass a WallLaw (e.g.
+#: SaturatingWallFriction(3.0, 1.0, 5.0), the printed one) to use a law.
+DEFAULT_WALL_FRICTION = 1.05
+
+#: The loosest packing the linear dilatancy is trusted to (porosity 0.7):
+#: the printed law eps = eps_min + a I would reach eps = 1 at I = 0.128.
+LOOSEST_SOLID_FRACTION = 0.3
+
+
+def _trapezoid(f: np.ndarray, x: np.ndarray, weight: np.ndarray) -> float:
+    g = f * weight
+    return float(np.sum(0.5 * (g[1:] + g[:-1]) * np.diff(x)))
+
+
+class MovingBed:
+    """A moving bed: solids at a mean Froude number, gas at a pressure
+    gradient (or a gas flow rate), below fluidisation.
+
+    Solids: linear mu(I) ``mu = mu_0 + b_mu I`` (thesis T5.13; or Jop's
+    mu(I) with ``law="jop"``) and dilatancy ``eps = eps_min + a I`` (the
+    material's ``phi_max = 1 - eps_min`` and ``dilatancy_slope = a``), down
+    to LOOSEST_SOLID_FRACTION; the stress from ``d tau/dx = rho_s phi g -
+    DP/L`` (x from the centre); at the wall a friction law mu_w(v') with
+    ``v' = v_slip / sqrt(p/rho_s)``, or a constant wall friction (default
+    DEFAULT_WALL_FRICTION: see there why not the printed law); the
+    pressure p, uniform, follows from the wall condition and the slip
+    velocity from the solids flow rate.
+
+    Gas: the superficial velocity relative to the solids U(x) =
+    eps (w_g + w_s) from Ergun's law at the local porosity, w_g up and w_s
+    down positive; lab-frame superficial gas flux q(x) = U - eps w_s.
+
+    Parameters
+    ----------
+    material: name or Material (d, rho_p, mu_0/b_mu or Jop's constants,
+        phi_max, dilatancy_slope).
+    half_width: b of the slot or R of the pipe [m] (default 100 d).
+    geometry: "slot" or "pipe".
+    wall: a granular.rheology.WallLaw or a constant wall friction (float).
+    gas: a granular.rheology.ErgunLaw (default rho_g 1 kg/m^3, eta_g 1e-5
+        Pa s, the material's d: thesis Table 5.1).
+    law: "linear" (default) or "jop".
+    cells, grading: the grid, graded towards the wall.
+    """
+
+    def __init__(self, material: Union[str, "_materials.Material"] = "moving_bed",
+                 half_width: Optional[float] = None, geometry: str = "slot",
+                 wall: Union[WallLaw, float, None] = None, gas: Optional[ErgunLaw] = None,
+                 law: str = "linear", cells: int = 400, grading: float = 2.0, g: float = 9.81):
+        m = material if isinstance(material, _materials.Material) else _materials.get(material)
+        m._need("d", "rho_p", "phi_max", "dilatancy_slope")
+        if geometry not in ("slot", "pipe"):
+            raise ValueError(f"geometry = {geometry!r} is not one of ('slot', 'pipe')")
+        if law not in ("linear", "jop"):
+            raise ValueError(f"law = {law!r} is not one of ('linear', 'jop')")
+        self.material, self.geometry, self.law_name = m, geometry, law
+        self.law = m.linear_mu_i() if law == "linear" else m.mu_i()
+        self.half_width = float(100 * m.d if half_width is None else half_width)
+        if not (self.half_width > 0 and math.isfinite(self.half_width)):
+            raise ValueError(f"half_width = {half_width!r} is outside its valid range (0, inf) m")
+        if wall is None:
+            wall = DEFAULT_WALL_FRICTION
+        if isinstance(wall, (int, float)):
+            if not (wall > 0 and math.isfinite(wall)):
+                raise ValueError(f"wall = {wall!r} is outside its valid range (0, inf) (a wall friction)")
+            self.wall_kind, self.mu_w, self.wall_law = "coulomb", float(wall), None
+        elif isinstance(wall, WallLaw):
+            self.wall_kind, self.mu_w, self.wall_law = "law", 0.0, wall
+        else:
+            raise ValueError(f"wall must be a granular.rheology.WallLaw or a wall friction, got {type(wall).__name__}")
+        self.gas = gas if gas is not None else ErgunLaw(eta_g=1e-5, rho_g=1.0, d=m.d)
+        if not isinstance(self.gas, ErgunLaw):
+            raise ValueError(f"gas must be a granular.rheology.ErgunLaw, got {type(self.gas).__name__}")
+        self.cells, self.grading, self.g = int(cells), float(grading), float(g)
+
+    def describe(self) -> dict:
+        return {"scene": "MovingBed", "geometry": self.geometry, "half_width": self.half_width,
+                "material": self.material.as_dict(), "law": self.law_name,
+                "wall": self.wall_law.as_dict() if self.wall_law is not None else {"mu_w": self.mu_w},
+                "gas": self.gas.as_dict(), "cells": self.cells, "grading": self.grading, "g": self.g}
+
+    # -- pieces ---------------------------------------------------------------
+    def _area_weight(self, y: np.ndarray) -> np.ndarray:
+        return 2.0 * np.ones_like(y) if self.geometry == "slot" else 2.0 * math.pi * y
+
+    def _solids(self, flow_rate: float, G: float) -> dict:
+        m = self.material
+        return _cpp.fv.solve_vertical_chute(
+            self.geometry, "phi_closure", self.half_width, self.law._cpp, m.d, m.rho_p, 0.6, m.phi_max,
+            LOOSEST_SOLID_FRACTION, self.g, self.wall_kind, self.mu_w, 0.0,
+            None if self.wall_law is None else self.wall_law._cpp, self.cells, self.grading, "flow_rate",
+            float(flow_rate), float(m.dilatancy_slope), float(G))
+
+    def _solids_at_froude(self, froude: float, G: float) -> dict:
+        """The solids flow rate whose mass-weighted mean velocity is
+        Fr sqrt(g d), by fixed-point iteration on the mean solid fraction."""
+        m = self.material
+        w_mean = froude * math.sqrt(self.g * m.d)
+        y = None
+        phi_area = m.phi_max * (2 * self.half_width if self.geometry == "slot" else math.pi * self.half_width**2)
+        for _ in range(50):
+            s = self._solids(m.rho_p * w_mean * phi_area, G)
+            y = s["y"]
+            new = _trapezoid(s["phi"], y, self._area_weight(y))
+            if abs(new / phi_area - 1.0) < 1e-12:
+                return s
+            phi_area = new
+        raise SolverError(f"moving bed: the solids flow rate for Fr_s = {froude} did not settle in 50 iterations")
+
+    def _gas(self, s: dict, G: float) -> dict:
+        eps = 1.0 - s["phi"]
+        U = self.gas.superficial_velocity(G, eps)  # relative to the solids
+        w_s = s["u"]  # downward positive
+        q = U - eps * w_s  # lab-frame superficial gas flux, upward positive
+        y = s["y"]
+        A = self._area_weight(y)
+        area = _trapezoid(np.ones_like(y), y, A)
+        flow = _trapezoid(q, y, A)
+        return {"eps": eps, "U": U, "q": q, "w_g": U / eps - w_s, "flow": flow, "area": area}
+
+    # -- solve ----------------------------------------------------------------
+    def solve(self, froude: Optional[float] = None, solids_flow_rate: Optional[float] = None,
+              pressure_gradient: Optional[float] = None, gas_flow_rate: Optional[float] = None) -> Result:
+        """Solve at a solids Froude number ``Fr_s = w_s_mean / sqrt(g d)``
+        (mass-weighted mean velocity) or a solids mass flow rate [kg/(m s)
+        slot, kg/s pipe], and at a gas pressure gradient DP/L [Pa/m] or a
+        gas flow rate (lab-frame volume flux [m^2/s] slot, [m^3/s] pipe).
+
+        Returns a Result with y (centre to wall), porosity, solids_velocity,
+        gas_interstitial_velocity, gas_superficial_velocity (lab frame),
+        gas_relative_superficial_velocity (U, relative to the solids),
+        normalised_gas_flux w(y), I, tau, phi; diagnostics bypass_fraction
+        (``(1/2) <|w - 1|>`` over the section: the share of gas in excess
+        of a uniform distribution), residence_time_ratio (wall over centre,
+        L/w_g), slip_velocity, effective_gravity (g - DP/(rho_s phi_mean
+        L)), Re_p_min/max, ergun_regime, pressure_gradient, gas_flow_rate,
+        solids_flow_rate, froude, fluidisation_margin (smallest
+        (rho_s - rho_g)(1 - eps) g / (DP/L) over the section: < 1 would
+        fluidise) and gas_reverses_at_centre (the gas no longer rises at
+        the centre)."""
+        if (froude is None) == (solids_flow_rate is None):
+            raise ValueError("give exactly one of froude, solids_flow_rate")
+        if (pressure_gradient is None) == (gas_flow_rate is None):
+            raise ValueError("give exactly one of pressure_gradient, gas_flow_rate")
+        for name, v in (("froude", froude), ("solids_flow_rate", solids_flow_rate), ("gas_flow_rate", gas_flow_rate)):
+            if v is not None and not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf)")
+        if pressure_gradient is not None and not (pressure_gradient >= 0 and math.isfinite(pressure_gradient)):
+            raise ValueError(f"pressure_gradient = {pressure_gradient!r} is outside its valid range [0, inf) Pa/m")
+        t0 = time.perf_counter()
+
+        def solids(G):
+            return self._solids_at_froude(froude, G) if froude is not None else self._solids(solids_flow_rate, G)
+
+        if pressure_gradient is not None:
+            G = float(pressure_gradient)
+        else:
+            G = self._gradient_for(gas_flow_rate, solids)
+        s = solids(G)
+        gas = self._gas(s, G)
+        elapsed = time.perf_counter() - t0
+        return self._result(s, gas, G, froude, elapsed)
+
+    def _gradient_for(self, target: float, solids) -> float:
+        """DP/L carrying the gas flow rate `target`: bisection in DP/L up to
+        the fluidisation of the loosest packing (the flux grows with DP/L)."""
+        m = self.material
+        hi = m.rho_p * LOOSEST_SOLID_FRACTION * self.g * (1 - 1e-9)
+        lo = 0.0
+
+        def flow(G):
+            return self._gas(solids(G), G)["flow"]
+
+        if flow(lo) >= target:
+            raise SolverError(f"gas_flow_rate = {target:.6g} is reached without any pressure gradient "
+                              "(the descending solids drag less gas down than that): no upward driving needed")
+        # The top of the range may fluidise first: shrink it until it solves.
+        for _ in range(60):
+            try:
+                f_hi = flow(hi)
+                break
+            except SolverError:
+                hi *= 0.9
+        else:
+            raise SolverError("moving bed: no solvable pressure gradient below fluidisation")
+        if f_hi < target:
+            raise SolverError(f"gas_flow_rate = {target:.6g} needs more than the largest pressure gradient below "
+                              f"fluidisation ({hi:.6g} Pa/m carries {f_hi:.6g})")
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if flow(mid) < target:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo <= 1e-13 * hi:
+                break
+        return 0.5 * (lo + hi)
+
+    def _result(self, s: dict, gas: dict, G: float, froude: Optional[float], elapsed: float) -> Result:
+        m, y = self.material, s["y"]
+        A = self._area_weight(y)
+        eps, q = gas["eps"], gas["q"]
+        w = q / (gas["flow"] / gas["area"])
+        bypass = 0.5 * _trapezoid(np.abs(w - 1.0), y, A) / gas["area"]
+        phi_mean = _trapezoid(s["phi"], y, A) / gas["area"]
+        margin = float(np.min((m.rho_p - self.gas.rho_g) * (1 - eps) * self.g) / G) if G > 0 else math.inf
+        if margin <= 1.0:
+            k = int(np.argmin((1 - eps)))
+            raise SolverError(f"moving bed: the gas fluidises the bed at y = {y[k]:.4g} m (porosity {eps[k]:.4g}): "
+                              f"DP/L = {G:.6g} Pa/m reaches (rho_s - rho_g)(1 - eps) g there")
+        Re = self.gas.reynolds(gas["U"])
+        ratios = np.asarray(self.gas.inertial_ratio(gas["U"], eps))
+        regime = ("viscous" if ratios.max() < 0.1 else "inertial" if ratios.min() > 10 else "mixed")
+        w_mean_solids = s["flow_rate"] / (m.rho_p * phi_mean * gas["area"])
+        w_g = gas["w_g"]
+        diag = {"bypass_fraction": float(bypass),
+                "residence_time_ratio": float(w_g[0] / w_g[-1]) if w_g[-1] > 0 and w_g[0] > 0 else math.inf,
+                "slip_velocity": s["u_wall"], "pressure": s["p"], "pressure_gradient": G,
+                "effective_gravity": self.g - G / (m.rho_p * phi_mean),
+                "Re_p_min": float(Re.min()), "Re_p_max": float(Re.max()), "ergun_regime": regime,
+                "gas_flow_rate": gas["flow"], "solids_flow_rate": s["flow_rate"],
+                "froude": w_mean_solids / math.sqrt(self.g * m.d), "porosity_centre": float(eps[0]),
+                "porosity_wall": float(eps[-1]), "fluidisation_margin": margin,
+                "gas_reverses_at_centre": bool(w_g[0] <= 0.0), "solve_time": elapsed}
+        fields = {"porosity": eps, "phi": s["phi"], "solids_velocity": s["u"], "gas_interstitial_velocity": w_g,
+                  "gas_superficial_velocity": q, "gas_relative_superficial_velocity": gas["U"],
+                  "normalised_gas_flux": w, "I": s["I"], "tau": s["tau"]}
+        return Result(fields=fields, grid={"y": y}, diagnostics=diag,
+                      meta={"scene": self.describe(),
+                            "parameters": {"pressure_gradient": G, **({} if froude is None else {"froude": froude})},
+                            "model_level": "1D fully developed moving bed: mu(I) + dilatancy, Ergun gas",
+                            "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed}})
+
+
+__all__ = ["MovingBed", "LOOSEST_SOLID_FRACTION", "DEFAULT_WALL_FRICTION"]
