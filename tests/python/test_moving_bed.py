@@ -1,8 +1,6 @@
 """Moving bed with countercurrent gas (MODELS 5): balances, Ergun at every
 point, maldistribution against wall friction, fluidisation and controls."""
 
-import math
-
 import numpy as np
 import pytest
 
