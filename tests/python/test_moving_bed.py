@@ -78,3 +78,30 @@ def test_bad_input():
         granular.MovingBed(geometry="annulus")
     with pytest.raises(ValueError, match="wall"):
         granular.MovingBed(wall=-1.0)
+
+
+def test_residence_time_distributions():
+    from granular.scenes.moving_bed_rtd import fixed_bed_rtd, residence_time_distribution
+
+    L = 1.0
+    b = bed()
+    r = b.solve(froude=0.5, pressure_gradient=2000.0)
+    rtd = residence_time_distribution(r, L, points=20000)
+    t, E = rtd["t"], rtd["E"]
+    integral = float(np.sum(0.5 * (E[1:] + E[:-1]) * np.diff(t)))
+    assert integral == pytest.approx(1.0, abs=1e-4)
+    # The mean is the void volume over the gas flow (the streamtubes' L/w_g
+    # weighted by their flux), computed independently from the fields.
+    y, eps = r["y"], r["porosity"]
+    void = 2 * trap(eps, y) * L
+    assert rtd["void_time"] == pytest.approx(void / r.diagnostics["gas_flow_rate"], rel=1e-3)
+    assert rtd["mean"] == pytest.approx(rtd["void_time"], rel=1e-3)
+    # Fixed-bed limit: a plug (wall friction below mu_0, uniform porosity)
+    # whose solids barely move has the fixed bed's RTD at the same gas flow.
+    slow = bed(wall=0.9).solve(froude=1e-6, pressure_gradient=2000.0)
+    moving = residence_time_distribution(slow, L, points=4000)
+    fixed = fixed_bed_rtd(b, slow.diagnostics["gas_flow_rate"], L, moving["t"])
+    np.testing.assert_allclose(moving["E"], fixed["E"], rtol=1e-4, atol=1e-6 * fixed["E"].max())
+    # With the gas dragged down near the centre there is no RTD.
+    with pytest.raises(ValueError, match="does not rise"):
+        residence_time_distribution(b.solve(froude=0.5, pressure_gradient=0.0), L)
