@@ -328,3 +328,44 @@ def test_solver_maps_example_serial(tmp_path):
     reg = maps["regularisation"]["checks"]
     assert reg["max_error_at_or_above_threshold"] <= 1e-12 and reg["error_monotone_below_threshold"]
     assert r.stdout.count("solver maps: granular-temperature slot") == 1
+
+
+def check_moving_bed_output(out: Path, stdout: str):
+    import json
+
+    import numpy as np
+
+    assert sorted(p.name for p in out.iterdir()) == ["moving_bed_maps.json", "moving_bed_maps.png"]
+    data = json.loads((out / "moving_bed_maps.json").read_text())
+    B = np.array([[np.nan if v is None else v for v in row] for row in data["bypass"]], dtype=float)
+    G = np.array(data["pressure_gradient"])
+    # Above the fluidisation of the loosest packing no point solves.
+    assert np.all(np.isnan(B[:, G > 1000 * 0.3 * 9.81]))
+    assert np.isfinite(B).sum() >= 5 and np.nanmax(B) < 1
+    # Maldistribution grows with wall friction (the RTD runs of (c)).
+    rtd = data["rtd_wall_friction"]
+    assert rtd["mu_w 1.02"]["bypass"] < rtd["mu_w 1.05"]["bypass"] < rtd["mu_w 1.10"]["bypass"]
+    t = np.array(data["t"])
+    for r in rtd.values():
+        E = np.array(r["E"])
+        assert float(np.sum(0.5 * (E[1:] + E[:-1]) * np.diff(t))) == pytest.approx(1.0, abs=2e-3)
+    assert stdout.count("moving bed: b = 20 d") == 1
+
+
+@serial_only
+def test_moving_bed_example_serial(tmp_path):
+    r = run_example("moving_bed_maps.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    check_moving_bed_output(tmp_path, r.stdout)
+
+
+@serial_only
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+def test_moving_bed_example_mpi(tmp_path):
+    serial = tmp_path / "serial"
+    s = run_example("moving_bed_maps.py", serial, check=True)
+    out = tmp_path / "mpi"
+    r = run_example("moving_bed_maps.py", out, ranks=2)
+    assert r.returncode == 0, r.stderr
+    check_moving_bed_output(out, r.stdout)
+    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
