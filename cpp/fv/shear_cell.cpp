@@ -4,6 +4,7 @@
 #include "core/roots.h"
 #include "fv/validation.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -23,8 +24,21 @@ struct Integrator
 {
   const Problem& pr;
   double rho;
+  /// Compressible closure: sigma_zz and its slope at the faces z_k = k H/n
+  /// (cubic Hermite between them); empty: the exact incompressible form.
+  std::vector<double> szz, dszz;
 
-  double sigma_zz(double z) const { return pr.pressure + rho * pr.g * (pr.height - z); }
+  double sigma_zz(double z) const
+  {
+    if (szz.empty())
+      return pr.pressure + rho * pr.g * (pr.height - z);
+    const int n = static_cast<int>(szz.size()) - 1;
+    const double h = pr.height / n;
+    const int k = std::clamp(static_cast<int>(z / h), 0, n - 1);
+    const double x = (z - k * h) / h, x2 = x * x, x3 = x2 * x;
+    return (2 * x3 - 3 * x2 + 1) * szz[k] + (x3 - 2 * x2 + x) * h * dszz[k] + (-2 * x3 + 3 * x2) * szz[k + 1]
+           + (x3 - x2) * h * dszz[k + 1];
+  }
   double shear_rate(double z, const State& s) const
   {
     const double szz = sigma_zz(z);
@@ -104,6 +118,7 @@ struct Integrator
     return p;
   }
 };
+ShearCellSolution shoot(const Problem& pr, const Integrator& it);
 } // namespace
 
 ShearCellSolution solve_shear_cell(const Problem& pr)
@@ -119,7 +134,71 @@ ShearCellSolution solve_shear_cell(const Problem& pr)
   require_grains_and_grid(pr.d, pr.rho_p, pr.cells);
   require_solid_fraction(pr.phi);
 
-  const Integrator it{pr, pr.rho_p * pr.phi};
+  const bool compressible = pr.phi_max > 0.0;
+  if (compressible)
+  {
+    require(pr.phi_max <= 1.0, "phi_max", pr.phi_max, "(0, 1]");
+    require(pr.phi_min > 0.0 && pr.phi_min < pr.phi_max, "phi_min", pr.phi_min, "(0, phi_max)");
+  }
+  Integrator it{pr, pr.rho_p * (compressible ? pr.phi_max : pr.phi), {}, {}};
+  ShearCellSolution sol;
+  // The closure: sigma_zz from the solid fraction of the last profile,
+  // starting from the densest column; each pass is one shooting solve.
+  auto phi_of = [&](double ratio) {
+    const double I = pr.law->inertial_number(std::max(ratio, 0.0));
+    if (I > 1.0)
+      throw core::SolverError("shear cell (phi closure): I = " + fmt(I)
+                              + " > 1, looser than phi_min: the closure does not hold");
+    return pr.phi_max - (pr.phi_max - pr.phi_min) * I;
+  };
+  for (int pass = 0;; ++pass)
+  {
+    const ShearCellSolution trial = shoot(pr, it);
+    sol.shooting_evaluations += trial.shooting_evaluations;
+    if (!compressible)
+    {
+      const int evaluations = sol.shooting_evaluations;
+      sol = trial;
+      sol.shooting_evaluations = evaluations;
+      sol.phi.assign(sol.z.size(), pr.phi);
+      return sol;
+    }
+    // phi at the faces, then sigma_zz by the trapezoid rule downwards
+    // (its slope -rho_p phi g feeds the Hermite interpolation).
+    const int n = pr.cells;
+    std::vector<double> phi(n + 1), szz(n + 1), dszz(n + 1);
+    for (int k = 0; k <= n; ++k)
+      phi[k] = trial.shear_rate[k] > 0.0 ? phi_of(trial.mu_star[k]) : pr.phi_max;
+    szz[n] = pr.pressure;
+    const double h = pr.height / n;
+    for (int k = n - 1; k >= 0; --k)
+      szz[k] = szz[k + 1] + 0.5 * h * pr.rho_p * pr.g * (phi[k] + phi[k + 1]);
+    for (int k = 0; k <= n; ++k)
+      dszz[k] = -pr.rho_p * pr.g * phi[k];
+    double change = it.szz.empty() ? HUGE_VAL : 0.0;
+    for (int k = 0; k <= n && !it.szz.empty(); ++k)
+      change = std::max(change, std::abs(szz[k] - it.szz[k]) / szz[k]);
+    if (change < 1e-12 || pass >= 100)
+    {
+      if (change >= 1e-12)
+        throw core::SolverError("shear cell (phi closure): sigma_zz did not settle in 100 passes (last "
+                                "relative change " + fmt(change) + ")");
+      const int evaluations = sol.shooting_evaluations;
+      sol = trial;
+      sol.shooting_evaluations = evaluations;
+      sol.phi = phi;
+      sol.closure_iterations = pass + 1;
+      return sol;
+    }
+    it.szz = std::move(szz);
+    it.dszz = std::move(dszz);
+  }
+}
+
+namespace
+{
+ShearCellSolution shoot(const Problem& pr, const Integrator& it)
+{
   ShearCellSolution sol;
   // u(H) falls as the bottom shear stress S grows: shoot on S from 0 (no
   // shear: u(H) = V) to the largest admissible stress. Where the ratio is
@@ -194,5 +273,6 @@ ShearCellSolution solve_shear_cell(const Problem& pr)
     sol.static_from = sol.z[k];
   return sol;
 }
+} // namespace
 
 } // namespace granular::fv

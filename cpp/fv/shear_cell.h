@@ -37,6 +37,12 @@ struct ShearCellProblem
   std::shared_ptr<const rheology::FrictionLaw> law;
   std::shared_ptr<const rheology::WallLaw> sidewall; ///< null: frictionless sidewalls
   double d = 0.0, rho_p = 0.0, phi = 0.6, g = 9.81;
+  /// Compressible phi closure (MODELS 2.4, Pouliquen form) when phi_max > 0:
+  /// phi = phi_max - (phi_max - phi_min) I(sigma_zx/sigma_zz), and
+  /// d sigma_zz/dz = -rho_p phi g (phi unused). The stress sigma_zz then
+  /// depends on the profile: fixed-point iteration on it, each pass one
+  /// shooting solve.
+  double phi_max = 0.0, phi_min = 0.0;
   int cells = 400;
 };
 
@@ -46,6 +52,8 @@ struct ShearCellSolution
   double top_shear_stress = 0.0, bottom_shear_stress = 0.0;
   double static_from = 0.0; ///< lowest z of the upper zone at rest (H without one)
   int shooting_evaluations = 0;
+  std::vector<double> phi;         ///< solid fraction at the faces
+  int closure_iterations = 0;      ///< fixed-point passes (0: incompressible)
 };
 
 ShearCellSolution solve_shear_cell(const ShearCellProblem& problem);

@@ -61,3 +61,30 @@ def test_bad_input():
         granular.ShearCellProfile(beads, sidewall="rough")
     with pytest.raises(ValueError, match="mu_2, I_0"):
         granular.ShearCellProfile("glass_beads_shear_cell")
+
+
+def test_phi_closure_profile():
+    from granular import rheology
+
+    beads = granular.materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2=0.64, I_0=0.279,
+                                                                     phi_max=0.62, phi_min=0.55)
+    d = beads.d
+    cell = dict(height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0,
+                sidewall=rheology.SaturatingWallFriction(0.5, 0.01, 1.0), cells=800)
+    r = granular.ShearCellProfile(beads, model="phi_closure", **cell).solve()
+    z, phi, szz = r["z"], r["phi"], r["sigma_zz"]
+    assert r.diagnostics["closure_iterations"] > 1
+    assert np.all((phi >= beads.phi_min) & (phi <= beads.phi_max)) and phi.min() < beads.phi_max
+    # sigma_zz carries the weight of phi: d sigma_zz/dz = -rho_p phi g (second order).
+    slope = np.diff(szz) / np.diff(z)
+    np.testing.assert_allclose(slope, -beads.rho_p * 9.81 * 0.5 * (phi[1:] + phi[:-1]), rtol=1e-10)
+    assert szz[-1] == pytest.approx(500.0)
+    # Vanishing dilatancy: the incompressible profile at phi_max.
+    stiff = beads.replace(phi_min=beads.phi_max - 1e-9)
+    near = granular.ShearCellProfile(stiff, model="phi_closure", **cell).solve()
+    dense = granular.ShearCellProfile(beads, solid_fraction=beads.phi_max, **cell).solve()
+    np.testing.assert_allclose(near["u"], dense["u"], rtol=1e-6, atol=1e-9)
+    # A light load without sidewall friction shears the top past phi_min.
+    light = dict(cell, pressure=50.0, sidewall=None)
+    with pytest.raises(granular.SolverError, match="closure does not hold"):
+        granular.ShearCellProfile(beads, model="phi_closure", **light).solve()

@@ -16,7 +16,7 @@ from granular.rheology.wall_laws import WallLaw
 from granular.scenes.profiles import wall_diagnostics
 
 #: Model levels, cheapest first (granular.advisor); "auto" picks among them.
-MODELS = ("mu_i", "granular_temperature")
+MODELS = ("mu_i", "phi_closure", "granular_temperature")
 
 
 def decay_length(z, u, V) -> float:
@@ -30,7 +30,7 @@ def decay_length(z, u, V) -> float:
     return float(-1.0 / slope) if slope < 0 else math.inf
 
 
-def profile_diagnostics(z, ratio, gd, u, V, H, sigma_zx, sigma_zz, I, rho: float) -> dict:
+def profile_diagnostics(z, ratio, gd, u, V, H, sigma_zx, sigma_zz, I, rho) -> dict:
     """Where the cell shears: stress_ratio_slope (mean d(sigma_zx/sigma_zz)/dz),
     shear_peak_height, sheared_fraction, decay_length and the regime ("A"
     ratio largest in the lower half, "B" in the upper, "C" nearly uniform:
@@ -51,7 +51,8 @@ def profile_diagnostics(z, ratio, gd, u, V, H, sigma_zx, sigma_zz, I, rho: float
     out.update(wall_diagnostics(z, V - np.asarray(u), gd[0]))
     u = np.asarray(u)
     sheared = np.asarray(gd) > 0
-    out.update(flow_rate=float(rho * np.sum(0.5 * (u[1:] + u[:-1]) * np.diff(z))),  # per unit gap width
+    mass_flux = np.broadcast_to(np.asarray(rho, dtype=float), u.shape) * u  # rho: bulk density, scalar or profile
+    out.update(flow_rate=float(np.sum(0.5 * (mass_flux[1:] + mass_flux[:-1]) * np.diff(z))),  # per unit gap width
                wall_shear_stress=float(sigma_zx[0]), wall_normal_stress=float(sigma_zz[0]),
                I_min=float(np.min(I[sheared])) if sheared.any() else 0.0, I_max=float(np.max(I)))
     return out
@@ -78,7 +79,9 @@ class ShearCellProfile:
     height: H [m]; gap: W [m]; velocity: V [m/s]; pressure: P [Pa].
     sidewall: a granular.rheology.WallLaw or None.
     lateral_ratio: K, sidewall normal stress over sigma_zz.
-    model: "mu_i", "granular_temperature" (MODELS 2.5: Eyring viscosity
+    model: "mu_i", "phi_closure" (MODELS 2.4: phi from the stress ratio,
+        sigma_zz from the weight of phi; the material's phi_max, phi_min),
+        "granular_temperature" (MODELS 2.5: Eyring viscosity
         set by theta, theta from its balance; needs the material's
         temperature constants; the velocity creeps into the bulk instead of
         stopping) or "auto" (:func:`granular.advisor.solve_auto`: the
@@ -120,6 +123,8 @@ class ShearCellProfile:
             self._temperature = TemperatureShearCell(self, bottom_temperature, top_temperature, regularization)
         else:
             self.law = self.material.mu_i()
+            if model == "phi_closure":
+                self.material._need("phi_max", "phi_min")
 
     def _with_model(self, model: str) -> "ShearCellProfile":
         """The same cell at another model level (granular.advisor)."""
@@ -148,20 +153,27 @@ class ShearCellProfile:
         if self._temperature is not None:
             return self._temperature.solve()
         m = self.material
+        compressible = self.model == "phi_closure"
         t0 = time.perf_counter()
         s = _cpp.fv.solve_shear_cell(self.height, self.gap, self.velocity, self.pressure, self.lateral_ratio,
                                      self.law._cpp, None if self.sidewall is None else self.sidewall._cpp,
-                                     m.d, m.rho_p, self.solid_fraction, self.g, self.cells)
+                                     m.d, m.rho_p, self.solid_fraction, self.g, self.cells,
+                                     m.phi_max if compressible else 0.0, m.phi_min if compressible else 0.0)
         elapsed = time.perf_counter() - t0
         z, ratio, gd = s["z"], s["mu_star"], s["shear_rate"]
+        rho = self.material.rho_p * (s["phi"] if compressible else self.solid_fraction)
         diag = dict(profile_diagnostics(z, ratio, gd, s["u"], self.velocity, self.height, s["sigma_zx"],
-                                        s["sigma_zz"], s["I"], self.material.rho_p * self.solid_fraction),
+                                        s["sigma_zz"], s["I"], rho),
+                    closure_iterations=s["closure_iterations"], phi_min=float(s["phi"].min()),
+                    phi_max=float(s["phi"].max()),
                     bottom_shear_stress=s["bottom_shear_stress"], top_shear_stress=s["top_shear_stress"],
                     static_from=s["static_from"], shooting_evaluations=s["shooting_evaluations"],
                     solve_time=elapsed)
-        fields = {k: s[k] for k in ("u", "sigma_zx", "sigma_zz", "mu_star", "I", "shear_rate", "sidewall_shear")}
+        fields = {k: s[k] for k in ("u", "sigma_zx", "sigma_zz", "mu_star", "I", "shear_rate", "sidewall_shear",
+                                    "phi")}
+        level = "compressible phi closure" if compressible else "incompressible mu(I)"
         return Result(fields=fields, grid={"z": z}, diagnostics=diag,
-                      meta={"scene": self.describe(), "model_level": "1D depth profile, incompressible mu(I)",
+                      meta={"scene": self.describe(), "model_level": "1D depth profile, " + level,
                             "solver_statistics": {"shooting_evaluations": s["shooting_evaluations"],
                                                   "time": elapsed}})
 

@@ -164,8 +164,10 @@ void declare_fv(py::module_& m)
       [](double height, double gap, double velocity, double pressure, double lateral_ratio,
          std::shared_ptr<const rheology::FrictionLaw> law,
          std::shared_ptr<const rheology::WallLaw> sidewall, double d, double rho_p, double phi,
-         double g, int cells) {
+         double g, int cells, double phi_max, double phi_min) {
         ShearCellProblem pr;
+        pr.phi_max = phi_max;
+        pr.phi_min = phi_min;
         pr.height = height;
         pr.gap = gap;
         pr.velocity = velocity;
@@ -192,11 +194,13 @@ void declare_fv(py::module_& m)
         out["bottom_shear_stress"] = s.bottom_shear_stress;
         out["shooting_evaluations"] = s.shooting_evaluations;
         out["static_from"] = s.static_from;
+        out["phi"] = as_array(s.phi);
+        out["closure_iterations"] = s.closure_iterations;
         return out;
       },
       py::arg("height"), py::arg("gap"), py::arg("velocity"), py::arg("pressure"),
       py::arg("lateral_ratio"), py::arg("law"), py::arg("sidewall"), py::arg("d"), py::arg("rho_p"),
-      py::arg("phi"), py::arg("g"), py::arg("cells"));
+      py::arg("phi"), py::arg("g"), py::arg("cells"), py::arg("phi_max") = 0.0, py::arg("phi_min") = 0.0);
 
   m.def(
       "solve_inclined_chute",
