@@ -73,6 +73,7 @@ def test_errors_decrease_with_resolution(quick):
     ("vertical_chute_temperature", "Newton tol 1e-10 (default)", (1.9, 2.1)),  # finite volumes: 2
     ("inclined_chute_yield_stress", "graded grid (1.5, default)", (1.8, 2.3)),  # finite volumes: 2
     ("shear_cell_temperature", "graded grid (2.5, default)", (1.8, 2.2)),      # finite volumes: 2
+    ("shear_cell_phi_closure", "regime A (500 Pa, sidewall friction)", (1.6, 2.4)),  # trapezoid sigma_zz: 2
     ("stochastic_wall", "64 grains, longer runs (default)", (0.3, 0.8)),  # Monte Carlo: 1/2
 ])
 def test_observed_orders(quick, case, line, band):

@@ -197,6 +197,33 @@ def _shear_cell(pressure: float, friction: bool) -> Callable[[int], dict]:
     return solve
 
 
+def _incline_closure(grading: float) -> Callable[[int], dict]:
+    from granular import InclinedChute
+
+    def solve(n: int) -> dict:
+        r = InclinedChute(BEADS, depth=INCLINE_H, angle=INCLINE_ANGLE, z0=BEADS.d, model="phi_closure", cells=n,
+                          grading=grading).solve()
+        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["surface_velocity"], "counters": {}}
+    return solve
+
+
+def _shear_cell_closure(n_unused: float = 0.0) -> Callable[[int], dict]:
+    from granular import ShearCellProfile
+    from granular.rheology import SaturatingWallFriction
+
+    beads = CELL_BEADS.replace(phi_max=0.62, phi_min=0.55)
+    sidewall = SaturatingWallFriction(0.5, 0.01, 1.0)
+
+    def solve(n: int) -> dict:
+        d = beads.d
+        r = ShearCellProfile(beads, height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=sidewall,
+                             model="phi_closure", cells=n).solve()
+        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["bottom_shear_stress"],
+                "counters": {"shooting_evaluations": r.diagnostics["shooting_evaluations"],
+                             "closure_iterations": r.diagnostics["closure_iterations"]}}
+    return solve
+
+
 def _yield_incline(grading: float) -> Callable[[int], dict]:
     from granular import InclinedChute
 
@@ -288,6 +315,22 @@ def one_d_cases(quick: bool) -> Dict[str, Case]:
              "regularised law, banded Newton with pseudo-transient continuation (a transient where Newton "
              "fails)", scene={"material": "dem_yield_stress", "depth": YIELD_H, "z0": YIELD_Z0,
                               "angle": YIELD_ANGLE, "base_energy": "insulated", "surface_energy": "insulated"}),
+        Case("inclined_chute_phi_closure", "Inclined chute, phi closure, z0 = d: Richardson",
+             ladder(25, 4) if quick else ladder(25, 8),
+             [Line("graded grid (1.5, default)", _incline_closure(1.5), default=True),
+              Line("uniform grid", _incline_closure(0.0))],
+             "surface_velocity", 2.0, "RK4 (8 steps a cell) for the overburden and cubic Hermite between "
+             "faces (4), but phi(I) has a corner at the plug edge, inside a cell of the overburden table: 2 at "
+             "best there; 5-point Gauss-Legendre for u, split at the plug edge",
+             scene={"material": "glass_beads", "depth": INCLINE_H, "angle": INCLINE_ANGLE, "z0": BEADS.d,
+                    "model": "phi_closure"}),
+        Case("shear_cell_phi_closure", "Shear-cell depth profile, phi closure: Richardson",
+             ladder(50, 4) if quick else ladder(25, 7),
+             [Line("regime A (500 Pa, sidewall friction)", _shear_cell_closure(), default=True)],
+             "bottom_shear_stress", 2.0, "fixed-point passes on sigma_zz, built by the trapezoid rule from phi "
+             "at the faces (order 2), each pass an RK4 shooting solve",
+             scene={"material": "glass_beads_shear_cell (phi_max 0.62, phi_min 0.55 assumed)",
+                    "height": 45 * CELL_BEADS.d, "gap": 10 * CELL_BEADS.d, "velocity": 0.1, "pressure": 500.0}),
         Case("shear_cell_temperature", "Shear-cell depth profile, granular temperature: Richardson",
              ladder(50, 4) if quick else ladder(25, 7),
              [Line("graded grid (2.5, default)", _shear_cell_temperature(2.5), default=True),
@@ -644,8 +687,8 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
 
 # ---------------------------------------------------------------- driver
 CASES = ("vertical_chute_mu_i", "vertical_chute_phi_closure", "vertical_chute_temperature",
-         "inclined_chute_bagnold", "inclined_chute_yield_stress", "shear_cell", "shear_cell_temperature",
-         "stochastic_wall")
+         "inclined_chute_bagnold", "inclined_chute_phi_closure", "inclined_chute_yield_stress", "shear_cell",
+         "shear_cell_phi_closure", "shear_cell_temperature", "stochastic_wall")
 
 
 def _plain(x):
