@@ -105,3 +105,15 @@ def test_residence_time_distributions():
     # With the gas dragged down near the centre there is no RTD.
     with pytest.raises(ValueError, match="does not rise"):
         residence_time_distribution(b.solve(froude=0.5, pressure_gradient=0.0), L)
+
+
+def test_pipe_balances():
+    b = granular.MovingBed(geometry="pipe", half_width=0.02, wall=1.05, cells=200)
+    r = b.solve(froude=0.5, pressure_gradient=2000.0)
+    y, phi, u = r["y"], r["phi"], r["solids_velocity"]
+    m = b.material
+    assert r.diagnostics["froude"] == pytest.approx(0.5, rel=1e-10)
+    # Mass: rho_s int phi w_s 2 pi r dr; momentum: R tau_w = int r (rho_s phi g - G) dr.
+    assert r.diagnostics["solids_flow_rate"] == pytest.approx(2 * np.pi * m.rho_p * trap(phi * u * y, y), rel=1e-4)
+    assert float(r["tau"][-1]) == pytest.approx(trap((m.rho_p * phi * G - 2000.0) * y, y) / y[-1], rel=1e-4)
+    assert 0 < r.diagnostics["bypass_fraction"] < 1
