@@ -20,7 +20,7 @@ def trap(f, y):
 def test_balances_and_ergun_everywhere():
     b = bed()
     r = b.solve(froude=0.5, pressure_gradient=2000.0)
-    d, y = r.diagnostics, r["y"]
+    d, y = r.diagnostics, r["x"]
     m = b.material
     # Solids: the mass-weighted mean velocity is the imposed Froude number,
     # and the imposed flow rate is rho_s int phi w_s dA (slot: 2 int_0^b).
@@ -92,7 +92,7 @@ def test_residence_time_distributions():
     assert integral == pytest.approx(1.0, abs=1e-4)
     # The mean is the void volume over the gas flow (the streamtubes' L/w_g
     # weighted by their flux), computed independently from the fields.
-    y, eps = r["y"], r["porosity"]
+    y, eps = r["x"], r["porosity"]
     void = 2 * trap(eps, y) * L
     assert rtd["void_time"] == pytest.approx(void / r.diagnostics["gas_flow_rate"], rel=1e-3)
     assert rtd["mean"] == pytest.approx(rtd["void_time"], rel=1e-3)
@@ -110,7 +110,7 @@ def test_residence_time_distributions():
 def test_pipe_balances():
     b = granular.MovingBed(geometry="pipe", half_width=0.02, wall=1.05, cells=200)
     r = b.solve(froude=0.5, pressure_gradient=2000.0)
-    y, phi, u = r["y"], r["phi"], r["solids_velocity"]
+    y, phi, u = r["x"], r["phi"], r["solids_velocity"]
     m = b.material
     assert r.diagnostics["froude"] == pytest.approx(0.5, rel=1e-10)
     # Mass: rho_s int phi w_s 2 pi r dr; momentum: R tau_w = int r (rho_s phi g - G) dr.

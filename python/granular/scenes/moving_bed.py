@@ -154,7 +154,7 @@ class MovingBed:
         slot, kg/s pipe], and at a gas pressure gradient DP/L [Pa/m] or a
         gas flow rate (lab-frame volume flux [m^2/s] slot, [m^3/s] pipe).
 
-        Returns a Result with y (centre to wall), porosity, solids_velocity,
+        Returns a Result with x (faces, centre to wall), porosity, solids_velocity,
         gas_interstitial_velocity, gas_superficial_velocity (lab frame),
         gas_relative_superficial_velocity (U, relative to the solids),
         normalised_gas_flux w(y), I, tau, phi; diagnostics bypass_fraction
@@ -253,7 +253,7 @@ class MovingBed:
         fields = {"porosity": eps, "phi": s["phi"], "solids_velocity": s["u"], "gas_interstitial_velocity": w_g,
                   "gas_superficial_velocity": q, "gas_relative_superficial_velocity": gas["U"],
                   "normalised_gas_flux": w, "I": s["I"], "tau": s["tau"]}
-        return Result(fields=fields, grid={"y": y}, diagnostics=diag,
+        return Result(fields=fields, grid={"x": y}, diagnostics=diag,
                       meta={"scene": self.describe(),
                             "parameters": {"pressure_gradient": G, **({} if froude is None else {"froude": froude})},
                             "model_level": "1D fully developed moving bed: mu(I) + dilatancy, Ergun gas",

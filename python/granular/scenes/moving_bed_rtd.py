@@ -58,7 +58,7 @@ def residence_time_distribution(result: Result, length: float, t: Optional[np.nd
     if not schmidt > 0:
         raise ValueError(f"schmidt = {schmidt!r} is outside its valid range (0, inf)")
     scene = result.meta["scene"]
-    y = result["y"]
+    y = result["x"]
     w_g = result["gas_interstitial_velocity"]
     eps = result["porosity"]
     if np.any(w_g <= 0):
