@@ -34,6 +34,21 @@ def run_example(script, out, ranks=1, check=False):
     return subprocess.run(cmd, capture_output=True, text=True, env=clean_env(), check=check)
 
 
+def serial_then_mpi(script, tmp_path):
+    """Run an example serially (it must succeed) and under mpirun -n 2:
+    (serial run, its folder, mpi run, its folder); the mpi run succeeded."""
+    serial, out = tmp_path / "serial", tmp_path / "mpi"
+    s = run_example(script, serial, check=True)
+    r = run_example(script, out, ranks=2)
+    assert r.returncode == 0, r.stderr
+    return s, serial, r, out
+
+
+def same_report(s, serial, r, out):
+    """The serial and the mpi runs printed the same report (paths aside)."""
+    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
+
+
 def check_laws_output(out: Path):
     h5, png = out / "laws_glass_beads.h5", out / "laws_glass_beads.png"
     assert h5.is_file() and png.is_file() and png.stat().st_size > 10_000
@@ -101,11 +116,7 @@ def test_stochastic_wall_example_serial(tmp_path):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 def test_stochastic_wall_example_mpi(tmp_path):
-    serial = tmp_path / "serial"
-    run_example("stochastic_wall.py", serial, check=True)
-    out = tmp_path / "mpi"
-    r = run_example("stochastic_wall.py", out, ranks=2)
-    assert r.returncode == 0, r.stderr
+    _, serial, r, out = serial_then_mpi("stochastic_wall.py", tmp_path)
     result = check_stochastic_wall_output(out, r.stdout)
     # Each T' has its own random stream: the ranks reproduce the serial run.
     import numpy as np
@@ -166,11 +177,7 @@ def test_vertical_chute_example_serial(tmp_path):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 def test_vertical_chute_example_mpi(tmp_path):
-    serial = tmp_path / "serial"
-    run_example("vertical_chute.py", serial, check=True)
-    out = tmp_path / "mpi"
-    r = run_example("vertical_chute.py", out, ranks=2)
-    assert r.returncode == 0, r.stderr
+    _, serial, r, out = serial_then_mpi("vertical_chute.py", tmp_path)
     result, tables = check_vertical_chute_output(out, r.stdout)
     import json
 
@@ -236,14 +243,10 @@ def test_shear_cell_example_serial(tmp_path):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 def test_shear_cell_example_mpi(tmp_path):
-    serial = tmp_path / "serial"
-    s = run_example("shear_cell_regimes.py", serial, check=True)
-    out = tmp_path / "mpi"
-    r = run_example("shear_cell_regimes.py", out, ranks=2)
-    assert r.returncode == 0, r.stderr
+    s, serial, r, out = serial_then_mpi("shear_cell_regimes.py", tmp_path)
     results = check_shear_cell_output(out, r.stdout)
     # The sweep is shared among the ranks: the same summary, the same profiles.
-    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
+    same_report(s, serial, r, out)
     import numpy as np
 
     for key, res in results.items():
@@ -279,14 +282,10 @@ def test_hysteresis_example_serial(tmp_path):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 def test_hysteresis_example_mpi(tmp_path):
-    serial = tmp_path / "serial"
-    s = run_example("inclined_chute_hysteresis.py", serial, check=True)
-    out = tmp_path / "mpi"
-    r = run_example("inclined_chute_hysteresis.py", out, ranks=2)
-    assert r.returncode == 0, r.stderr
+    s, serial, r, out = serial_then_mpi("inclined_chute_hysteresis.py", tmp_path)
     check_hysteresis_output(out, r.stdout)
     # The cases are shared among the ranks: the same table.
-    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
+    same_report(s, serial, r, out)
 
 
 @serial_only
@@ -362,10 +361,6 @@ def test_moving_bed_example_serial(tmp_path):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 def test_moving_bed_example_mpi(tmp_path):
-    serial = tmp_path / "serial"
-    s = run_example("moving_bed_maps.py", serial, check=True)
-    out = tmp_path / "mpi"
-    r = run_example("moving_bed_maps.py", out, ranks=2)
-    assert r.returncode == 0, r.stderr
+    s, serial, r, out = serial_then_mpi("moving_bed_maps.py", tmp_path)
     check_moving_bed_output(out, r.stdout)
-    assert r.stdout.replace(str(out), "OUT") == s.stdout.replace(str(serial), "OUT")
+    same_report(s, serial, r, out)
