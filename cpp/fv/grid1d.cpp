@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace granular::fv
@@ -45,6 +46,35 @@ Grid1D graded_grid(double L, int n, Cluster cluster, double strength)
   for (int i = 0; i < n; ++i)
     g.centres[i] = 0.5 * (g.faces[i] + g.faces[i + 1]);
   return g;
+}
+
+std::vector<double> cell_widths(const Grid1D& grid)
+{
+  std::vector<double> h;
+  for (int i = 0; i < grid.cells(); ++i)
+    h.push_back(grid.faces[i + 1] - grid.faces[i]);
+  return h;
+}
+
+std::vector<double> face_distances(const Grid1D& grid)
+{
+  const int n = grid.cells();
+  std::vector<double> dz{grid.centres[0] - grid.faces[0]};
+  for (int j = 1; j < n; ++j)
+    dz.push_back(grid.centres[j] - grid.centres[j - 1]);
+  dz.push_back(grid.faces[n] - grid.centres[n - 1]);
+  return dz;
+}
+
+double interpolate(double x, const std::vector<double>& xs, const std::vector<double>& v)
+{
+  if (x <= xs.front())
+    return v.front();
+  if (x >= xs.back())
+    return v.back();
+  const std::size_t k = static_cast<std::size_t>(std::upper_bound(xs.begin(), xs.end(), x) - xs.begin());
+  const double t = (x - xs[k - 1]) / (xs[k] - xs[k - 1]);
+  return v[k - 1] + t * (v[k] - v[k - 1]);
 }
 
 Cluster parse_cluster(const std::string& name)

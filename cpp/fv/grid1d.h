@@ -29,4 +29,16 @@ Grid1D graded_grid(double L, int n, Cluster cluster, double strength);
 
 Cluster parse_cluster(const std::string& name);
 
+/// Cell widths h_i = faces[i+1] - faces[i].
+std::vector<double> cell_widths(const Grid1D& grid);
+
+/// Distances across each face between the values either side of it, for
+/// cell-centred gradients: centre to centre inside, wall to first centre at
+/// the two boundary faces (n + 1 values).
+std::vector<double> face_distances(const Grid1D& grid);
+
+/// Linear interpolation of v (given at the increasing points xs) at x,
+/// constant beyond the ends.
+double interpolate(double x, const std::vector<double>& xs, const std::vector<double>& v);
+
 } // namespace granular::fv

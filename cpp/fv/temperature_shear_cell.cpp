@@ -36,15 +36,10 @@ struct Layer
     k = m.conductivity().value;
     stress_scale = p.pressure + rho * p.g * p.height;
     flux_scale = k * m.theta_star() / p.height;
+    h = cell_widths(grid);
+    dz = face_distances(grid);
     for (int i = 0; i < n; ++i)
-    {
-      h.push_back(grid.faces[i + 1] - grid.faces[i]);
       szz_c.push_back(normal_stress(grid.centres[i]));
-    }
-    dz.push_back(grid.centres[0]);
-    for (int j = 1; j < n; ++j)
-      dz.push_back(grid.centres[j] - grid.centres[j - 1]);
-    dz.push_back(p.height - grid.centres[n - 1]);
   }
 
   double normal_stress(double z) const { return pr.pressure + rho * pr.g * (pr.height - z); }
@@ -157,17 +152,6 @@ void validate(const Problem& pr)
   if (pr.bottom == Boundary::insulated && pr.top == Boundary::insulated)
     throw core::InvalidArgument("temperature shear cell: insulated bottom and top leave the level of "
                                 "theta free (int Q dz = 0 fixes no pressure here): fix theta on a wall");
-}
-
-double interpolate(double z, const std::vector<double>& zs, const std::vector<double>& v)
-{
-  if (z <= zs.front())
-    return v.front();
-  if (z >= zs.back())
-    return v.back();
-  const std::size_t k = static_cast<std::size_t>(std::upper_bound(zs.begin(), zs.end(), z) - zs.begin());
-  const double t = (z - zs[k - 1]) / (zs[k] - zs[k - 1]);
-  return v[k - 1] + t * (v[k] - v[k - 1]);
 }
 
 // Initial state by grid sequencing: the solution on half the cells (itself

@@ -42,17 +42,10 @@ struct Column
     k_coef = m.k_0() * rho * d * d;
     gd_min = m.regularization().gd_min;
     T_floor = p.T_floor > 0.0 ? p.T_floor : 1e-8 * p.g * d;
+    h = cell_widths(grid);
+    dz = face_distances(grid);
     for (int i = 0; i < n; ++i)
-    {
-      h.push_back(grid.faces[i + 1] - grid.faces[i]);
       p_c.push_back(pressure(grid.centres[i]));
-    }
-    // Distances across each face between the values either side of it
-    // (boundary faces: between the wall value and the first centre).
-    dz.push_back(grid.centres[0]);
-    for (int j = 1; j < n; ++j)
-      dz.push_back(grid.centres[j] - grid.centres[j - 1]);
-    dz.push_back(p.depth - grid.centres[n - 1]);
     for (int j = 0; j <= n; ++j)
     {
       tau_f.push_back(shear(grid.faces[j]));
@@ -280,6 +273,27 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
                       : pr.surface_energy == Boundary::fixed ? pr.T_surface
                                                              : 0.1 * pr.g * c.d;
     s.assign(n, std::log(T0));
+    // Grid sequencing: the steady state on half the cells (itself so
+    // seeded), ln T interpolated. From a uniform guess Newton fails on fine
+    // grids (the plug's T falls by orders of magnitude over a few cells);
+    // from the coarse state it converges in a few iterations.
+    if (n > 32)
+    {
+      Problem coarse = pr;
+      coarse.cells = n / 2;
+      try
+      {
+        const YieldStressChuteSolution cs = solve_yield_stress_chute(coarse);
+        std::vector<double> log_T;
+        for (double T : cs.T)
+          log_T.push_back(std::log(T));
+        for (int i = 0; i < n; ++i)
+          s[i] = interpolate(c.grid.centres[i], cs.z_centres, log_T);
+      }
+      catch (const core::SolverError&)
+      {
+      }
+    }
   }
   auto residual = [&](const double* x, double* f, const double* x_old, double dt) {
     for (int i = 0; i < n; ++i)

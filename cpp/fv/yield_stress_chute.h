@@ -81,8 +81,9 @@ struct YieldStressChuteSolution
   int continuation_steps = 0;
 };
 
-/// Steady flowing state; T_initial (cell centres) seeds Newton (empty: a
-/// uniform T of 0.1 g d, or the fixed boundary value).
+/// Steady flowing state; T_initial (cell centres) seeds Newton (empty: grid
+/// sequencing from a uniform T of 0.1 g d, or the fixed boundary value, on
+/// 32 cells or fewer).
 YieldStressChuteSolution solve_yield_stress_chute(const YieldStressChuteProblem& problem,
                                                   const std::vector<double>& T_initial = {});
 

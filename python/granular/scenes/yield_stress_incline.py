@@ -26,9 +26,6 @@ JAMMED_VELOCITY = 10.0
 # How long (in units of sqrt(d/g)) a steady solve lets the transient run
 # when Newton fails; the transient stops as soon as it is decided.
 STEADY_SEARCH_TIME = 2e5
-# Grid sequencing of steady solves starts from a uniform guess at or below
-# this many cells.
-SEQUENCING_CELLS = 32
 
 
 def thresholds(mu_y: float, mu: float, depth: float, z0: float) -> tuple:
@@ -71,30 +68,12 @@ class YieldStressIncline:
             regularization=self.regularization, **constants)
         self.problem = self._problem(chute.angle)
 
-    def _problem(self, angle: float, cells: Optional[int] = None):
+    def _problem(self, angle: float):
         c = self.chute
         return _cpp.fv.YieldStressChuteProblem(
             c.depth, math.radians(angle), c.z0, c.g, self.model._cpp, self.base_energy,
             self.base_temperature, self.surface_energy, self.surface_temperature,
-            self.temperature_floor, cells or c.cells, c.grading, 1e-10, 200)
-
-    def _sequenced_guess(self, angle: float, cells: int, uniform: float) -> np.ndarray:
-        """Initial T on `cells` cells by grid sequencing: the steady state on
-        half the cells (itself so seeded, down to SEQUENCING_CELLS, where a
-        uniform guess serves), ln T interpolated onto the finer centres.
-        Newton from a uniform guess fails on fine grids (the plug's T falls
-        by orders of magnitude over a few cells); from the coarse state it
-        converges in a few iterations."""
-        if cells <= SEQUENCING_CELLS:
-            return np.full(cells, uniform)
-        coarse_guess = self._sequenced_guess(angle, cells // 2, uniform)
-        try:
-            s = _cpp.fv.solve_yield_stress_chute(self._problem(angle, cells // 2), coarse_guess)
-        except SolverError:
-            return np.full(cells, uniform)
-        z_fine = _cpp.fv.yield_stress_chute_fields(self._problem(angle, cells), np.zeros(cells),
-                                                   np.full(cells, uniform))["z_centres"]
-        return np.exp(np.interp(z_fine, s["z_centres"], np.log(s["T_centres"])))
+            self.temperature_floor, c.cells, c.grading, 1e-10, 200)
 
     def jammed_velocity(self) -> float:
         """Surface velocity [m/s] below which a state counts as jammed."""
@@ -173,12 +152,13 @@ class YieldStressIncline:
         default = (self.base_temperature if self.base_energy == "fixed" else
                    self.surface_temperature if self.surface_energy == "fixed" else 0.1 * gd)
         t0 = time.perf_counter()
-        T0 = (self._sequenced_guess(angle, self.chute.cells, default) if initial is None
-              else self._initial(initial, default))
+        # None: the native solve seeds itself by grid sequencing.
+        T0 = np.zeros(0) if initial is None else self._initial(initial, default)
         try:
             s = _cpp.fv.solve_yield_stress_chute(self._problem(angle), T0)
         except SolverError as direct:
-            return self._solve_by_transient(angle, T0, direct, t0)
+            start = T0 if T0.size else np.full(self.chute.cells, default)
+            return self._solve_by_transient(angle, start, direct, t0)
         elapsed = time.perf_counter() - t0
         stats = {k: s[k] for k in ("newton_iterations", "residual_evaluations", "continuation_steps")}
         stats.update(time=elapsed, method="newton")
