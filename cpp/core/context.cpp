@@ -16,6 +16,8 @@ std::vector<char*> g_argv;
 int g_argc = 0;
 char** g_argv_ptr = nullptr;
 bool g_we_initialized = false;
+// Communicators whose PETSc duplicate is held (outer, inner), first seen first.
+std::vector<std::pair<MPI_Comm, MPI_Comm>> g_held;
 
 void ensure_initialized(const char* what)
 {
@@ -58,6 +60,17 @@ void initialize(MPI_Comm comm, const std::vector<std::string>& args)
   g_we_initialized = true;
 }
 
+void hold_communicator(MPI_Comm comm)
+{
+  ensure_initialized("hold_communicator");
+  for (const auto& held : g_held)
+    if (held.first == comm)
+      return;
+  MPI_Comm inner = MPI_COMM_NULL;
+  GRANULAR_PETSC_CHECK(PetscCommDuplicate(comm, &inner, nullptr));
+  g_held.emplace_back(comm, inner);
+}
+
 void finalize()
 {
   if (!g_we_initialized)
@@ -65,7 +78,13 @@ void finalize()
   PetscBool finalized = PETSC_FALSE;
   PetscFinalized(&finalized);
   if (!finalized)
+  {
+    // finalize() is collective, and the held list is the same on every rank.
+    for (auto& held : g_held)
+      PetscCommDestroy(&held.second);
+    g_held.clear();
     PetscFinalize();
+  }
   g_we_initialized = false;
 }
 

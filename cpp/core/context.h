@@ -37,6 +37,14 @@ bool get_option(const std::string& name, std::string& value);
 bool get_int_option(const std::string& name, long& value);
 bool get_real_option(const std::string& name, double& value);
 
+/// Keeps PETSc's inner communicator of `comm` alive until finalize(). PETSc
+/// duplicates a communicator (collectively) for its first object on it and
+/// frees the duplicate with the last one: were that left to the objects,
+/// a solver that Python frees on one rank before another would make the
+/// next object creation collective on some ranks only, and the run hang.
+/// Collective on `comm` the first time it is seen; then a lookup.
+void hold_communicator(MPI_Comm comm);
+
 /// Rank and size of PETSC_COMM_WORLD.
 int world_rank();
 int world_size();

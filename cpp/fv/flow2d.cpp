@@ -1,5 +1,6 @@
 #include "fv/flow2d.h"
 
+#include "core/context.h"
 #include "core/error.h"
 
 #include <algorithm>
@@ -11,6 +12,18 @@ namespace granular::fv
 namespace
 {
 
+
+// A theta from the wall law needs a friction wall under that law, and a law
+// that gives a wall temperature.
+void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
+{
+  if (f.theta_kind != ThetaBoundaryKind::wall_law)
+    return;
+  if (f.kind != BoundaryKind::friction || f.a != 0.0 || !law)
+    throw core::InvalidArgument("theta boundary: a theta from the wall law needs a friction wall with a wall law");
+  if (!law->has_temperature())
+    throw core::InvalidArgument("theta boundary: the wall law " + law->name() + " gives no wall temperature");
+}
 
 struct Vel
 {
@@ -122,6 +135,8 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
       if (tm.enabled && f.theta_kind == ThetaBoundaryKind::fixed)
         core::require(f.theta > 0.0 && std::isfinite(f.theta), "theta", f.theta,
                       "(0, inf) m^2/s^2 on a boundary of fixed theta");
+      if (tm.enabled)
+        check_theta_wall_law(f, problem_.wall_law.get());
     }
   }
   core::require(problem_.pressure_stabilisation > 0.0, "pressure_stabilisation",
@@ -129,6 +144,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   core::require(problem_.reference_viscosity > 0.0 && std::isfinite(problem_.reference_viscosity),
                 "reference_viscosity", problem_.reference_viscosity, "(0, inf) Pa s");
 
+  core::hold_communicator(comm_);
   GRANULAR_PETSC_CHECK(DMDACreate2d(comm_, g.periodic_i() ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE,
                                     DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, nx, ny, PETSC_DECIDE,
                                     PETSC_DECIDE, dof_, 2, nullptr, nullptr, &da_));
@@ -155,16 +171,6 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   GRANULAR_PETSC_CHECK(SNESSetDM(snes_, da_));
   GRANULAR_PETSC_CHECK(SNESSetFunction(snes_, R_, &FlowSolver2D::form_function, this));
   GRANULAR_PETSC_CHECK(SNESSetJacobian(snes_, J_, J_, SNESComputeJacobianDefaultColor, nullptr));
-  // Defaults that converge without user options: a direct solve (MUMPS
-  // pivots, which the saddle-point rows need) inside a line-search Newton.
-  KSP ksp;
-  PC pc;
-  GRANULAR_PETSC_CHECK(SNESGetKSP(snes_, &ksp));
-  GRANULAR_PETSC_CHECK(KSPSetType(ksp, KSPPREONLY));
-  GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-  GRANULAR_PETSC_CHECK(PCSetType(pc, PCLU));
-  GRANULAR_PETSC_CHECK(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-  GRANULAR_PETSC_CHECK(SNESSetTolerances(snes_, 1e-50, 1e-10, 0.0, 50, 100000));
   // MUMPS's workspace estimate does not foresee the fill that pivoting on
   // the saddle-point rows brings: give it room unless the user chose.
   {
@@ -187,10 +193,57 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     evaluate(X_, R_);
     PetscReal forcing = 0.0;
     GRANULAR_PETSC_CHECK(VecNorm(R_, NORM_2, &forcing));
-    GRANULAR_PETSC_CHECK(SNESSetTolerances(snes_, forcing > 0.0 ? 1e-11 * forcing : 1e-50,
-                                           PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+    abstol_ = forcing > 0.0 ? 1e-11 * forcing : 1e-50;
   }
+  configure_newton(snes_);
   GRANULAR_PETSC_CHECK(SNESSetFromOptions(snes_));
+}
+
+void FlowSolver2D::configure_newton(SNES snes) const
+{
+  // Defaults that converge without user options: a direct solve (MUMPS
+  // pivots, which the saddle-point rows need) inside a line-search Newton.
+  KSP ksp;
+  PC pc;
+  GRANULAR_PETSC_CHECK(SNESGetKSP(snes, &ksp));
+  GRANULAR_PETSC_CHECK(KSPSetType(ksp, KSPPREONLY));
+  GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
+  GRANULAR_PETSC_CHECK(PCSetType(pc, PCLU));
+  GRANULAR_PETSC_CHECK(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  GRANULAR_PETSC_CHECK(SNESSetTolerances(snes, abstol_, 1e-10, 0.0, 50, 100000));
+}
+
+void FlowSolver2D::release_factorisation()
+{
+  PetscMPIInt size = 1;
+  MPI_Comm_size(comm_, &size);
+  if (size == 1)
+    return; // nothing collective in a serial clean-up: keep the symbolic factorisation
+  SNES ts_snes = nullptr;
+  if (ts_)
+    GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &ts_snes));
+  for (SNES s : {snes_, ts_snes})
+  {
+    if (!s)
+      continue;
+    KSP ksp;
+    PC pc;
+    GRANULAR_PETSC_CHECK(SNESGetKSP(s, &ksp));
+    GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
+    GRANULAR_PETSC_CHECK(PCReset(pc));
+  }
+}
+
+FlowSolver2D::FactorisationGuard::~FactorisationGuard()
+{
+  try
+  {
+    solver->release_factorisation();
+  }
+  catch (...)
+  {
+    // Only on the way out of a failed solve, which reports its own error.
+  }
 }
 
 FlowSolver2D::~FlowSolver2D()
@@ -201,12 +254,15 @@ FlowSolver2D::~FlowSolver2D()
   PetscFinalized(&finalized);
   if (finalized)
     return;
-  // Destruction order: the solver holds references to the DM and matrix.
+  // Destruction order: the solvers hold references to the DM and matrix.
+  TSDestroy(&ts_);
   SNESDestroy(&snes_);
+  MatDestroy(&Jts_);
   MatDestroy(&J_);
   VecDestroy(&X_);
   VecDestroy(&R_);
   VecDestroy(&Xprev_);
+  DMDestroy(&da_ts_);
   DMDestroy(&da_);
 }
 
@@ -285,6 +341,7 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   const bool thermal = tm.enabled;
   const int nf = dof_; // fields with gradients: u, v, p (, ln theta)
   const double eta_floor = 1e-12 * problem_.reference_viscosity;
+  const double theta_floor = thermal ? 1e-6 * tm.theta_star : 0.0;
   const double conductivity = thermal ? tm.rho * tm.d * tm.d * tm.k_0 : 0.0;
 
   Vec Xl;
@@ -299,6 +356,9 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   PetscScalar*** xprev = nullptr;
   if (F && ptc_dt_ > 0.0)
     GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
+  PetscScalar*** xdot = nullptr; // owned cells of a global vector
+  if (F && xdot_)
+    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_, &xdot));
 
   // Cell gradients (least squares) where they are needed.
   const std::size_t patch = static_cast<std::size_t>(gxm_) * gym_;
@@ -362,6 +422,26 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
                                        factor, thermal ? x[j][i][3] : 0.0);
     }
 
+  // The normal stress on a wall face: the pressure there, not below zero.
+  auto wall_normal_stress = [&](int i, int j, const Face& fc) {
+    return std::max(x[j][i][2] + dot(grad[pidx(i, j)][2], fc.mid - geom(i, j).c), 0.0);
+  };
+  // The friction a wall face passes, mu_w sigma_n in the direction of the
+  // slip ub (regularised at rest relative to the cell's velocity up): the
+  // constant mu_w or the wall law's mu_w(v', I).
+  auto friction_shear = [&](int i, int j, const BoundaryFace& bf, double sigma, double ub, double up) {
+    if (sigma == 0.0 || ub == 0.0)
+      return 0.0;
+    double mu = bf.a;
+    if (bf.a == 0.0)
+    {
+      const double scale = std::sqrt(sigma / bf.b);
+      const double I = bf.c > 0.0 ? cell_stress[pidx(i, j)].gd * bf.c / scale : 0.0;
+      mu = problem_.wall_law->friction(std::abs(ub) / scale, I).value;
+    }
+    const double vreg = 1e-6 * std::abs(up) + 1e-300;
+    return mu * sigma * ub / std::sqrt(ub * ub + vreg * vreg);
+  };
   // The velocity on a boundary face of cell (i, j).
   auto boundary_velocity = [&](int i, int j, const BoundaryFace& bf, const Face& fc) -> Vel {
     const Vel uP{x[j][i][0], x[j][i][1]};
@@ -393,20 +473,11 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
       // round-off, which the finite-difference Jacobian needs).
       const double delta = dot(fc.mid - geom(i, j).c, fc.normal);
       const double up = uP.u * t.x + uP.v * t.y;
-      const double sigma = std::max(x[j][i][2] + dot(grad[pidx(i, j)][2], fc.mid - geom(i, j).c), 0.0);
+      const double sigma = wall_normal_stress(i, j, fc);
       const double k = std::max(cell_stress[pidx(i, j)].eta, eta_floor) / delta;
       if (up == 0.0 || sigma == 0.0)
         return {up * t.x, up * t.y};
-      const double vreg = 1e-6 * std::abs(up) + 1e-300;
-      const double shear_rate = cell_stress[pidx(i, j)].gd;
-      auto mu_of = [&](double v) {
-        if (bf.a > 0.0)
-          return bf.a;
-        const double scale = std::sqrt(sigma / bf.b);
-        const double I = bf.c > 0.0 ? shear_rate * bf.c / scale : 0.0;
-        return problem_.wall_law->friction(std::abs(v) / scale, I).value;
-      };
-      auto f = [&](double ub) { return k * (up - ub) - mu_of(ub) * sigma * ub / std::sqrt(ub * ub + vreg * vreg); };
+      auto f = [&](double ub) { return k * (up - ub) - friction_shear(i, j, bf, sigma, ub, up); };
       double lo = 0.0, hi = up;
       for (int it = 0; it < 60; ++it)
       {
@@ -428,10 +499,29 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
     }
     return uP;
   };
-  // theta on a boundary face: the fixed value, or the cell's (insulated).
-  auto boundary_theta = [&](int i, int j, const BoundaryFace& bf) {
-    return bf.theta_kind == ThetaBoundaryKind::fixed ? bf.theta : std::exp(x[j][i][3]);
+  // theta on a boundary face: the fixed value, the wall law's at the
+  // face's slip and normal stress, or the cell's (insulated).
+  auto boundary_theta = [&](int i, int j, const BoundaryFace& bf, const Face& fc) {
+    switch (bf.theta_kind)
+    {
+    case ThetaBoundaryKind::fixed: return bf.theta;
+    case ThetaBoundaryKind::wall_law:
+    {
+      // theta_w = (sigma_n / rho_p) theta_w'(v'), v' = v_s / sqrt(sigma_n / rho_p);
+      // floored (a wall without load has no fluctuations to speak of, but
+      // ln theta must stay finite).
+      const Vel ub = boundary_velocity(i, j, bf, fc);
+      const double scale = wall_normal_stress(i, j, fc) / bf.b;
+      const double v = scale > 0.0 ? std::hypot(ub.u, ub.v) / std::sqrt(scale) : 0.0;
+      return std::max(scale * problem_.wall_law->temperature(v).value, theta_floor);
+    }
+    case ThetaBoundaryKind::insulated: break;
+    }
+    return std::exp(x[j][i][3]);
   };
+  // Faces whose theta is given (fixed or by the wall law) conduct heat and
+  // set the vertex theta before insulated ones.
+  auto theta_given = [](const BoundaryFace& bf) { return bf.theta_kind != ThetaBoundaryKind::insulated; };
   auto boundary_face = [&](Side side, int i, int j) -> const BoundaryFace& {
     // Cells left or right of the owned range wrap round on a periodic grid.
     const int k = (side == Side::west || side == Side::east) ? j : (g.periodic_i() ? ((i % nx) + nx) % nx : i);
@@ -469,7 +559,7 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
         const BoundaryFace& bf = boundary_face(side, i, j);
         offer(boundary_velocity(i, j, bf, g.face(i, j, side)), precedence(bf.kind));
         if (thermal)
-          offer_theta(boundary_theta(i, j, bf), bf.theta_kind == ThetaBoundaryKind::fixed ? 1 : 0);
+          offer_theta(boundary_theta(i, j, bf, g.face(i, j, side)), theta_given(bf) ? 1 : 0);
       };
       // Faces towards masked cells that meet at this vertex.
       if (!problem_.mask.empty())
@@ -494,7 +584,7 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
             const BoundaryFace& bf = problem_.mask_boundary;
             offer(boundary_velocity(ci, cj, bf, g.face(ci, cj, sd)), precedence(bf.kind));
             if (thermal)
-              offer_theta(boundary_theta(ci, cj, bf), bf.theta_kind == ThetaBoundaryKind::fixed ? 1 : 0);
+              offer_theta(boundary_theta(ci, cj, bf, g.face(ci, cj, sd)), theta_given(bf) ? 1 : 0);
           }
         }
       }
@@ -633,7 +723,7 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
           const Point2 gu = gradient_from_two_differences(e1, ub.u - uP, e2, Vb.u - Va.u);
           const Point2 gv = gradient_from_two_differences(e1, ub.v - vP, e2, Vb.v - Va.v);
           const double pb = pP + dot(gP[2], e1);
-          const double thb = thermal ? boundary_theta(i, j, bf) : 0.0;
+          const double thb = thermal ? boundary_theta(i, j, bf, fc) : 0.0;
           double tx = 0.0, ty = 0.0, flux = 0.0;
           if (bf.kind == BoundaryKind::traction)
           {
@@ -659,6 +749,19 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
               tx = vx - pb * fc.normal.x, ty = vy - pb * fc.normal.y;
               flux = (ub.u * fc.normal.x + ub.v * fc.normal.y) * fc.area;
             }
+            if (bf.kind == BoundaryKind::friction)
+            {
+              // The tangential traction is the friction itself (a flux
+              // condition: the wall's share of the force balance is mu_w
+              // sigma_n exactly, whatever the viscosity next to it); the
+              // normal one comes from the stress.
+              const Point2 tt{-fc.normal.y, fc.normal.x};
+              const double tn = tx * fc.normal.x + ty * fc.normal.y;
+              const double ut = ub.u * tt.x + ub.v * tt.y;
+              const double up = uP * tt.x + vP * tt.y;
+              const double tau = -friction_shear(i, j, bf, wall_normal_stress(i, j, fc), ut, up);
+              tx = tn * fc.normal.x + tau * tt.x, ty = tn * fc.normal.y + tau * tt.y;
+            }
             Ru -= tx * fc.area;
             Rv -= ty * fc.area;
           }
@@ -666,9 +769,9 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
           if (thermal)
           {
             // Inflow brings the boundary's theta (the cell's when insulated);
-            // conduction only through faces of fixed theta.
+            // conduction only through faces of given theta.
             Re += tm.heat_capacity * tm.rho * (flux > 0.0 ? thP : thb) * flux;
-            if (bf.theta_kind == ThetaBoundaryKind::fixed)
+            if (theta_given(bf))
             {
               const Point2 gth = gradient_from_two_differences(e1, thb - thP, e2, Vb.theta - Va.theta);
               Re -= conductivity * dot(gth, fc.normal) * fc.area;
@@ -708,15 +811,15 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
         const double Q = sc.eta * sc.gd * sc.gd - tm.friction * std::max(pP, 0.0) * gd_smooth;
         f[j][i][3] = Re - Q * cP.volume;
       }
-      if (xprev && physical_time_)
+      if (xdot)
       {
-        // Backward Euler: rho du/dt and (3/2) rho dtheta/dt over the cell.
+        // The transient's mass terms: rho du/dt and (3/2) rho dtheta/dt
+        // = (3/2) rho theta d(ln theta)/dt over the cell.
         const double rho = thermal ? tm.rho : problem_.density;
-        const double w = cP.volume / ptc_dt_;
-        f[j][i][0] += rho * w * (uP - xprev[j][i][0]);
-        f[j][i][1] += rho * w * (vP - xprev[j][i][1]);
+        f[j][i][0] += rho * cP.volume * xdot[j][i][0];
+        f[j][i][1] += rho * cP.volume * xdot[j][i][1];
         if (thermal)
-          f[j][i][3] += tm.heat_capacity * tm.rho * w * (thP - std::exp(xprev[j][i][3]));
+          f[j][i][3] += tm.heat_capacity * tm.rho * cP.volume * thP * xdot[j][i][3];
       }
       else if (xprev)
       {
@@ -731,6 +834,8 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
     }
   if (xprev)
     GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xprev_, &xprev));
+  if (xdot)
+    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, xdot_, &xdot));
   GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xl, &x));
   if (F)
     GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
@@ -892,6 +997,8 @@ void FlowSolver2D::set_boundary(Side side, std::vector<BoundaryFace> faces)
       core::require(f.a > 0.0 && std::isfinite(f.a), "slip_length", f.a, "(0, inf) m");
     if (problem_.temperature.enabled && f.theta_kind == ThetaBoundaryKind::fixed)
       core::require(f.theta > 0.0 && std::isfinite(f.theta), "theta", f.theta, "(0, inf) m^2/s^2");
+    if (problem_.temperature.enabled)
+      check_theta_wall_law(f, problem_.wall_law.get());
   }
   // A traction boundary fixes the pressure level: the pin must not change.
   const auto has_traction = [](const std::vector<BoundaryFace>& v) {
@@ -947,46 +1054,137 @@ double FlowSolver2D::residual_norm()
   return n;
 }
 
-FlowSolveReport FlowSolver2D::step(double dt)
+PetscErrorCode FlowSolver2D::form_ifunction(TS ts, PetscReal, Vec X, Vec Xdot, Vec F, void* ctx)
 {
+  auto* self = static_cast<FlowSolver2D*>(ctx);
+  self->xdot_ = Xdot;
+  PetscErrorCode ierr = 0;
+  try
+  {
+    self->evaluate(X, F);
+  }
+  catch (const core::PETScError& e)
+  {
+    ierr = e.code();
+  }
+  catch (const std::exception&)
+  {
+    // A law refused a state mid-step: a domain error, so that Newton's
+    // line search backs off (and the step fails cleanly if it cannot).
+    SNES snes;
+    if (TSGetSNES(ts, &snes) == 0)
+      SNESSetFunctionDomainError(snes);
+  }
+  self->xdot_ = nullptr;
+  return ierr;
+}
+
+FlowSolveReport FlowSolver2D::step(double dt) { return advance(dt, dt, "beuler"); }
+
+FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::string& method)
+{
+  core::require(duration > 0.0 && std::isfinite(duration), "duration", duration, "(0, inf) s");
   core::require(dt > 0.0 && std::isfinite(dt), "dt", dt, "(0, inf) s");
   if (!problem_.temperature.enabled)
     core::require(problem_.density > 0.0 && std::isfinite(problem_.density), "density", problem_.density,
                   "(0, inf) kg/m^3 for a transient");
+  if (!ts_)
+  {
+    GRANULAR_PETSC_CHECK(TSCreate(comm_, &ts_));
+    GRANULAR_PETSC_CHECK(TSSetOptionsPrefix(ts_, prefix_.c_str()));
+    // A clone of the grid's DM: the DM stores its solver's nonlinear
+    // function, and TS's would replace the steady solver's on a shared one.
+    GRANULAR_PETSC_CHECK(DMClone(da_, &da_ts_));
+    GRANULAR_PETSC_CHECK(TSSetDM(ts_, da_ts_));
+    GRANULAR_PETSC_CHECK(TSSetProblemType(ts_, TS_NONLINEAR));
+    GRANULAR_PETSC_CHECK(TSSetEquationType(ts_, TS_EQ_DAE_IMPLICIT_INDEX2));
+    GRANULAR_PETSC_CHECK(TSSetIFunction(ts_, R_, &FlowSolver2D::form_ifunction, this));
+    SNES snes;
+    GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &snes));
+    // The coloured finite-difference Jacobian of TS's own nonlinear
+    // function (which carries the shift of the method), into a matrix of
+    // its own: the colouring context is kept on the matrix, and one
+    // shared with the steady solver would differentiate the wrong function.
+    GRANULAR_PETSC_CHECK(DMCreateMatrix(da_ts_, &Jts_));
+    GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, Jts_, Jts_, SNESComputeJacobianDefaultColor, nullptr));
+    configure_newton(snes);
+    TSAdapt adapt;
+    GRANULAR_PETSC_CHECK(TSGetAdapt(ts_, &adapt));
+    GRANULAR_PETSC_CHECK(TSAdaptSetType(adapt, TSADAPTNONE));
+    // A failed step is reported (and the state restored), not a PETSc error.
+    GRANULAR_PETSC_CHECK(TSSetErrorIfStepFails(ts_, PETSC_FALSE));
+    GRANULAR_PETSC_CHECK(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+  }
+  const FactorisationGuard release{this};
+  GRANULAR_PETSC_CHECK(TSSetType(ts_, method.c_str()));
+  if (method == TSBDF)
+    GRANULAR_PETSC_CHECK(TSBDFSetOrder(ts_, 2));
+  GRANULAR_PETSC_CHECK(TSSetTime(ts_, time_));
+  GRANULAR_PETSC_CHECK(TSSetMaxTime(ts_, time_ + duration));
+  GRANULAR_PETSC_CHECK(TSSetTimeStep(ts_, dt));
+  GRANULAR_PETSC_CHECK(TSSetStepNumber(ts_, 0));
+  GRANULAR_PETSC_CHECK(TSSetMaxSteps(ts_, 1000000000));
+  GRANULAR_PETSC_CHECK(TSSetFromOptions(ts_));
+  {
+    // Fixed steps: a Newton failure ends the run (the caller chooses the
+    // steps: a silent halving would make the steps, hence the answer,
+    // depend on where Newton gave up). Under an adaptor it rejects the
+    // step and retries a shorter one, as the adaptor would.
+    TSAdapt adapt;
+    TSAdaptType type;
+    GRANULAR_PETSC_CHECK(TSGetAdapt(ts_, &adapt));
+    GRANULAR_PETSC_CHECK(TSAdaptGetType(adapt, &type));
+    const bool fixed = type && std::string(type) == TSADAPTNONE;
+    PetscBool chosen = PETSC_FALSE;
+    GRANULAR_PETSC_CHECK(PetscOptionsHasName(nullptr, prefix_.c_str(), "-ts_max_snes_failures", &chosen));
+    if (!chosen)
+      GRANULAR_PETSC_CHECK(TSSetMaxSNESFailures(ts_, fixed ? 1 : -1));
+  }
+  // The user's choice of type may replace ours; the run starts afresh
+  // (multistep history, step counters) from the current state.
+  GRANULAR_PETSC_CHECK(TSRestartStep(ts_));
+
   FlowSolveReport rep;
   const double t0 = MPI_Wtime();
   GRANULAR_PETSC_CHECK(VecCopy(X_, Xprev_));
-  ptc_dt_ = dt, physical_time_ = true;
-  Attempt a;
-  try
-  {
-    a = newton();
-  }
-  catch (...)
-  {
-    ptc_dt_ = 0.0, physical_time_ = false;
-    throw;
-  }
-  // The step's own residual (with the time derivative), for the report.
-  evaluate(X_, R_);
+  const PetscErrorCode ierr = TSSolve(ts_, X_);
+  TSConvergedReason reason = TS_DIVERGED_NONLINEAR_SOLVE;
+  if (ierr == 0)
+    GRANULAR_PETSC_CHECK(TSGetConvergedReason(ts_, &reason));
+  PetscInt steps = 0, rejected = 0, its = 0, lits = 0;
+  PetscReal t_end = time_;
+  TSGetStepNumber(ts_, &steps);
+  TSGetStepRejections(ts_, &rejected);
+  TSGetSNESIterations(ts_, &its);
+  TSGetKSPIterations(ts_, &lits);
+  TSGetTime(ts_, &t_end);
+  rep.time_steps = static_cast<int>(steps), rep.rejected_steps = static_cast<int>(rejected);
+  rep.newton_iterations = static_cast<int>(its), rep.linear_iterations = static_cast<int>(lits);
+  rep.reason = ierr == 0 ? TSConvergedReasons[reason] : "PETSc error in TSSolve";
   PetscReal n = 0.0;
-  GRANULAR_PETSC_CHECK(VecNorm(R_, NORM_2, &n));
-  ptc_dt_ = 0.0, physical_time_ = false;
-  rep.newton_iterations = a.its, rep.linear_iterations = a.lits, rep.reason = a.reason;
-  rep.residual_norm = n, rep.time = MPI_Wtime() - t0;
-  rep.converged = a.converged && std::isfinite(n);
+  if (ierr == 0)
+    GRANULAR_PETSC_CHECK(VecNorm(X_, NORM_INFINITY, &n));
+  rep.converged = ierr == 0 && reason > 0 && std::isfinite(n);
+  rep.time = MPI_Wtime() - t0;
   if (!rep.converged)
   {
     GRANULAR_PETSC_CHECK(VecCopy(Xprev_, X_));
-    throw core::SolverError("2D flow: the time step of " + core::fmt(dt) + " s did not converge (" + a.reason +
-                            ", " + std::to_string(a.its) + " Newton iterations); the state is left at the "
-                            "start of the step: try a shorter step");
+    throw core::SolverError("2D flow: the transient (" + method + ", dt " + core::fmt(dt) + " s) failed at t = " +
+                            core::fmt(t_end) + " s, " + core::fmt(t_end - time_) + " s into the " +
+                            core::fmt(duration) + " s asked for (" + rep.reason + ", " + std::to_string(steps) +
+                            " steps, " + std::to_string(its) +
+                            " Newton iterations); the state is left at the start: try a shorter step");
   }
+  time_ += duration;
+  rep.simulated_time = time_;
+  // The end state's steady residual, for the report.
+  rep.residual_norm = residual_norm();
   return rep;
 }
 
 FlowSolveReport FlowSolver2D::solve()
 {
+  const FactorisationGuard release{this};
   FlowSolveReport rep;
   const double t0 = MPI_Wtime();
   Vec good;

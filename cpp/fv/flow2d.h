@@ -24,6 +24,7 @@
 
 #include <petscdmda.h>
 #include <petscsnes.h>
+#include <petscts.h>
 
 #include <array>
 #include <memory>
@@ -48,7 +49,8 @@ enum class BoundaryKind
 enum class ThetaBoundaryKind
 {
   insulated = 0, ///< no conducted flux (and inflow brings the cell's theta)
-  fixed = 1      ///< theta = the given value (also the theta of inflow)
+  fixed = 1,     ///< theta = the given value (also the theta of inflow)
+  wall_law = 2   ///< theta = (sigma_n / rho_p) theta_w'(v') of the problem's wall law (friction walls)
 };
 
 struct BoundaryFace
@@ -126,7 +128,10 @@ struct FlowSolveReport
   double initial_residual_norm = 0.0;
   double residual_norm = 0.0;
   std::string reason;
-  double time = 0.0;
+  double time = 0.0;          ///< wall time [s]
+  int time_steps = 0;         ///< advance(): steps taken
+  int rejected_steps = 0;     ///< advance(): steps the adaptor rejected
+  double simulated_time = 0.0; ///< advance(): the solver's time at the end [s]
 };
 
 class FlowSolver2D
@@ -150,12 +155,25 @@ public:
   /// iterate.
   FlowSolveReport solve();
 
-  /// One backward-Euler step of length dt [s] of the transient equations:
-  /// rho du/dt on the momentum (rho = density_for_transients, or the
-  /// temperature model's), (3/2) rho dtheta/dt on the energy, continuity
-  /// as a constraint; Newton from the current state. On failure the state
-  /// goes back and a SolverError says why.
+  /// Integrates the transient equations over `duration` [s] from the
+  /// current state with PETSc TS: rho du/dt on the momentum (rho =
+  /// FlowProblem2D::density, or the temperature model's), (3/2) rho
+  /// dtheta/dt on the energy (theta d(ln theta)/dt: the unknown is ln
+  /// theta), continuity a constraint (an index-2 DAE in implicit form
+  /// M(x) x' + R(x) = 0, R the steady residual). `method` is the TS type
+  /// ("beuler", "bdf", ...; bdf of order 2 unless -<prefix>ts_bdf_order
+  /// says otherwise), `dt` the step, fixed unless -<prefix>ts_adapt_type
+  /// chooses an adaptor; the last step ends on the end time. Options: the
+  /// TS has the solver's prefix (-<prefix>ts_type ...), its SNES, KSP and
+  /// PC too, with the defaults of solve(). Multistep methods restart at
+  /// each call (boundaries may have changed). On failure the state goes
+  /// back to the start and a SolverError says why (reason, time reached).
+  FlowSolveReport advance(double duration, double dt, const std::string& method);
+  /// One backward-Euler step of length dt [s]: advance(dt, dt, "beuler").
   FlowSolveReport step(double dt);
+  /// The time of the transient [s] (advanced by advance() and step()).
+  double time() const { return time_; }
+  void set_time(double t) { time_ = t; }
   /// Replaces the viscosity law (regularisation continuation); collective.
   void set_viscosity(const rheology::GeneralizedNewtonian& viscosity);
   /// Replaces the boundary data of one side (same number of faces; e.g.
@@ -197,6 +215,19 @@ private:
   void evaluate(Vec X, Vec F, std::vector<double>* boundary_record = nullptr,
                 Side record_side = Side::west) const;
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
+  static PetscErrorCode form_ifunction(TS, PetscReal t, Vec X, Vec Xdot, Vec F, void* ctx);
+  /// Newton's defaults: a direct solve (MUMPS) inside a line search.
+  void configure_newton(SNES snes) const;
+  /// On more than one rank: drops the LU factors, so that no collective
+  /// MUMPS clean-up is left for the destructor (which the ranks may run
+  /// at different times: Python's collector decides). Collective.
+  void release_factorisation();
+  /// Calls release_factorisation() when a solve ends, however it ends.
+  struct FactorisationGuard
+  {
+    FlowSolver2D* solver;
+    ~FactorisationGuard();
+  };
   struct Attempt
   {
     bool converged = false;
@@ -215,11 +246,16 @@ private:
   FlowProblem2D problem_;
   int dof_ = 3;
   DM da_ = nullptr;
+  DM da_ts_ = nullptr; ///< a clone for the transient (made with ts_)
   SNES snes_ = nullptr;
+  TS ts_ = nullptr; ///< made at the first advance()
   Mat J_ = nullptr;
+  Mat Jts_ = nullptr; ///< the transient's Jacobian (made with ts_)
   Vec X_ = nullptr, R_ = nullptr, Xprev_ = nullptr;
-  double ptc_dt_ = 0.0; ///< > 0 while a pseudo-transient or time step is solved
-  bool physical_time_ = false; ///< the step is a physical one (step())
+  double ptc_dt_ = 0.0; ///< > 0 while a pseudo-transient step is solved
+  Vec xdot_ = nullptr;  ///< the time derivative, while TS evaluates its residual
+  double abstol_ = 1e-50; ///< Newton's absolute tolerance (from the forcing)
+  double time_ = 0.0;
   std::string prefix_;
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;

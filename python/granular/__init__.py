@@ -14,7 +14,7 @@ from granular.errors import GranularError, PETScError, SolverError, SUNDIALSErro
 from granular.info import info  # noqa: E402
 from granular.options import clear_options, get_option, set_options  # noqa: E402
 from granular.result import Result, load  # noqa: E402
-from granular.scenes import InclinedChute, MovingBed, ShearCellProfile, Silo, VerticalChute, VerticalChute2D  # noqa: E402
+from granular.scenes import FlatBottomSilo, InclinedChute, MovingBed, ShearCellProfile, Silo, VerticalChute, VerticalChute2D  # noqa: E402
 from granular import flow2d  # noqa: E402
 from granular import study  # noqa: E402
 from granular.advisor import advise  # noqa: E402
@@ -24,6 +24,6 @@ from granular import analysis  # noqa: E402
 __version__ = info()["version"]
 
 __all__ = [
-    "VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "VerticalChute2D", "flow2d", "advise", "rheology", "dem", "materials", "study", "scaleup", "analysis", "info", "Result", "load", "set_options", "get_option", "clear_options",
+    "VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "FlatBottomSilo", "VerticalChute2D", "flow2d", "advise", "rheology", "dem", "materials", "study", "scaleup", "analysis", "info", "Result", "load", "set_options", "get_option", "clear_options",
     "GranularError", "PETScError", "SUNDIALSError", "SolverError", "__version__",
 ]

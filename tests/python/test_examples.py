@@ -441,3 +441,47 @@ def test_silo_example_mpi(tmp_path):
     s, serial, r, out = serial_then_mpi("silo_discharge.py", tmp_path)
     check_silo_output(out, r.stdout)
     same_report(s, serial, r, out)
+
+
+def check_flat_bottom_silo_output(out: Path, stdout: str):
+    import json
+
+    import numpy as np
+
+    assert sorted(p.name for p in out.iterdir()) == ["flat_bottom_silo.h5", "flat_bottom_silo.json",
+                                                     "flat_bottom_silo.png", "flat_bottom_silo.xdmf"]
+    assert (out / "flat_bottom_silo.png").stat().st_size > 30_000
+    rep = json.loads((out / "flat_bottom_silo.json").read_text())
+    d = rep["diagnostics"]
+    R_o = rep["scene"]["orifice_radius"]
+    assert d["discharge_rate"] == pytest.approx(1000 * 0.05 * np.pi * R_o**2, rel=1e-12)
+    # The weight is carried by the wall friction and the bottom, mostly the wall.
+    assert d["wall_load_fraction"] + d["bottom_load_fraction"] == pytest.approx(1.0, abs=1e-6)
+    assert d["wall_load_fraction"] > 0.7
+    # A stagnant corner between the orifice and the wall, far slower than the orifice flow.
+    assert R_o < d["stagnant_bottom_inner_radius"] < rep["scene"]["radius"] and d["stagnant_corner_height"] > 0
+    assert d["corner_speed"] < 1e-3 * d["orifice_speed"]
+    assert d["orifice_theta"] > d["corner_theta"]
+    z, s = np.array(rep["wall"]["wall_z"]), np.array(rep["wall"]["wall_normal_stress"])
+    assert s.shape == z.shape and len(rep["bottom"]["bottom_r"]) == sum(rep["cells"][:2])
+    assert d["janssen_asymptote"] == pytest.approx(np.median(s), rel=0.05)
+    r = granular.load(out / "flat_bottom_silo.h5")
+    assert r["theta"].shape == (40, 9) and np.isfinite(r["theta"]).all()
+    assert "Janssen (side wall)" in stdout and "stagnant corner" in stdout
+
+
+@serial_only
+def test_flat_bottom_silo_example_serial(tmp_path):
+    r = run_example("flat_bottom_silo.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    check_flat_bottom_silo_output(tmp_path, r.stdout)
+
+
+@serial_only
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+def test_flat_bottom_silo_example_mpi(tmp_path):
+    """Distributed over two ranks: the same discharge, stagnant zone and wall
+    stress, to the digits printed."""
+    s, serial, r, out = serial_then_mpi("flat_bottom_silo.py", tmp_path)
+    check_flat_bottom_silo_output(out, r.stdout)
+    same_report(s, serial, r, out)

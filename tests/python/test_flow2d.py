@@ -311,6 +311,62 @@ def test_friction_walls_coulomb_sticks_and_a_wall_law_sets_the_slip():
     np.testing.assert_allclose(r["u"][:, 0], slip + parabola, rtol=0, atol=2e-3 * parabola.max())
 
 
+def test_theta_from_the_wall_law():
+    """The granular-temperature slot at friction walls under a stochastic
+    law that gives a wall temperature, theta_w = (sigma_n / rho_p) c_2
+    v'^beta_t (MODELS 3, T4.8), theta_boundary "wall_law". In the periodic
+    slot the wall shear is rho g b and the normal stress the imposed
+    pressure whatever the flow, so mu_w(v') = rho g b / p fixes the slip v'
+    and the wall theta in closed form; and the state is the one with theta
+    fixed at that value on the same walls."""
+    from granular.flow2d import FrictionWall, GranularTemperatureModel, NavierSlip
+    from granular.rheology import SaturatingWallFriction
+
+    b, p0, rho, rho_p, g0 = 0.02, 2000.0, 1000.0, 1000.0, 9.81
+    c, c_2, beta_t = 0.1, 20.0, 1.0
+    law = SaturatingWallFriction(0.5, c, 1.0, c_2=c_2, beta_t=beta_t)
+    grid = StructuredGrid2D.rectangle(0.01, 2 * b, 5, 24, grading_y=1.5, cluster_y="both", periodic_x=True)
+    model = GranularTemperatureModel(viscosity_max=1e5, shear_rate_min=1e-9)
+    walls = FrictionWall(law=law, rho_p=rho_p)
+
+    def slot(theta_wall, prefix, wall=walls):
+        return StokesFlow2D(grid, model, {"south": wall, "north": wall}, body_force=(-rho * g0, 0.0),
+                            pressure_reference=p0, theta_boundary={"south": theta_wall, "north": theta_wall},
+                            initial_theta=1.0, options_prefix=prefix)
+
+    # Both start from the Navier-wall slot at theta 1 (from rest Newton
+    # does not find the cold friction-wall state).
+    navier = slot(1.0, "theta_law_navier_", NavierSlip(3e-3))
+    navier.solve()
+    f = slot("wall_law", "theta_law_")
+    f.set_state(navier.state())
+    r = f.solve()
+    q = rho * g0 * b / p0 / 0.5  # mu_w / mu_inf = v' / (c + v')
+    v = c * q / (1 - q)
+    theta_w = p0 / rho_p * c_2 * v**beta_t
+    w = f.wall_profile("south")
+    np.testing.assert_allclose(np.abs(w["slip_velocity"]), v * np.sqrt(p0 / rho_p), rtol=1e-6)
+    np.testing.assert_allclose(w["theta"], theta_w, rtol=1e-6)
+    g = slot(theta_w, "theta_law_fixed_")
+    g.set_state(navier.state())
+    fixed = g.solve()
+    for k in ("u", "theta", "p"):
+        np.testing.assert_allclose(r[k], fixed[k], rtol=1e-6, atol=1e-9 * np.abs(fixed[k]).max())
+    # Colder than the wall inside: the plug does not shear.
+    assert r["theta"].min() < theta_w
+    from granular.flow2d import NoSlip as _NoSlip
+
+    with pytest.raises(ValueError, match="wall law"):
+        StokesFlow2D(grid, model, {"south": _NoSlip(), "north": walls}, body_force=(-rho * g0, 0.0),
+                     pressure_reference=p0, theta_boundary={"south": "wall_law"})
+    plain = FrictionWall(law=SaturatingWallFriction(0.5, 1.0, 1.0), rho_p=rho_p)
+    with pytest.raises(ValueError, match="no wall temperature"):
+        StokesFlow2D(grid, model, {"south": plain, "north": plain}, body_force=(-rho * g0, 0.0),
+                     pressure_reference=p0, theta_boundary={"south": "wall_law"})
+    with pytest.raises(ValueError, match="theta_boundary"):
+        slot("hot", "theta_law_bad_")
+
+
 def test_masked_cells_are_walls():
     """Masking the top quarter of a channel gives, cell for cell, the
     channel of three quarters the height (an obstacle face is a wall face);
@@ -340,18 +396,23 @@ def startup_exact(y, t, G, eta, rho, H=1.0, terms=200):
     return u
 
 
+def startup_flow(cells=64, prefix="startup_"):
+    return StokesFlow2D(channel(cells), Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}, body_force=(4.0, 0.0),
+                        density=1.0, options_prefix=prefix)
+
+
 def test_transient_startup_first_order_in_time():
-    """Backward Euler steps (step(dt)) of the channel started from rest by
-    a body force: against the series solution, first order in dt (grid
-    error kept small by 64 cells)."""
+    """Backward-Euler steps (step(dt), PETSc TS) of the channel started from
+    rest by a body force: against the series solution, first order in dt
+    (grid error kept small by 64 cells); the clock follows the steps."""
     G, eta, rho = 4.0, 1.0, 1.0
     t_end = 0.05
     errors = []
     for n_steps in (10, 20, 40):
-        f = StokesFlow2D(channel(64), Newtonian(eta), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0),
-                         density=rho, options_prefix="startup_")
+        f = startup_flow()
         for _ in range(n_steps):
-            f.step(t_end / n_steps)
+            rep = f.step(t_end / n_steps)
+        assert rep["time_steps"] == 1 and f.time == pytest.approx(t_end, rel=1e-12)
         s = f.state()
         y = f.grid.centroids[:, 0, 1]
         errors.append(np.abs(s[:, 0, 0] - startup_exact(y, t_end, G, eta, rho)).max())
@@ -359,3 +420,99 @@ def test_transient_startup_first_order_in_time():
     assert (orders > 0.85).all() and (orders < 1.2).all(), orders
     with pytest.raises(ValueError, match="density"):
         StokesFlow2D(channel(8), Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}).step(0.1)
+
+
+def test_transient_bdf2_second_order_in_time():
+    """advance(..., "bdf2") (PETSc TSBDF): the time error against a run of 640
+    steps on the same grid falls as dt^2; backward Euler's as dt; the
+    semi-discrete solution is the series solution to the grid error."""
+    t_end = 0.05
+
+    def run(method, n):
+        f = startup_flow(32)
+        rep = f.advance(t_end, t_end / n, method)
+        assert rep["time_steps"] == n and rep["rejected_steps"] == 0 and f.time == pytest.approx(t_end)
+        return f.state()[:, 0, 0]
+
+    ref = run("bdf2", 640)
+    y = startup_flow(32).grid.centroids[:, 0, 1]
+    assert np.abs(ref - startup_exact(y, t_end, 4.0, 1.0, 1.0)).max() < 5e-4
+    for method, expected in (("bdf2", 2.0), ("beuler", 1.0)):
+        errors = [np.abs(run(method, n) - ref).max() for n in (10, 20, 40)]
+        orders = np.log2(np.array(errors[:-1]) / errors[1:])
+        assert (np.abs(orders - expected) < 0.25).all(), (method, orders)
+    # The steady solver is untouched by the transient's (they share the
+    # grid): Newton after advance() finds the Poiseuille state, and the
+    # transient after it goes on from there.
+    f = startup_flow(8)
+    f.advance(0.01, 0.005)
+    steady = f.solve()["u"][:, 0]
+    y = f.grid.centroids[:, 0, 1]
+    np.testing.assert_allclose(steady, 4.0 / 2 * y * (1 - y), atol=0.01)
+    f.advance(0.01, 0.005)
+    np.testing.assert_allclose(f.state()[:, 0, 0], steady, rtol=1e-8)
+    with pytest.raises(ValueError, match="method"):
+        f.advance(0.1, 0.01, "rk4")
+    with pytest.raises(ValueError, match="duration"):
+        f.advance(-0.1, 0.01)
+
+
+def test_transient_temperature_model_reaches_the_steady_state():
+    """The granular-temperature slot of test_temperature_model_chute_matches_1d
+    started from rest at the wall theta, integrated by adaptive BDF2 (PETSc
+    TS options under the solver's prefix): it settles on the state Newton
+    finds for the steady equations, to the adaptor's accuracy; the early
+    flow is far from it."""
+    from granular.flow2d import GranularTemperatureModel, NavierSlip
+
+    b, d, p0, th = 0.02, 3e-3, 2000.0, 1.0
+    g = StructuredGrid2D.rectangle(0.01, 2 * b, 5, 24, grading_y=1.5, cluster_y="both", periodic_x=True)
+    model = GranularTemperatureModel(viscosity_max=1e5, shear_rate_min=1e-9)
+
+    def slot(prefix):
+        return StokesFlow2D(g, model, {"south": NavierSlip(d), "north": NavierSlip(d)}, body_force=(-1000 * 9.81, 0.0),
+                            pressure_reference=p0, theta_boundary={"south": th, "north": th}, initial_theta=th,
+                            options_prefix=prefix)
+
+    steady = slot("slot_steady_").solve()
+    granular.set_options({"ts_adapt_type": "basic", "ts_rtol": 1e-3, "ts_atol": 1e-6}, prefix="slot_transient_")
+    try:
+        f = slot("slot_transient_")
+        early = f.advance(1.0, 1e-3)
+        s = f.state()
+        assert np.abs(s[..., 0] - steady["u"]).max() > 0.2 * np.abs(steady["u"]).max()
+        late = f.advance(999.0, 1e-3)
+    finally:
+        granular.clear_options(["ts_adapt_type", "ts_rtol", "ts_atol"], prefix="slot_transient_")
+    s = f.state()
+    assert early["time_steps"] > 10 and late["time_steps"] < 200
+    assert f.time == pytest.approx(1000.0)
+    np.testing.assert_allclose(s[..., 0], steady["u"], atol=1e-6 * np.abs(steady["u"]).max())
+    np.testing.assert_allclose(np.exp(s[..., 3]), steady["theta"], rtol=1e-6)
+    assert late["residual_norm"] < 1e-6 * early["residual_norm"]
+
+
+def test_solvers_may_be_freed_at_different_times_on_different_ranks():
+    """Python may free a solver on one rank long before another (a
+    reference cycle kept by a caught exception on one rank only is
+    enough). Every solve and step drops its LU factors on more than one
+    rank, so that freeing a solver has nothing collective left to do: here
+    rank 0 keeps its solver while the others free theirs, and all go on to
+    a new solve (before, MUMPS's clean-up on one rank waited for the
+    others and the run hung)."""
+    import gc
+
+    comm = MPI.COMM_WORLD
+    f = startup_flow(8, prefix="uneven_")
+    f.solve()
+    f.step(0.01)
+    kept = [f] if comm.rank == 0 else []
+    del f
+    gc.collect()
+    g = startup_flow(8, prefix="uneven_")
+    r = g.solve()
+    comm.Barrier()
+    kept.clear()
+    gc.collect()
+    y = g.grid.centroids[:, 0, 1]
+    np.testing.assert_allclose(r["u"][:, 0], 4.0 / 2 * y * (1 - y), atol=0.01)

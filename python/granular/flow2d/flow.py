@@ -49,8 +49,11 @@ class StokesFlow2D:
     options_prefix: PETSc options prefix of the solver.
     theta_boundary: with a GranularTemperatureModel, per side None
         (insulated: no conducted flux; inflow brings the cell's theta) or a
-        value of theta fixed there (also the theta of material flowing in);
-        default insulated everywhere.
+        value of theta fixed there (also the theta of material flowing in),
+        or "wall_law" on a side of FrictionWall(law=...) faces whose law
+        gives a wall temperature (MODELS 3, the stochastic law): theta_w =
+        (sigma_n / rho_p) theta_w'(v') at the face's slip and normal
+        stress; default insulated everywhere.
     initial_theta: the uniform theta Newton starts from [m^2/s^2].
     mask: internal obstacles: a function solid(x, y) of the cell centroids,
         or a boolean array (ny, nx); masked cells hold no material.
@@ -67,7 +70,7 @@ class StokesFlow2D:
                  body_force: BodyForce = None, viscosity_factor: Optional[Callable] = None,
                  pressure_reference: Optional[float] = None, pressure_stabilisation: float = 0.25,
                  comm=None, options_prefix: str = "granular_flow_",
-                 theta_boundary: Optional[Mapping[str, Optional[float]]] = None, initial_theta: float = 1.0,
+                 theta_boundary: Optional[Mapping[str, Union[None, float, str]]] = None, initial_theta: float = 1.0,
                  initial_pressure: Optional[float] = None, mask: Union[None, Callable, np.ndarray] = None,
                  mask_boundary: Optional[SideSpec] = None, density: Optional[float] = None):
         if not isinstance(grid, StructuredGrid2D):
@@ -157,9 +160,13 @@ class StokesFlow2D:
         entry = (kinds, a, b, c)
         if self.thermal:
             th = self.theta_boundary.get(side)
-            if th is not None and not (th > 0 and math.isfinite(th)):
-                raise ValueError(f"theta_boundary[{side!r}] = {th!r} is outside its valid range (0, inf) m^2/s^2")
             n = len(kinds)
+            if th == "wall_law":
+                entry += (np.full(n, 2, dtype=np.int32), np.zeros(n))
+                return entry
+            if th is not None and (isinstance(th, str) or not (th > 0 and math.isfinite(th))):
+                raise ValueError(f"theta_boundary[{side!r}] = {th!r} is outside its valid range: None, a theta "
+                                 "in (0, inf) m^2/s^2 or \"wall_law\"")
             entry += (np.full(n, 0 if th is None else 1, dtype=np.int32), np.full(n, 0.0 if th is None else th))
         return entry
 
@@ -204,15 +211,54 @@ class StokesFlow2D:
             raise ValueError(f"density = {density!r} is outside its valid range (0, inf) kg/m^3")
         return float(density)
 
+    #: Time integrators of advance(): name -> PETSc TS type.
+    TIME_METHODS = {"beuler": "beuler", "bdf2": "bdf"}
+
     def step(self, dt: float) -> dict:
         """One backward-Euler step of dt [s] of the transient equations
         (inertia rho du/dt, (3/2) rho dtheta/dt; continuity a constraint)
-        from the current state; boundaries may change between steps
-        (set_boundary). A failed step raises SolverError and leaves the
-        state at the step's start."""
-        if not (dt > 0 and math.isfinite(dt)):
-            raise ValueError(f"dt = {dt!r} is outside its valid range (0, inf) s")
-        return self._solver.step(float(dt))
+        from the current state, through PETSc TS: advance(dt, dt,
+        "beuler"). Boundaries may change between steps (set_boundary). A
+        failed step raises SolverError and leaves the state at the step's
+        start."""
+        return self.advance(dt, dt, "beuler")
+
+    def advance(self, duration: float, dt: float, method: str = "bdf2") -> dict:
+        """Integrates the transient equations over ``duration`` [s] from the
+        current state with PETSc TS, in steps of ``dt`` (the last one ends
+        on the end time).
+
+        ``method``: "bdf2" (second-order backward differences, PETSc TSBDF;
+        the first step is backward Euler) or "beuler" (first order).
+        Options under the solver's prefix override: ``-<prefix>ts_type``,
+        ``-<prefix>ts_adapt_type basic`` for adaptive steps (dt is then the
+        first step), ``-<prefix>ts_monitor``; the Newton iterations inside
+        take the same ``-<prefix>snes_*``, ``-<prefix>pc_*`` options as
+        solve(). Multistep methods restart at each call, so boundaries
+        may change between calls. Returns time_steps, rejected_steps,
+        newton_iterations, linear_iterations, simulated_time (the
+        solver's clock, :attr:`time`), residual_norm (the steady residual
+        at the end: zero once the flow is steady) and the wall time. A
+        failed integration raises SolverError saying where it stopped and
+        leaves the state where it started."""
+        for name, v in (("duration", duration), ("dt", dt)):
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf) s")
+        if method not in self.TIME_METHODS:
+            raise ValueError(f"method = {method!r}: one of {sorted(self.TIME_METHODS)} is needed")
+        return self._solver.advance(float(duration), float(dt), self.TIME_METHODS[method])
+
+    @property
+    def time(self) -> float:
+        """The clock of the transient [s], advanced by step() and advance();
+        settable (e.g. back to 0 after set_state)."""
+        return self._solver.time
+
+    @time.setter
+    def time(self, t: float) -> None:
+        if not math.isfinite(t):
+            raise ValueError(f"time = {t!r} must be finite")
+        self._solver.time = float(t)
 
     def _mask(self, mask):
         if mask is None:

@@ -1,5 +1,6 @@
 """Scenes: geometry + material + walls + operating point, solved."""
 
+from granular.scenes.flat_bottom_silo import FlatBottomSilo
 from granular.scenes.inclined_chute import InclinedChute
 from granular.scenes.moving_bed import MovingBed
 from granular.scenes.profiles import shear_band_width
@@ -8,4 +9,5 @@ from granular.scenes.silo import Silo
 from granular.scenes.vertical_chute import VerticalChute
 from granular.scenes.vertical_chute_2d import VerticalChute2D
 
-__all__ = ["VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "VerticalChute2D", "shear_band_width"]
+__all__ = ["VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "FlatBottomSilo", "VerticalChute2D",
+           "shear_band_width"]

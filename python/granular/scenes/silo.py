@@ -208,7 +208,7 @@ class Silo:
                 "newton_iterations": newton, "steps": int(steps), "dt": dt, "solve_time": time.perf_counter() - t0}
         return Result(fields={"wall_z": z, "onset_times": np.array(times), "onset_wall_normal_stress": S,
                               "onset_outlet_velocity": np.array(outlet)}, diagnostics=diag,
-                      meta={"scene": self.describe(), "model_level": "2D axisymmetric transient, backward Euler",
+                      meta={"scene": self.describe(), "model_level": "2D axisymmetric transient, backward-Euler steps (PETSc TS)",
                             "parameters": {"ramp_time": ramp_time, "duration": duration, "steps": steps}})
 
     def _rest(self) -> None:

@@ -32,6 +32,20 @@ py::array_t<double> shaped(const std::vector<double>& v, std::vector<py::ssize_t
   return a;
 }
 
+py::dict transient_report(const FlowSolveReport& r)
+{
+  py::dict d;
+  d["time_steps"] = r.time_steps;
+  d["rejected_steps"] = r.rejected_steps;
+  d["newton_iterations"] = r.newton_iterations;
+  d["linear_iterations"] = r.linear_iterations;
+  d["residual_norm"] = r.residual_norm; // the steady residual at the end
+  d["reason"] = r.reason;
+  d["simulated_time"] = r.simulated_time;
+  d["time"] = r.time;
+  return d;
+}
+
 std::vector<BoundaryFace> boundary_faces(const py::tuple& side)
 {
   // (kinds: int array, a, b, c: float arrays[, theta kinds, theta values]),
@@ -62,9 +76,9 @@ std::vector<BoundaryFace> boundary_faces(const py::tuple& side)
     for (std::size_t k = 0; k < n; ++k)
     {
       const int kind = tk.data()[k];
-      if (kind < 0 || kind > 1)
+      if (kind < 0 || kind > 2)
         throw core::InvalidArgument("theta boundary kind = " + std::to_string(kind) +
-                                    " is outside its valid range 0..1");
+                                    " is outside its valid range 0..2");
       out[k].theta_kind = static_cast<ThetaBoundaryKind>(kind);
       out[k].theta = tv[k];
     }
@@ -266,18 +280,13 @@ void declare_fv_flow2d(py::module_& m)
              d["time"] = r.time;
              return d;
            })
-      .def("step",
-           [](FlowSolver2D& s, double dt) {
-             const FlowSolveReport r = s.step(dt);
-             py::dict d;
-             d["newton_iterations"] = r.newton_iterations;
-             d["linear_iterations"] = r.linear_iterations;
-             d["residual_norm"] = r.residual_norm;
-             d["reason"] = r.reason;
-             d["time"] = r.time;
-             return d;
+      .def("advance",
+           [](FlowSolver2D& s, double duration, double dt, const std::string& method) {
+             return transient_report(s.advance(duration, dt, method));
            },
-           py::arg("dt"))
+           py::arg("duration"), py::arg("dt"), py::arg("method"))
+      .def("step", [](FlowSolver2D& s, double dt) { return transient_report(s.step(dt)); }, py::arg("dt"))
+      .def_property("time", &FlowSolver2D::time, &FlowSolver2D::set_time)
       .def("state", [](const FlowSolver2D& s) {
         const auto& g = *s.problem().grid;
         return shaped(s.state(), {g.ny(), g.nx(), s.dof()});

@@ -1,0 +1,384 @@
+"""Axisymmetric flat-bottomed silo with a central orifice (MODELS 7; thesis
+3.6), discharged at an imposed orifice velocity.
+
+The material is the fluctuating-energy pseudo-fluid of MODELS 2.5 with the
+constants of thesis Table 3.2 (material "silo_flat_bottom"): no-slip walls
+and insulated theta. The domain is the rectangle r in [0, R], z in [0, H]
+(R = 50 d, H = 800 d by default): the axis a symmetry line, the side wall
+and the solid part of the bottom no-slip, the orifice r < R_o in the bottom
+a uniform downward velocity (a feeder's discharge rate), the top a
+stress-free surface kept full, where material enters at the inflow theta.
+
+The steady state is reached by continuation in the orifice velocity, as in
+granular.Silo, but along a different path (FlatBottomSilo.solve says why):
+the slow steps at a raised viscosity cap, each step started from the last
+state with its velocity scaled to the new orifice velocity.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from granular import materials as _materials
+from granular.analysis import fit_janssen
+from granular.errors import SolverError
+from granular.options import get_option, set_options
+from granular.flow2d import GranularTemperatureModel, NoSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
+    Symmetry, Velocity
+from granular.flow2d.grid import graded_points
+from granular.result import Result
+
+
+DEFAULT_RAMP = (1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+SWITCH_FRACTION = 0.1
+
+
+def _radial_vertices(radius: float, orifice_radius: float, n_orifice: int, n_outer: int,
+                     grading: float) -> np.ndarray:
+    """Radial vertex positions with one exactly at the orifice edge (so the
+    imposed velocity covers exactly r < R_o): n_orifice cells over the
+    orifice, clustered towards its edge, and n_outer over the solid bottom,
+    clustered towards both the edge (the velocity jumps there) and the wall
+    (the no-slip shear band)."""
+    inner = orifice_radius * graded_points(n_orifice, 0.5 * grading, "end")
+    outer = orifice_radius + (radius - orifice_radius) * graded_points(n_outer, grading, "both")
+    return np.concatenate([inner, outer[1:]])
+
+
+class FlatBottomSilo:
+    """A flat-bottomed cylinder of radius R and height H with a central
+    orifice of radius R_o in the bottom.
+
+    Parameters
+    ----------
+    material: name or Material with granular-temperature constants
+        (default "silo_flat_bottom", thesis Table 3.2: theta_star 10, eta_0 =
+        k_0 = 1 1/s, rho 1000 kg/m^3; d 3 mm and mu 0.3 as Table 3.1).
+    radius, height: the cylinder [m]; default 50 d and 800 d (0.15 m and
+        2.4 m with d = 3 mm), thesis 3.6.
+    orifice_radius: R_o [m]; default 5 d, which the source does not print.
+        An outlet of 10 d is above the arching limit of coarse grains
+        (outlets below about 6 d jam; Beverloo's empty annulus is ~ 1.5 d
+        wide) and small against the silo (R/R_o = 10), so the flow
+        converges strongly above the orifice and leaves stagnant corners,
+        the regime of a flat-bottomed silo.
+    orifice_velocity: V, the uniform downward velocity imposed over the
+        orifice [m/s] (default 0.05, the outlet velocity of Table 3.1,
+        whose operating point Table 3.2 keeps).
+    inflow_theta: theta of the material entering at the top [m^2/s^2]
+        (default 0.5, as granular.Silo).
+    viscosity_max: cap of the Eyring viscosity in jammed zones [Pa s]
+        (MODELS 2.7; default 1e6, as granular.Silo).
+    ramp_viscosity_max: the raised cap of the slow continuation steps
+        [Pa s] (default 1e8; see :meth:`solve`).
+    cells: (orifice, outer radial, vertical) cells: over the orifice
+        radius, over the solid bottom from the orifice edge to the wall, and
+        over the height; default (5, 15, 100), about a minute.
+    grading, grading_z: tanh clustering radially towards the orifice edge
+        (where the imposed velocity jumps to zero) and the wall (the
+        no-slip shear band), and vertically towards the bottom (the
+        stagnant corner and the converging flow); default 1.5 each.
+    stagnant_fraction: a cell is stagnant where its speed is below this
+        fraction of the mean descent velocity of the cylinder, U = V
+        (R_o/R)^2 (default 0.01; see :meth:`solve`).
+    g: gravity [m/s^2]; comm, options_prefix: MPI communicator, PETSc
+        options prefix of the solver (default "flat_silo_").
+    """
+
+    def __init__(self, material: Union[str, "_materials.Material"] = "silo_flat_bottom",
+                 radius: Optional[float] = None, height: Optional[float] = None,
+                 orifice_radius: Optional[float] = None, orifice_velocity: float = 0.05, inflow_theta: float = 0.5,
+                 viscosity_max: float = 1e6, ramp_viscosity_max: float = 1e8,
+                 cells: Tuple[int, int, int] = (5, 15, 100), grading: float = 1.5, grading_z: float = 1.5,
+                 stagnant_fraction: float = 0.01, g: float = 9.81, comm=None, options_prefix: str = "flat_silo_"):
+        m = material if isinstance(material, _materials.Material) else _materials.get(material)
+        if not m.temperature:
+            raise ValueError(f"material {m.name!r} has no granular-temperature constants (MODELS 2.5)")
+        d = m.d
+        radius = 50 * d if radius is None else radius
+        height = 800 * d if height is None else height
+        orifice_radius = 5 * d if orifice_radius is None else orifice_radius
+        for name, v in (("radius", radius), ("height", height), ("orifice_velocity", orifice_velocity),
+                        ("inflow_theta", inflow_theta), ("viscosity_max", viscosity_max),
+                        ("ramp_viscosity_max", ramp_viscosity_max), ("g", g)):
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf)")
+        if not (0 < orifice_radius < radius):
+            raise ValueError(f"orifice_radius = {orifice_radius!r} is outside its valid range (0, radius = {radius})")
+        for name, v in (("grading", grading), ("grading_z", grading_z)):
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"{name} = {v!r} is outside its valid range [0, inf)")
+        if not (0 < stagnant_fraction < 1):
+            raise ValueError(f"stagnant_fraction = {stagnant_fraction!r} is outside its valid range (0, 1)")
+        try:
+            n_o, n_w, n_z = cells
+            ok = all(int(n) == n for n in cells) and n_o >= 2 and n_w >= 4 and n_z >= 8
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ValueError(f"cells = {cells!r}: (orifice >= 2, outer radial >= 4, vertical >= 8) integers "
+                             "are needed")
+        self.material, self.g = m, float(g)
+        self.radius, self.height, self.orifice_radius = float(radius), float(height), float(orifice_radius)
+        self.orifice_velocity, self.inflow_theta = float(orifice_velocity), float(inflow_theta)
+        self.stagnant_fraction = float(stagnant_fraction)
+        self.viscosity_max, self.ramp_viscosity_max = float(viscosity_max), float(ramp_viscosity_max)
+        t = m.temperature
+        self.model = GranularTemperatureModel(rho=t["rho"], d=d, eta_0=t["eta_0"], k_0=t["k_0"],
+                                              theta_star=t["theta_star"], friction=t["mu"],
+                                              viscosity_max=viscosity_max)
+        self.cells, self.grading, self.grading_z = (int(n_o), int(n_w), int(n_z)), float(grading), float(grading_z)
+        r_nodes = _radial_vertices(self.radius, self.orifice_radius, int(n_o), int(n_w), self.grading)
+        xi_nodes = np.linspace(0.0, 1.0, len(r_nodes))
+        H = self.height
+        # xi is evaluated at the uniform points xi_nodes (no grading_x), so
+        # np.interp returns r_nodes exactly.
+        self.grid = StructuredGrid2D.mapped(int(n_o + n_w), int(n_z),
+                                            lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
+                                            grading_y=self.grading_z, cluster_y="start", axisymmetric=True)
+        # MUMPS's null-pivot detection: without it a Newton iterate with
+        # a near-singular Jacobian ends the factorisation with an error
+        # that every later solve of this solver repeats.
+        if get_option("mat_mumps_icntl_24", prefix=options_prefix) is None:
+            set_options({"mat_mumps_icntl_24": 1}, prefix=options_prefix)
+        self.flow = StokesFlow2D(self.grid, self.model, self._boundary(self.orifice_velocity),
+                                 body_force=(0.0, -t["rho"] * self.g), theta_boundary={"north": self.inflow_theta},
+                                 initial_theta=self.inflow_theta, comm=comm, options_prefix=options_prefix)
+
+    def _bottom(self, V: float) -> list:
+        Ro = self.orifice_radius
+        return [Velocity(0.0, -V, where=lambda x, y: x < Ro), NoSlip()]
+
+    def _boundary(self, V: float) -> dict:
+        return {"west": Symmetry(), "east": NoSlip(), "south": self._bottom(V), "north": StressFree()}
+
+    def describe(self) -> dict:
+        return {"scene": "FlatBottomSilo", "material": self.material.as_dict(), "radius": self.radius,
+                "height": self.height, "orifice_radius": self.orifice_radius,
+                "orifice_velocity": self.orifice_velocity, "inflow_theta": self.inflow_theta,
+                "walls": "no slip, insulated theta", "viscosity_max": self.viscosity_max,
+                "ramp_viscosity_max": self.ramp_viscosity_max, "cells": list(self.cells), "grading": self.grading,
+                "grading_z": self.grading_z, "stagnant_fraction": self.stagnant_fraction,
+                "model": self.model.describe()}
+
+    # -- solve ------------------------------------------------------------------
+    def continuation_plan(self, ramp: Optional[Sequence[float]] = None) -> List[Tuple[float, float]]:
+        """The (orifice velocity fraction, viscosity cap) steps solve()
+        takes: the fractions of ``ramp`` below SWITCH_FRACTION at the raised
+        cap ramp_viscosity_max, then at the first fraction from there the
+        cap lowered a decade at a time to viscosity_max, then the rest."""
+        fractions = list(ramp) if ramp is not None else list(DEFAULT_RAMP)
+        if not fractions or fractions[-1] != 1.0 or any(not (0 < f <= 1) for f in fractions) or \
+                any(b <= a for a, b in zip(fractions, fractions[1:])):
+            raise ValueError(f"ramp = {ramp!r}: increasing fractions in (0, 1] ending at 1 are needed")
+        cap, high = self.viscosity_max, max(self.ramp_viscosity_max, self.viscosity_max)
+        plan, lowered = [], high == cap
+        for f in fractions:
+            if lowered:
+                plan.append((f, cap))
+                continue
+            plan.append((f, high))
+            if f >= SWITCH_FRACTION or f == fractions[-1]:
+                c = high
+                while c > cap * (1 + 1e-12):
+                    c = max(c / 10.0, cap)
+                    plan.append((f, c))
+                lowered = True
+        return plan
+
+    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False) -> Result:
+        """The steady discharge, by continuation in the orifice velocity.
+
+        ``ramp``: the increasing fractions of orifice_velocity solved in
+        turn, ending at 1 (default 1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, then
+        0.1 to 1 in tenths). Below SWITCH_FRACTION (0.1) the viscosity cap
+        is raised to ramp_viscosity_max; at the first fraction from there
+        it is lowered a decade at a time to viscosity_max
+        (:meth:`continuation_plan` lists the steps). Why: the material
+        enters at theta 0.5, where its Eyring viscosity (4.4e6 Pa s) is
+        above the cap of 1e6. Capped, the slowly sheared material cools by
+        friction without stiffening, and nothing balances the cooling: at
+        orifice velocities of about 0.1 to 1 % of V Newton drives theta in
+        the bottom corner towards zero and does not converge, so with the
+        cap of 1e6 there is no path of steady states from a creeping to
+        the full discharge. Under the raised cap the cooling material
+        stiffens until its shear heating balances the friction, and the
+        path is smooth; once the flow above the orifice is hot the cap
+        acts only in the stagnant corner and can be lowered. Each step
+        starts from the last state with its velocity scaled to the new
+        orifice velocity, which satisfies continuity and the velocity
+        boundaries exactly. A step that fails raises SolverError naming
+        it.
+
+        Returns a Result: fields u (radial), v (vertical), p, theta,
+        viscosity and speed on the cells; the side-wall profile wall_z,
+        wall_normal_stress, wall_shear_stress (the upward friction on the
+        material), wall_theta (from the bottom up); the bottom profile
+        bottom_r, bottom_normal_stress, bottom_shear_stress, bottom_theta
+        (from the axis out; over the orifice the normal stress is the one
+        the imposed outflow exerts, negative where it pulls).
+
+        Diagnostics:
+
+        - discharge_rate [kg/s]: rho times the imposed orifice flux (2 pi
+          per radian), rho V pi R_o^2 to round-off;
+          mean_descent_velocity U = V (R_o/R)^2.
+        - The stagnant zone: the cells whose speed is below
+          stagnant_fraction * U (material at least 100 times slower than
+          the mean descent by default) connected to the bottom corner cell
+          at the wall; its stagnant_volume [m^3] and
+          stagnant_volume_fraction of the silo, its height at the wall
+          (stagnant_corner_height: the top of its highest cell in the
+          column next to the wall), its inner edge on the bottom
+          (stagnant_bottom_inner_radius: the inner face of its innermost
+          cell in the bottom row) and stagnant_corner_angle_deg, the slope
+          from the horizontal of the line joining the two; zero height and
+          angle (inner radius R) when the corner cell moves faster.
+        - orifice_speed, orifice_theta (the bottom cell on the axis) and
+          corner_speed, corner_theta (the bottom cell at the wall).
+        - The vertical force balance: weight [N] of the fill,
+          wall_load_fraction (carried by the side-wall friction) and
+          bottom_load_fraction (by the bottom's normal stress, orifice
+          included); they add up to 1 in a converged state.
+          bottom_mean_normal_stress over the solid bottom against the
+          hydrostatic rho g H (hydrostatic_bottom_stress).
+        - wall_normal_stress_max and the Janssen fit of the side wall
+          (granular.analysis.fit_janssen, the lowest tenth and the top 2 %
+          of the height left out: the corner and the surface):
+          janssen_wall_friction, janssen_stress_ratio, the angles,
+          janssen_asymptote rho g R/(2 mu_w), janssen_residual_rms; or
+          janssen_error.
+        - Solver statistics: continuation_steps, newton_iterations and
+          linear_iterations over all steps, solve_time; per step in
+          meta["solver_statistics"]["ramp"].
+        """
+        plan = self.continuation_plan(ramp)
+        t0 = time.perf_counter()
+        steps = []
+        V_last = None
+        for f, cap in plan:
+            V = f * self.orifice_velocity
+            if V_last is not None and V != V_last:
+                # Continuity and the velocity boundaries are linear in the
+                # velocity: the last state scaled to the new orifice
+                # velocity satisfies them exactly, so Newton (and its
+                # pseudo-transient fallback, which holds the velocity
+                # near its start) only has momentum and energy to correct.
+                st = self.flow.state()
+                st[..., :2] *= V / V_last
+                self.flow.set_state(st)
+            self.flow.viscosity = self.model.with_regularisation(cap)
+            self.flow.set_boundary("south", self._bottom(V))
+            try:
+                r = self.flow.solve()
+            except SolverError as err:
+                raise SolverError(f"flat-bottomed silo: the discharge at orifice velocity {V:.4g} m/s with the "
+                                  f"viscosity cap {cap:.3g} Pa s (step {len(steps) + 1} of {len(plan)} of the "
+                                  f"continuation) did not converge: {err}") from err
+            finally:
+                self.flow.viscosity = self.model
+            V_last = V
+            steps.append({"orifice_velocity": V, "viscosity_max": cap,
+                          **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")}})
+            if progress and self.flow.comm.rank == 0:
+                print(f"  flat-bottomed silo: orifice velocity {V:.3g} m/s, cap {cap:.3g} Pa s, "
+                      f"{r.diagnostics['newton_iterations']} Newton iterations, theta "
+                      f"{r['theta'].min():.3g}..{r['theta'].max():.3g}", flush=True)
+        return self._result(r, steps, time.perf_counter() - t0)
+
+    def _result(self, r: Result, steps, elapsed) -> Result:
+        w = self.flow.wall_profile("east")
+        b = self.flow.wall_profile("south")
+        z = w["y"]
+        fields = dict(r.fields)
+        fields.update(wall_z=z, wall_normal_stress=w["normal_stress"], wall_shear_stress=w["shear_stress"],
+                      wall_theta=w["theta"], bottom_r=b["x"], bottom_normal_stress=b["normal_stress"],
+                      bottom_shear_stress=b["shear_stress"], bottom_theta=b["theta"])
+        rho = self.model._params["rho"]
+        diag = dict(r.diagnostics)
+        diag["discharge_rate"] = 2 * math.pi * rho * self.flow.side_flux("south")
+        diag.update(self._stagnant(r))
+        diag.update(self._loads(w, b, rho))
+        diag["wall_normal_stress_max"] = float(np.max(w["normal_stress"]))
+        diag.update(self._fits(z, w["normal_stress"], rho))
+        diag["continuation_steps"] = len(steps)
+        diag["newton_iterations"] = int(sum(st["newton_iterations"] for st in steps))
+        diag["linear_iterations"] = int(sum(st["linear_iterations"] for st in steps))
+        diag["solve_time"] = elapsed
+        meta = dict(r.meta)
+        meta["scene"] = self.describe()
+        meta["model_level"] = "2D axisymmetric incompressible granular-temperature model (MODELS 2.5)"
+        meta["solver_statistics"] = {"ramp": steps, "time": elapsed}
+        return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
+
+    def _stagnant(self, r: Result) -> dict:
+        speed, vol = r["speed"], r.grid["volume"]
+        U = self.orifice_velocity * (self.orifice_radius / self.radius) ** 2
+        limit = self.stagnant_fraction * U
+        still = speed < limit
+        # The zone: the slow cells connected (through faces) to the corner
+        # cell; slow cells elsewhere (next to the wall higher up, on a fine
+        # grid) are the wall's shear band, not the dead zone.
+        zone = np.zeros_like(still)
+        zone[0, -1] = still[0, -1]
+        while zone.any():
+            grown = zone.copy()
+            grown[1:] |= zone[:-1]
+            grown[:-1] |= zone[1:]
+            grown[:, 1:] |= zone[:, :-1]
+            grown[:, :-1] |= zone[:, 1:]
+            grown &= still
+            if (grown == zone).all():
+                break
+            zone = grown
+        V = self.grid.vertices
+        out = {"mean_descent_velocity": U, "stagnant_speed_limit": limit,
+               "stagnant_volume": 2 * math.pi * float(np.sum(vol[zone])),
+               "stagnant_volume_fraction": float(np.sum(vol[zone]) / np.sum(vol))}
+        wall_rows = np.nonzero(zone[:, -1])[0]
+        bottom_cols = np.nonzero(zone[0])[0]
+        h = float(V[wall_rows.max() + 1, -1, 1]) if wall_rows.size else 0.0
+        inner = float(V[0, bottom_cols.min(), 0]) if bottom_cols.size else self.radius
+        out.update(stagnant_corner_height=h, stagnant_bottom_inner_radius=inner,
+                   stagnant_corner_angle_deg=math.degrees(math.atan2(h, self.radius - inner)) if h > 0 else 0.0)
+        out.update(orifice_speed=float(speed[0, 0]), corner_speed=float(speed[0, -1]),
+                   orifice_theta=float(r["theta"][0, 0]), corner_theta=float(r["theta"][0, -1]))
+        return out
+
+    def _loads(self, w: dict, b: dict, rho: float) -> dict:
+        """Who carries the weight: the side wall's friction and the
+        bottom's normal stress (the top is free, the flow inertia-free)."""
+        _, _, wall_area = self.grid.side_geometry("east")
+        _, _, bottom_area = self.grid.side_geometry("south")
+        weight = rho * self.g * float(np.sum(self.grid.volumes))
+        wall = float(np.sum(w["shear_stress"] * wall_area))
+        bottom = float(np.sum(b["normal_stress"] * bottom_area))
+        solid = b["x"] > self.orifice_radius
+        return {"weight": 2 * math.pi * weight, "wall_load_fraction": wall / weight,
+                "bottom_load_fraction": bottom / weight,
+                "bottom_mean_normal_stress": float(np.sum((b["normal_stress"] * bottom_area)[solid])
+                                                   / np.sum(bottom_area[solid])),
+                "hydrostatic_bottom_stress": rho * self.g * self.height}
+
+    def _fits(self, z: np.ndarray, sigma: np.ndarray, rho: float) -> dict:
+        """Janssen on the side wall, the lowest tenth (the stagnant corner)
+        and the top 2 % (the surface layer) of the height left out."""
+        H = self.height
+        part = (z > 0.1 * H) & (z < 0.98 * H)
+        out = {}
+        try:
+            jf = fit_janssen(z[part], sigma[part], self.radius, rho, self.g, z_top=H)
+            out.update(janssen_wall_friction=jf.wall_friction, janssen_stress_ratio=jf.stress_ratio,
+                       janssen_wall_friction_angle_deg=jf.wall_friction_angle_deg,
+                       janssen_internal_friction_angle_deg=jf.internal_friction_angle_deg,
+                       janssen_asymptote=jf.asymptote, janssen_residual_rms=jf.residual_rms)
+        except (ValueError, SolverError) as err:
+            out["janssen_error"] = str(err)
+        return out
+
+
+__all__ = ["FlatBottomSilo"]
