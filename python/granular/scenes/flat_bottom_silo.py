@@ -24,13 +24,13 @@ from typing import List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from granular import materials as _materials
-from granular.analysis import fit_janssen
 from granular.errors import SolverError
 from granular.options import get_option, set_options
 from granular.flow2d import GranularTemperatureModel, NoSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
     Symmetry, Velocity
 from granular.flow2d.grid import graded_points
 from granular.result import Result
+from granular.scenes.silo_results import continuation_result, janssen_diagnostics
 
 
 DEFAULT_RAMP = (1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -305,15 +305,7 @@ class FlatBottomSilo:
         diag.update(self._loads(w, b, rho))
         diag["wall_normal_stress_max"] = float(np.max(w["normal_stress"]))
         diag.update(self._fits(z, w["normal_stress"], rho))
-        diag["continuation_steps"] = len(steps)
-        diag["newton_iterations"] = int(sum(st["newton_iterations"] for st in steps))
-        diag["linear_iterations"] = int(sum(st["linear_iterations"] for st in steps))
-        diag["solve_time"] = elapsed
-        meta = dict(r.meta)
-        meta["scene"] = self.describe()
-        meta["model_level"] = "2D axisymmetric incompressible granular-temperature model (MODELS 2.5)"
-        meta["solver_statistics"] = {"ramp": steps, "time": elapsed}
-        return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
+        return continuation_result(r, fields, diag, steps, elapsed, self.describe())
 
     def _stagnant(self, r: Result) -> dict:
         speed, vol = r["speed"], r.grid["volume"]
@@ -369,16 +361,7 @@ class FlatBottomSilo:
         and the top 2 % (the surface layer) of the height left out."""
         H = self.height
         part = (z > 0.1 * H) & (z < 0.98 * H)
-        out = {}
-        try:
-            jf = fit_janssen(z[part], sigma[part], self.radius, rho, self.g, z_top=H)
-            out.update(janssen_wall_friction=jf.wall_friction, janssen_stress_ratio=jf.stress_ratio,
-                       janssen_wall_friction_angle_deg=jf.wall_friction_angle_deg,
-                       janssen_internal_friction_angle_deg=jf.internal_friction_angle_deg,
-                       janssen_asymptote=jf.asymptote, janssen_residual_rms=jf.residual_rms)
-        except (ValueError, SolverError) as err:
-            out["janssen_error"] = str(err)
-        return out
+        return janssen_diagnostics(z[part], sigma[part], self.radius, rho, self.g, H)[0]
 
 
 __all__ = ["FlatBottomSilo"]

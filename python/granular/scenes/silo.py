@@ -22,12 +22,13 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 
 from granular import materials as _materials
-from granular.analysis import fit_janssen, fit_walker
+from granular.analysis import fit_walker
 from granular.errors import SolverError
 from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
     Symmetry, Velocity
 from granular.flow2d.grid import hopper_mapping
 from granular.result import Result
+from granular.scenes.silo_results import continuation_result, janssen_diagnostics
 
 
 class Silo:
@@ -248,33 +249,18 @@ class Silo:
         diag["peak_wall_normal_stress"] = float(w["normal_stress"][k])
         diag["peak_wall_normal_stress_height"] = float(z[k])
         diag.update(self._fits(z, w["normal_stress"], rho))
-        diag["continuation_steps"] = len(steps)
-        diag["newton_iterations"] = int(sum(st["newton_iterations"] for st in steps))
-        diag["linear_iterations"] = int(sum(st["linear_iterations"] for st in steps))
-        diag["solve_time"] = elapsed
-        meta = dict(r.meta)
-        meta["scene"] = self.describe()
-        meta["model_level"] = "2D axisymmetric incompressible granular-temperature model (MODELS 2.5)"
-        meta["solver_statistics"] = {"ramp": steps, "time": elapsed}
-        return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
+        return continuation_result(r, fields, diag, steps, elapsed, self.describe())
 
     def _fits(self, z: np.ndarray, sigma: np.ndarray, rho: float) -> dict:
         """Janssen on the cylinder wall away from the transition and the top
         (the first and last tenth of its height left out: the switch and the
         surface), Walker on the hopper wall away from the outlet."""
         out = {}
-        jf = None
         zt = self.hopper_height
         top = self.height
         cyl = (z > zt + 0.1 * self.cylinder_height) & (z < top - 0.02 * self.cylinder_height)
-        try:
-            jf = fit_janssen(z[cyl], sigma[cyl], self.radius, rho, self.g, z_top=top)
-            out.update(janssen_wall_friction=jf.wall_friction, janssen_stress_ratio=jf.stress_ratio,
-                       janssen_wall_friction_angle_deg=jf.wall_friction_angle_deg,
-                       janssen_internal_friction_angle_deg=jf.internal_friction_angle_deg,
-                       janssen_asymptote=jf.asymptote, janssen_residual_rms=jf.residual_rms)
-        except (ValueError, SolverError) as err:
-            out["janssen_error"] = str(err)
+        janssen, jf = janssen_diagnostics(z[cyl], sigma[cyl], self.radius, rho, self.g, top)
+        out.update(janssen)
         # Hopper: distance from the (virtual) apex along the axis.
         apex = -self.outlet_radius / math.tan(math.radians(self.hopper_half_angle_deg))
         hop = (z < zt) & (z > 0.25 * zt)
