@@ -132,7 +132,12 @@ class FrictionWall(BoundaryCondition):
     ``law`` giving mu_w(v', I) with ``v' = v_s / sqrt(sigma_n / rho_p)``
     (the stochastic-wall laws; the interface the 1D solvers take), with
     the grain density rho_p and, for laws that use I, the grain size d.
-    sigma_n is the pressure at the wall."""
+    sigma_n is the pressure at the wall. The face passes exactly mu_w
+    sigma_n tangentially (the wall's share of the force balance holds
+    whatever the viscosity next to it); the slip is the one at which the
+    adjacent cell's shear meets that friction. A law that gives a wall
+    temperature theta_w'(v') can also set theta there: theta_boundary
+    "wall_law" (StokesFlow2D)."""
 
     kind = _FRICTION
 
