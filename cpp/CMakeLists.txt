@@ -27,6 +27,8 @@ add_library(granular_core STATIC
   fv/temperature_shear_cell.cpp
   fv/mapped_grid2d.cpp
   fv/flow2d.cpp
+  fv/flow2d_residual.cpp
+  fv/flow2d_jacobian.cpp
   rheology/generalized_newtonian.cpp
   dem_stochastic/wall_model.cpp
 )

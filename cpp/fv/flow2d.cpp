@@ -1,10 +1,12 @@
 #include "fv/flow2d.h"
+#include "fv/flow2d_residual.h"
 
 #include "core/context.h"
 #include "core/error.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace granular::fv
@@ -25,48 +27,11 @@ void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
     throw core::InvalidArgument("theta boundary: the wall law " + law->name() + " gives no wall temperature");
 }
 
-struct Vel
-{
-  double u = 0.0, v = 0.0;
-};
-
-// Precedence of boundary values at a vertex shared by two kinds of
-// boundary: imposed velocities win over slip, slip over symmetry, symmetry
-// over a free surface.
-int precedence(BoundaryKind k)
-{
-  switch (k)
-  {
-  case BoundaryKind::velocity: return 3;
-  case BoundaryKind::navier_slip: return 2;
-  case BoundaryKind::friction: return 2;
-  case BoundaryKind::symmetry: return 1;
-  case BoundaryKind::traction: return 0;
-  }
-  return 0;
-}
-
-double factor_or_one(const std::vector<double>& f, std::size_t k)
-{
-  return f.empty() ? 1.0 : f[k];
-}
-
 void check_size(const std::vector<double>& v, std::size_t n, const char* name)
 {
   if (!v.empty() && v.size() != n)
     throw core::InvalidArgument(std::string(name) + ": " + std::to_string(v.size()) +
                                 " values given, " + std::to_string(n) + " needed");
-}
-
-// The Eyring viscosity rho d^2 eta_0 exp(theta_star / theta), capped, in
-// logarithms: exp(theta_star / theta) overflows long before the cap takes
-// over.
-double thermal_viscosity(const TemperatureModel2D& tm, double ln_theta)
-{
-  const double log_eta = std::log(tm.rho * tm.d * tm.d * tm.eta_0) + tm.theta_star * std::exp(-ln_theta);
-  if (tm.viscosity_max <= 0.0)
-    return std::exp(std::min(log_eta, 700.0));
-  return tm.viscosity_max / (1.0 + std::exp(std::min(std::log(tm.viscosity_max) - log_eta, 700.0)));
 }
 
 } // namespace
@@ -170,7 +135,24 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   GRANULAR_PETSC_CHECK(SNESSetOptionsPrefix(snes_, prefix.c_str()));
   GRANULAR_PETSC_CHECK(SNESSetDM(snes_, da_));
   GRANULAR_PETSC_CHECK(SNESSetFunction(snes_, R_, &FlowSolver2D::form_function, this));
-  GRANULAR_PETSC_CHECK(SNESSetJacobian(snes_, J_, J_, SNESComputeJacobianDefaultColor, nullptr));
+  {
+    // The exact Jacobian unless -<prefix>jacobian fd asks for coloured
+    // finite differences. The granular-temperature model keeps coloured
+    // differences by default for now: from rest the silo's first
+    // continuation step meets a direction its exact Jacobian barely sees
+    // (Newton's steps stay large while the residual stalls at 2e-8 of the
+    // first) and takes 64 iterations where differences take 5 (README).
+    char kind[16] = "exact";
+    if (tm.enabled)
+      std::snprintf(kind, sizeof kind, "fd");
+    PetscBool set = PETSC_FALSE;
+    GRANULAR_PETSC_CHECK(PetscOptionsGetString(nullptr, prefix.c_str(), "-jacobian", kind, sizeof kind, &set));
+    const std::string k(kind);
+    if (k != "exact" && k != "fd")
+      throw core::InvalidArgument("-" + prefix + "jacobian = " + k + ": exact or fd");
+    exact_jacobian_ = k == "exact";
+  }
+  set_jacobian(snes_, J_);
   // MUMPS's workspace estimate does not foresee the fill that pivoting on
   // the saddle-point rows brings: give it room unless the user chose.
   {
@@ -211,6 +193,28 @@ void FlowSolver2D::configure_newton(SNES snes) const
   GRANULAR_PETSC_CHECK(PCSetType(pc, PCLU));
   GRANULAR_PETSC_CHECK(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   GRANULAR_PETSC_CHECK(SNESSetTolerances(snes, abstol_, 1e-10, 0.0, 50, 100000));
+  GRANULAR_PETSC_CHECK(SNESSetConvergenceTest(snes, &FlowSolver2D::converged_at_round_off,
+                                              const_cast<FlowSolver2D*>(this), nullptr));
+}
+
+PetscErrorCode FlowSolver2D::converged_at_round_off(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm,
+                                                    PetscReal fnorm, SNESConvergedReason* reason, void* ctx)
+{
+  // PETSc's tests first (rtol 1e-10, the forcing's abstol, iterations).
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
+  // With the exact Jacobian Newton converges quadratically down to the
+  // residual's round-off floor, which the cancellation of large terms
+  // (hydrostatic pressures, capped viscosities) can put above rtol times
+  // the first residual; there the line search only crawls. A residual a
+  // millionth of the first and a step that no longer moves the state in
+  // its tenth digit is that floor: converged.
+  auto* self = static_cast<FlowSolver2D*>(ctx);
+  if (it == 0)
+    self->newton_initial_norm_ = fnorm;
+  else if (*reason == SNES_CONVERGED_ITERATING && fnorm <= 1e-6 * self->newton_initial_norm_ &&
+           snorm <= 1e-10 * xnorm)
+    *reason = SNES_CONVERGED_SNORM_RELATIVE;
+  return 0;
 }
 
 void FlowSolver2D::release_factorisation()
@@ -329,517 +333,6 @@ void FlowSolver2D::setup_geometry()
       c.lsq[0] = d / det, c.lsq[1] = -b / det, c.lsq[2] = a / det;
       c.has_lsq = true;
     }
-}
-
-void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side record_side) const
-{
-  const MappedGrid2D& g = *problem_.grid;
-  const int nx = g.nx(), ny = g.ny();
-  const bool axi = g.axisymmetric();
-  const rheology::GeneralizedNewtonian& visc = problem_.viscosity;
-  const TemperatureModel2D& tm = problem_.temperature;
-  const bool thermal = tm.enabled;
-  const int nf = dof_; // fields with gradients: u, v, p (, ln theta)
-  const double eta_floor = 1e-12 * problem_.reference_viscosity;
-  const double theta_floor = thermal ? 1e-6 * tm.theta_star : 0.0;
-  const double conductivity = thermal ? tm.rho * tm.d * tm.d * tm.k_0 : 0.0;
-
-  Vec Xl;
-  GRANULAR_PETSC_CHECK(DMGetLocalVector(da_, &Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalBegin(da_, X, INSERT_VALUES, Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalEnd(da_, X, INSERT_VALUES, Xl));
-  PetscScalar*** x;
-  PetscScalar*** f = nullptr;
-  GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xl, &x));
-  if (F)
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOF(da_, F, &f));
-  PetscScalar*** xprev = nullptr;
-  if (F && ptc_dt_ > 0.0)
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
-  PetscScalar*** xdot = nullptr; // owned cells of a global vector
-  if (F && xdot_)
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_, &xdot));
-
-  // Cell gradients (least squares) where they are needed.
-  const std::size_t patch = static_cast<std::size_t>(gxm_) * gym_;
-  std::vector<std::array<Point2, 4>> grad(patch);
-  auto pidx = [&](int i, int j) { return static_cast<std::size_t>(j - gys_) * gxm_ + (i - gxs_); };
-  for (int j = gys_; j < gys_ + gym_; ++j)
-    for (int i = gxs_; i < gxs_ + gxm_; ++i)
-    {
-      const CellGeometry& c = geom(i, j);
-      if (!c.has_lsq)
-        continue;
-      for (int k = 0; k < nf; ++k)
-      {
-        double rx = 0.0, ry = 0.0;
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di)
-          {
-            if ((di == 0 && dj == 0) || !fluid(i + di, j + dj))
-              continue;
-            const Point2 e = geom(i + di, j + dj).c - c.c;
-            const double w = (x[j + dj][i + di][k] - x[j][i][k]) / dot(e, e);
-            rx += w * e.x, ry += w * e.y;
-          }
-        grad[pidx(i, j)][k] = {c.lsq[0] * rx + c.lsq[1] * ry, c.lsq[1] * rx + c.lsq[2] * ry};
-      }
-    }
-
-  // Viscous stress at a point from the velocity gradient (and the hoop
-  // strain rate u_r / r when axisymmetric).
-  struct Stress
-  {
-    double eta, dxx, dxy, dyy, gd; // eta, the strain-rate tensor D and |gd|
-  };
-  auto viscosity_of = [&](double gd, double p, double ln_theta) {
-    return thermal ? thermal_viscosity(tm, ln_theta) : visc(gd, p);
-  };
-  auto stress = [&](Point2 gu, Point2 gv, double hoop, double p, double factor,
-                    double ln_theta) -> Stress {
-    const double dxx = gu.x, dyy = gv.y, dxy = 0.5 * (gu.y + gv.x);
-    const double gd = std::sqrt(2.0 * (dxx * dxx + dyy * dyy + 2.0 * dxy * dxy + hoop * hoop));
-    return {factor * viscosity_of(gd, p, ln_theta), dxx, dxy, dyy, gd};
-  };
-
-  // Cell-centre viscosities where gradients are known (owned cells and
-  // their neighbours): the hoop stress, the shear heating, and the
-  // Rhie-Chow coefficient, which must see the stiffer of the two cells so
-  // that a pressure jump at a viscosity contrast drives no spurious mass
-  // flux.
-  std::vector<Stress> cell_stress(patch, Stress{0.0, 0.0, 0.0, 0.0, 0.0});
-  for (int j = gys_; j < gys_ + gym_; ++j)
-    for (int i = gxs_; i < gxs_ + gxm_; ++i)
-    {
-      const CellGeometry& c = geom(i, j);
-      if (!c.has_lsq)
-        continue;
-      const int iw = g.periodic_i() ? ((i % nx) + nx) % nx : i;
-      const double factor =
-          factor_or_one(problem_.viscosity_factor_cells, static_cast<std::size_t>(j) * nx + iw);
-      const auto& gr = grad[pidx(i, j)];
-      cell_stress[pidx(i, j)] = stress(gr[0], gr[1], axi ? x[j][i][0] / c.c.x : 0.0, x[j][i][2],
-                                       factor, thermal ? x[j][i][3] : 0.0);
-    }
-
-  // The normal stress on a wall face: the pressure there, not below zero.
-  auto wall_normal_stress = [&](int i, int j, const Face& fc) {
-    return std::max(x[j][i][2] + dot(grad[pidx(i, j)][2], fc.mid - geom(i, j).c), 0.0);
-  };
-  // The friction a wall face passes, mu_w sigma_n in the direction of the
-  // slip ub (regularised at rest relative to the cell's velocity up): the
-  // constant mu_w or the wall law's mu_w(v', I).
-  auto friction_shear = [&](int i, int j, const BoundaryFace& bf, double sigma, double ub, double up) {
-    if (sigma == 0.0 || ub == 0.0)
-      return 0.0;
-    double mu = bf.a;
-    if (bf.a == 0.0)
-    {
-      const double scale = std::sqrt(sigma / bf.b);
-      const double I = bf.c > 0.0 ? cell_stress[pidx(i, j)].gd * bf.c / scale : 0.0;
-      mu = problem_.wall_law->friction(std::abs(ub) / scale, I).value;
-    }
-    const double vreg = 1e-6 * std::abs(up) + 1e-300;
-    return mu * sigma * ub / std::sqrt(ub * ub + vreg * vreg);
-  };
-  // The velocity on a boundary face of cell (i, j).
-  auto boundary_velocity = [&](int i, int j, const BoundaryFace& bf, const Face& fc) -> Vel {
-    const Vel uP{x[j][i][0], x[j][i][1]};
-    const Point2 t{-fc.normal.y, fc.normal.x};
-    switch (bf.kind)
-    {
-    case BoundaryKind::velocity: return {bf.a, bf.b};
-    case BoundaryKind::navier_slip:
-    {
-      // u_t at the wall = lambda du_t/dn (one-sided, inward): eliminated
-      // exactly with the centre value.
-      const double delta = dot(fc.mid - geom(i, j).c, fc.normal);
-      const double uw = bf.b * t.x + bf.c * t.y;
-      const double up = uP.u * t.x + uP.v * t.y;
-      const double ub = uw + (up - uw) * bf.a / (bf.a + delta);
-      return {ub * t.x, ub * t.y};
-    }
-    case BoundaryKind::symmetry:
-    {
-      const double up = uP.u * t.x + uP.v * t.y;
-      return {up * t.x, up * t.y};
-    }
-    case BoundaryKind::friction:
-    {
-      // The shear the cell passes to the wall, eta (u_P - u_b) / delta,
-      // equals the friction mu_w sigma_n against the slip u_b: one root
-      // between rest and u_P (bisection, then Newton-free polishing by
-      // more halvings: the result is a smooth function of the state to
-      // round-off, which the finite-difference Jacobian needs).
-      const double delta = dot(fc.mid - geom(i, j).c, fc.normal);
-      const double up = uP.u * t.x + uP.v * t.y;
-      const double sigma = wall_normal_stress(i, j, fc);
-      const double k = std::max(cell_stress[pidx(i, j)].eta, eta_floor) / delta;
-      if (up == 0.0 || sigma == 0.0)
-        return {up * t.x, up * t.y};
-      auto f = [&](double ub) { return k * (up - ub) - friction_shear(i, j, bf, sigma, ub, up); };
-      double lo = 0.0, hi = up;
-      for (int it = 0; it < 60; ++it)
-      {
-        const double mid = 0.5 * (lo + hi);
-        if ((f(mid) > 0.0) == (up > 0.0))
-          lo = mid;
-        else
-          hi = mid;
-      }
-      const double ub = 0.5 * (lo + hi);
-      return {ub * t.x, ub * t.y};
-    }
-    case BoundaryKind::traction:
-    {
-      const auto& gr = grad[pidx(i, j)];
-      const Point2 r = fc.mid - geom(i, j).c;
-      return {uP.u + dot(gr[0], r), uP.v + dot(gr[1], r)};
-    }
-    }
-    return uP;
-  };
-  // theta on a boundary face: the fixed value, the wall law's at the
-  // face's slip and normal stress, or the cell's (insulated).
-  auto boundary_theta = [&](int i, int j, const BoundaryFace& bf, const Face& fc) {
-    switch (bf.theta_kind)
-    {
-    case ThetaBoundaryKind::fixed: return bf.theta;
-    case ThetaBoundaryKind::wall_law:
-    {
-      // theta_w = (sigma_n / rho_p) theta_w'(v'), v' = v_s / sqrt(sigma_n / rho_p);
-      // floored (a wall without load has no fluctuations to speak of, but
-      // ln theta must stay finite).
-      const Vel ub = boundary_velocity(i, j, bf, fc);
-      const double scale = wall_normal_stress(i, j, fc) / bf.b;
-      const double v = scale > 0.0 ? std::hypot(ub.u, ub.v) / std::sqrt(scale) : 0.0;
-      return std::max(scale * problem_.wall_law->temperature(v).value, theta_floor);
-    }
-    case ThetaBoundaryKind::insulated: break;
-    }
-    return std::exp(x[j][i][3]);
-  };
-  // Faces whose theta is given (fixed or by the wall law) conduct heat and
-  // set the vertex theta before insulated ones.
-  auto theta_given = [](const BoundaryFace& bf) { return bf.theta_kind != ThetaBoundaryKind::insulated; };
-  auto boundary_face = [&](Side side, int i, int j) -> const BoundaryFace& {
-    // Cells left or right of the owned range wrap round on a periodic grid.
-    const int k = (side == Side::west || side == Side::east) ? j : (g.periodic_i() ? ((i % nx) + nx) % nx : i);
-    return problem_.boundary[static_cast<int>(side)][k];
-  };
-
-  // Vertex values of the velocity (and theta) for the vertices of owned cells.
-  struct VertexValue
-  {
-    double u = 0.0, v = 0.0, theta = 0.0;
-  };
-  const int vxm = xm_ + 1, vym = ym_ + 1;
-  std::vector<VertexValue> vert(static_cast<std::size_t>(vxm) * vym);
-  for (int vj = ys_; vj <= ys_ + ym_; ++vj)
-    for (int vi = xs_; vi <= xs_ + xm_; ++vi)
-    {
-      VertexValue sum;
-      int best = -1, count = 0, tbest = -1, tcount = 0;
-      double tsum = 0.0;
-      auto offer = [&](Vel val, int prio) {
-        if (prio > best)
-          best = prio, sum.u = val.u, sum.v = val.v, count = 1;
-        else if (prio == best)
-          sum.u += val.u, sum.v += val.v, ++count;
-      };
-      auto offer_theta = [&](double th, int prio) {
-        if (prio > tbest)
-          tbest = prio, tsum = th, tcount = 1;
-        else if (prio == tbest)
-          tsum += th, ++tcount;
-      };
-      auto offer_face = [&](int i, int j, Side side) {
-        if (!fluid(i, j))
-          return;
-        const BoundaryFace& bf = boundary_face(side, i, j);
-        offer(boundary_velocity(i, j, bf, g.face(i, j, side)), precedence(bf.kind));
-        if (thermal)
-          offer_theta(boundary_theta(i, j, bf, g.face(i, j, side)), theta_given(bf) ? 1 : 0);
-      };
-      // Faces towards masked cells that meet at this vertex.
-      if (!problem_.mask.empty())
-      {
-        const struct
-        {
-          int di, dj;
-          Side a, b;
-        } around[4] = {{-1, -1, Side::east, Side::north}, {0, -1, Side::west, Side::north},
-                       {-1, 0, Side::east, Side::south}, {0, 0, Side::west, Side::south}};
-        for (const auto& c : around)
-        {
-          const int ci = vi + c.di, cj = vj + c.dj;
-          if (!fluid(ci, cj))
-            continue;
-          for (Side sd : {c.a, c.b})
-          {
-            const int ni = ci + (sd == Side::east) - (sd == Side::west);
-            const int nj = cj + (sd == Side::north) - (sd == Side::south);
-            if (!masked(ni, nj))
-              continue;
-            const BoundaryFace& bf = problem_.mask_boundary;
-            offer(boundary_velocity(ci, cj, bf, g.face(ci, cj, sd)), precedence(bf.kind));
-            if (thermal)
-              offer_theta(boundary_theta(ci, cj, bf, g.face(ci, cj, sd)), theta_given(bf) ? 1 : 0);
-          }
-        }
-      }
-      const bool on_west = !g.periodic_i() && vi == 0, on_east = !g.periodic_i() && vi == nx;
-      const bool on_south = vj == 0, on_north = vj == ny;
-      if (on_south)
-        offer_face(vi - 1, 0, Side::south), offer_face(vi, 0, Side::south);
-      if (on_north)
-        offer_face(vi - 1, ny - 1, Side::north), offer_face(vi, ny - 1, Side::north);
-      if (on_west)
-        offer_face(0, vj - 1, Side::west), offer_face(0, vj, Side::west);
-      if (on_east)
-        offer_face(nx - 1, vj - 1, Side::east), offer_face(nx - 1, vj, Side::east);
-      if (count == 0)
-        for (int dj = -1; dj <= 0; ++dj)
-          for (int di = -1; di <= 0; ++di)
-          {
-            if (!fluid(vi + di, vj + dj))
-              continue;
-            offer({x[vj + dj][vi + di][0], x[vj + dj][vi + di][1]}, 0);
-            if (thermal)
-              offer_theta(std::exp(x[vj + dj][vi + di][3]), 0);
-          }
-      if (count == 0) // inside the solid: not used by any material face
-        count = 1, sum = {}, tcount = 1, tsum = 1.0;
-      vert[static_cast<std::size_t>(vj - ys_) * vxm + (vi - xs_)] = {
-          sum.u / count, sum.v / count, thermal ? tsum / tcount : 0.0};
-    }
-  auto vertex_value = [&](int vi, int vj) -> const VertexValue& {
-    return vert[static_cast<std::size_t>(vj - ys_) * vxm + (vi - xs_)];
-  };
-
-  const double beta = problem_.pressure_stabilisation;
-  for (int j = ys_; j < ys_ + ym_; ++j)
-    for (int i = xs_; i < xs_ + xm_; ++i)
-    {
-      const CellGeometry& cP = geom(i, j);
-      if (masked(i, j))
-      {
-        // Solid: the unknowns are decoupled and held at zero.
-        if (f)
-          for (int c = 0; c < dof_; ++c)
-            f[j][i][c] = x[j][i][c] * (c == 2 ? cP.volume / std::sqrt(cP.area) : problem_.reference_viscosity * cP.volume / cP.area);
-        continue;
-      }
-      const double uP = x[j][i][0], vP = x[j][i][1], pP = x[j][i][2];
-      const double sP = thermal ? x[j][i][3] : 0.0, thP = thermal ? std::exp(sP) : 0.0;
-      const auto& gP = grad[pidx(i, j)];
-      double Ru = 0.0, Rv = 0.0, Rm = 0.0, Re = 0.0;
-      for (int s = 0; s < 4; ++s)
-      {
-        const Side side = static_cast<Side>(s);
-        const Face fc = g.face(i, j, side);
-        if (fc.area == 0.0 && axi)
-          continue; // a face on the axis carries nothing
-        int in = i, jn = j, va_i, va_j, vb_i, vb_j;
-        switch (side)
-        {
-        case Side::south: jn = j - 1, va_i = i, va_j = j, vb_i = i + 1, vb_j = j; break;
-        case Side::east: in = i + 1, va_i = i + 1, va_j = j, vb_i = i + 1, vb_j = j + 1; break;
-        case Side::north: jn = j + 1, va_i = i + 1, va_j = j + 1, vb_i = i, vb_j = j + 1; break;
-        default: in = i - 1, va_i = i, va_j = j + 1, vb_i = i, vb_j = j; break;
-        }
-        const VertexValue& Va = vertex_value(va_i, va_j);
-        const VertexValue& Vb = vertex_value(vb_i, vb_j);
-        const Point2 e2 = fc.b - fc.a;
-        // Viscosity factor of this face.
-        double factor = 1.0;
-        {
-          const bool iface = side == Side::west || side == Side::east;
-          const int fi = side == Side::east ? i + 1 : i, fj = side == Side::north ? j + 1 : j;
-          if (iface)
-          {
-            const int fw = g.periodic_i() ? ((fi % nx) + nx) % nx : fi;
-            factor = factor_or_one(problem_.viscosity_factor_i_faces,
-                                   static_cast<std::size_t>(fj) * (nx + 1) + fw);
-          }
-          else
-            factor = factor_or_one(problem_.viscosity_factor_j_faces,
-                                   static_cast<std::size_t>(fj) * nx + i);
-        }
-        const double rf = fc.mid.x;
-        if (fluid(in, jn))
-        {
-          const CellGeometry& cN = geom(in, jn);
-          const double uN = x[jn][in][0], vN = x[jn][in][1], pN = x[jn][in][2];
-          const Point2 e1 = cN.c - cP.c;
-          const Point2 gu = gradient_from_two_differences(e1, uN - uP, e2, Vb.u - Va.u);
-          const Point2 gv = gradient_from_two_differences(e1, vN - vP, e2, Vb.v - Va.v);
-          // Face values weighted by distance. The pressure is first carried
-          // to the face midpoint by each cell's gradient, which makes it
-          // exact for linear pressures on skewed grids (a hydrostatic state
-          // is then exact); the velocity is not, because its gradient jumps
-          // where the viscosity does, and carrying it across such a kink
-          // would break the discrete incompressibility next to stiff zones.
-          const Point2 rP = fc.mid - cP.c, rN = fc.mid - cN.c;
-          const double dP = norm(rP), dN = norm(rN);
-          const double wP = dN / (dP + dN), wN = 1.0 - wP;
-          const auto& gNc = grad[pidx(in, jn)];
-          const double uf = wP * uP + wN * uN, vf = wP * vP + wN * vN;
-          const double pf = wP * (pP + dot(gP[2], rP)) + wN * (pN + dot(gNc[2], rN));
-          const double sf = thermal ? wP * sP + wN * x[jn][in][3] : 0.0;
-          const double hoop = axi ? (rf > 0.0 ? uf / rf : gu.x) : 0.0;
-          const Stress st = stress(gu, gv, hoop, pf, factor, sf);
-          const double tx = 2.0 * st.eta * (st.dxx * fc.normal.x + st.dxy * fc.normal.y);
-          const double ty = 2.0 * st.eta * (st.dxy * fc.normal.x + st.dyy * fc.normal.y);
-          Ru += (pf * fc.normal.x - tx) * fc.area;
-          Rv += (pf * fc.normal.y - ty) * fc.area;
-          // Rhie-Chow: the compact pressure difference against the one the
-          // cell gradients predict.
-          const double delta = norm(e1);
-          const Point2 ehat = (1.0 / delta) * e1;
-          const double predicted = 0.5 * dot(gP[2] + gNc[2], ehat);
-          const double eta_rc = std::max({st.eta, cell_stress[pidx(i, j)].eta,
-                                          cell_stress[pidx(in, jn)].eta, eta_floor});
-          const double df = beta * delta * delta / eta_rc;
-          const double flux = (uf * fc.normal.x + vf * fc.normal.y -
-                               df * ((pN - pP) / delta - predicted) * dot(ehat, fc.normal)) *
-                              fc.area;
-          Rm += flux;
-          if (thermal)
-          {
-            const double thN = std::exp(x[jn][in][3]);
-            const Point2 gth = gradient_from_two_differences(e1, thN - thP, e2, Vb.theta - Va.theta);
-            const double upwind = flux > 0.0 ? thP : thN;
-            Re += tm.heat_capacity * tm.rho * upwind * flux -
-                  conductivity * dot(gth, fc.normal) * fc.area;
-          }
-        }
-        else
-        {
-          const bool obstacle = g.has_cell(in, jn); // a masked neighbour
-          const BoundaryFace& bf = obstacle ? problem_.mask_boundary : boundary_face(side, i, j);
-          const Vel ub = boundary_velocity(i, j, bf, fc);
-          const Point2 e1 = fc.mid - cP.c;
-          const Point2 gu = gradient_from_two_differences(e1, ub.u - uP, e2, Vb.u - Va.u);
-          const Point2 gv = gradient_from_two_differences(e1, ub.v - vP, e2, Vb.v - Va.v);
-          const double pb = pP + dot(gP[2], e1);
-          const double thb = thermal ? boundary_theta(i, j, bf, fc) : 0.0;
-          double tx = 0.0, ty = 0.0, flux = 0.0;
-          if (bf.kind == BoundaryKind::traction)
-          {
-            tx = bf.a, ty = bf.b;
-            Ru -= bf.a * fc.area;
-            Rv -= bf.b * fc.area;
-            flux = (ub.u * fc.normal.x + ub.v * fc.normal.y) * fc.area;
-          }
-          else
-          {
-            const double hoop = axi ? (rf > 0.0 ? ub.u / rf : gu.x) : 0.0;
-            const Stress st = stress(gu, gv, hoop, pb, factor, thermal ? std::log(thb) : 0.0);
-            const double vx = 2.0 * st.eta * (st.dxx * fc.normal.x + st.dxy * fc.normal.y);
-            const double vy = 2.0 * st.eta * (st.dxy * fc.normal.x + st.dyy * fc.normal.y);
-            if (bf.kind == BoundaryKind::symmetry)
-            {
-              // Normal traction only.
-              const double tn = vx * fc.normal.x + vy * fc.normal.y;
-              tx = (tn - pb) * fc.normal.x, ty = (tn - pb) * fc.normal.y;
-            }
-            else
-            {
-              tx = vx - pb * fc.normal.x, ty = vy - pb * fc.normal.y;
-              flux = (ub.u * fc.normal.x + ub.v * fc.normal.y) * fc.area;
-            }
-            if (bf.kind == BoundaryKind::friction)
-            {
-              // The tangential traction is the friction itself (a flux
-              // condition: the wall's share of the force balance is mu_w
-              // sigma_n exactly, whatever the viscosity next to it); the
-              // normal one comes from the stress.
-              const Point2 tt{-fc.normal.y, fc.normal.x};
-              const double tn = tx * fc.normal.x + ty * fc.normal.y;
-              const double ut = ub.u * tt.x + ub.v * tt.y;
-              const double up = uP * tt.x + vP * tt.y;
-              const double tau = -friction_shear(i, j, bf, wall_normal_stress(i, j, fc), ut, up);
-              tx = tn * fc.normal.x + tau * tt.x, ty = tn * fc.normal.y + tau * tt.y;
-            }
-            Ru -= tx * fc.area;
-            Rv -= ty * fc.area;
-          }
-          Rm += flux;
-          if (thermal)
-          {
-            // Inflow brings the boundary's theta (the cell's when insulated);
-            // conduction only through faces of given theta.
-            Re += tm.heat_capacity * tm.rho * (flux > 0.0 ? thP : thb) * flux;
-            if (theta_given(bf))
-            {
-              const Point2 gth = gradient_from_two_differences(e1, thb - thP, e2, Vb.theta - Va.theta);
-              Re -= conductivity * dot(gth, fc.normal) * fc.area;
-            }
-          }
-          if (record && side == record_side && !obstacle)
-          {
-            const int k = (side == Side::west || side == Side::east) ? j : i;
-            double* r = record->data() + 6 * static_cast<std::size_t>(k);
-            r[0] = ub.u, r[1] = ub.v, r[2] = pb, r[3] = tx, r[4] = ty, r[5] = thermal ? thb : 0.0;
-          }
-        }
-      }
-      if (!f)
-        continue;
-      const std::size_t k = static_cast<std::size_t>(j) * nx + i;
-      const Stress& sc = cell_stress[pidx(i, j)];
-      if (axi)
-        // The hoop stress sigma_tt = -p + 2 eta u_r / r acts on the r balance.
-        Ru += (-pP + 2.0 * sc.eta * uP / cP.c.x) * cP.area;
-      if (!problem_.body_force.empty())
-      {
-        Ru -= problem_.body_force[2 * k] * cP.volume;
-        Rv -= problem_.body_force[2 * k + 1] * cP.volume;
-      }
-      const double scale = problem_.reference_viscosity / std::sqrt(cP.area);
-      f[j][i][0] = Ru;
-      f[j][i][1] = Rv;
-      f[j][i][2] = Rm * scale;
-      if (problem_.pin_pressure && i == 0 && j == 0)
-        f[j][i][2] = (pP - problem_.pressure_reference) * cP.volume / std::sqrt(cP.area);
-      if (thermal)
-      {
-        // Shear heating less frictional cooling, |gd| (tau - mu p).
-        const double gd_smooth = std::sqrt(sc.gd * sc.gd + tm.shear_rate_min * tm.shear_rate_min) -
-                                 tm.shear_rate_min;
-        const double Q = sc.eta * sc.gd * sc.gd - tm.friction * std::max(pP, 0.0) * gd_smooth;
-        f[j][i][3] = Re - Q * cP.volume;
-      }
-      if (xdot)
-      {
-        // The transient's mass terms: rho du/dt and (3/2) rho dtheta/dt
-        // = (3/2) rho theta d(ln theta)/dt over the cell.
-        const double rho = thermal ? tm.rho : problem_.density;
-        f[j][i][0] += rho * cP.volume * xdot[j][i][0];
-        f[j][i][1] += rho * cP.volume * xdot[j][i][1];
-        if (thermal)
-          f[j][i][3] += tm.heat_capacity * tm.rho * cP.volume * thP * xdot[j][i][3];
-      }
-      else if (xprev)
-      {
-        // Pseudo-transient relaxation, in units of the viscous (momentum)
-        // and conduction (energy) times of the cell.
-        const double w = cP.volume / cP.area / ptc_dt_;
-        f[j][i][0] += problem_.reference_viscosity * w * (uP - xprev[j][i][0]);
-        f[j][i][1] += problem_.reference_viscosity * w * (vP - xprev[j][i][1]);
-        if (thermal)
-          f[j][i][3] += conductivity * w * (thP - std::exp(xprev[j][i][3]));
-      }
-    }
-  if (xprev)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xprev_, &xprev));
-  if (xdot)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, xdot_, &xdot));
-  GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xl, &x));
-  if (F)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
-  GRANULAR_PETSC_CHECK(DMRestoreLocalVector(da_, &Xl));
 }
 
 std::vector<double> FlowSolver2D::boundary_values(Side side) const
@@ -963,8 +456,8 @@ std::vector<double> FlowSolver2D::cell_viscosity() const
       const double hoop = g.axisymmetric() ? at(i, j, 0) / c.x : 0.0;
       const double gd = std::sqrt(2.0 * (dxx * dxx + dyy * dyy + 2.0 * dxy * dxy + hoop * hoop));
       const std::size_t k = static_cast<std::size_t>(j) * nx + i;
-      eta[k] = factor_or_one(problem_.viscosity_factor_cells, k) *
-               (dof_ == 4 ? thermal_viscosity(problem_.temperature, at(i, j, 3))
+      eta[k] = detail::factor_or_one(problem_.viscosity_factor_cells, k) *
+               (dof_ == 4 ? detail::thermal_viscosity(problem_.temperature, at(i, j, 3))
                           : problem_.viscosity(gd, at(i, j, 2)));
     }
   return eta;
@@ -1101,12 +594,15 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     GRANULAR_PETSC_CHECK(TSSetIFunction(ts_, R_, &FlowSolver2D::form_ifunction, this));
     SNES snes;
     GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &snes));
-    // The coloured finite-difference Jacobian of TS's own nonlinear
-    // function (which carries the shift of the method), into a matrix of
-    // its own: the colouring context is kept on the matrix, and one
-    // shared with the steady solver would differentiate the wrong function.
+    // The Jacobian of TS's own nonlinear function (dF/dX + shift
+    // dF/dXdot), into a matrix of its own: with coloured differences the
+    // colouring context is kept on the matrix, and one shared with the
+    // steady solver would differentiate the wrong function.
     GRANULAR_PETSC_CHECK(DMCreateMatrix(da_ts_, &Jts_));
-    GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, Jts_, Jts_, SNESComputeJacobianDefaultColor, nullptr));
+    if (exact_jacobian_)
+      GRANULAR_PETSC_CHECK(TSSetIJacobian(ts_, Jts_, Jts_, &FlowSolver2D::form_ijacobian, this));
+    else
+      GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, Jts_, Jts_, SNESComputeJacobianDefaultColor, nullptr));
     configure_newton(snes);
     TSAdapt adapt;
     GRANULAR_PETSC_CHECK(TSGetAdapt(ts_, &adapt));

@@ -11,8 +11,10 @@
 // fluxes carry a Rhie-Chow pressure correction, which removes checkerboard
 // pressure modes and vanishes (to third order) for smooth pressures. The
 // stencil reaches two cells (the correction uses the neighbour's pressure
-// gradient), so the DMDA has a box stencil of width 2 and the Jacobian is
-// built by finite differences with the DMDA colouring.
+// gradient), so the DMDA has a box stencil of width 2. The Jacobian is
+// exact: the residual is one template (flow2d_residual.h) differentiated
+// in forward mode with dual numbers seeded by a colouring of that stencil
+// (flow2d_jacobian.cpp); coloured finite differences remain an option.
 //
 // The residual is assembled from per-face fluxes so that more fields (theta,
 // phi) can be added as further degrees of freedom per node.
@@ -198,6 +200,14 @@ public:
   std::vector<double> cell_viscosity() const;
   /// Mean wall time of one residual evaluation over `repeats` [s].
   double time_residual(int repeats) const;
+  /// Mean wall time of one exact Jacobian assembly over `repeats` [s].
+  double time_jacobian(int repeats);
+  /// The exact Jacobian against coloured finite differences at the current
+  /// state: the largest difference of an entry, relative to the largest
+  /// entry of its row (of the finite-difference Jacobian); collective.
+  double jacobian_discrepancy();
+  /// Whether the Newton Jacobian is the exact one (else coloured differences).
+  bool exact_jacobian() const { return exact_jacobian_; }
 
   const FlowProblem2D& problem() const { return problem_; }
   /// Owned cell range of this rank: xs, ys, xm, ym.
@@ -212,10 +222,37 @@ private:
     bool has_lsq = false;
   };
   void setup_geometry();
+  /// The residual F(X) (with the transient's or the pseudo-transient's
+  /// terms while those are on), or only the boundary record (F null).
   void evaluate(Vec X, Vec F, std::vector<double>* boundary_record = nullptr,
                 Side record_side = Side::west) const;
+  /// The residual of every owned cell, templated over its scalar T
+  /// (flow2d_residual.h): double, or core::Dual<K> for the Jacobian.
+  /// x: the ghosted state; xdot: the time derivative (owned cells) or
+  /// null, with `shift` = d(xdot)/dx of the time integrator; xprev: the
+  /// pseudo-transient's previous state or null. emit(i, j, c, value) takes
+  /// each equation's residual.
+  template <class T, class Emit>
+  void residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double shift, PetscScalar*** xprev, Emit&& emit,
+                       std::vector<double>* record, Side record_side) const;
+  /// The exact Jacobian dF/dX (+ shift dF/dXdot while xdot_ is set) into P
+  /// by forward-mode differentiation of residual_kernel, K = 25 dof
+  /// columns compressed by the colouring of the box stencil (flow2d_jacobian.cpp).
+  void assemble_jacobian(Vec X, Mat P, double shift) const;
+  template <int K>
+  void assemble_jacobian_colours(Vec X, Mat P, double shift) const;
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
+  /// PETSc's convergence test, and convergence at the residual's round-off
+  /// floor (below 1e-6 of the first residual, the step below 1e-10 of the state).
+  static PetscErrorCode converged_at_round_off(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
+                                               SNESConvergedReason* reason, void*);
+  static PetscErrorCode form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx);
   static PetscErrorCode form_ifunction(TS, PetscReal t, Vec X, Vec Xdot, Vec F, void* ctx);
+  static PetscErrorCode form_ijacobian(TS, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
+                                       void* ctx);
+  /// Installs the Jacobian the options choose (-<prefix>jacobian exact|fd)
+  /// on a SNES whose matrix is J.
+  void set_jacobian(SNES snes, Mat J);
   /// Newton's defaults: a direct solve (MUMPS) inside a line search.
   void configure_newton(SNES snes) const;
   /// On more than one rank: drops the LU factors, so that no collective
@@ -257,6 +294,8 @@ private:
   double abstol_ = 1e-50; ///< Newton's absolute tolerance (from the forcing)
   double time_ = 0.0;
   std::string prefix_;
+  double newton_initial_norm_ = 0.0; ///< the residual Newton started from (convergence test)
+  bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;
 };

@@ -7,6 +7,7 @@
 // (smooth, so that Newton and finite-difference Jacobians see no kink).
 #pragma once
 
+#include "core/dual.h"
 #include "rheology/friction_laws.h"
 
 #include <cmath>
@@ -38,24 +39,30 @@ struct GeneralizedNewtonian
   /// Checks the parameters of the kind chosen (InvalidArgument otherwise).
   void validate() const;
 
-  double operator()(double shear_rate, double p) const
+  /// eta(|gd|, p); with T = core::Dual<K> it carries the derivatives
+  /// (the exact Jacobian of the 2D solver): one law, one implementation.
+  template <class T>
+  T operator()(const T& shear_rate, const T& p) const
   {
-    const double gd = std::sqrt(shear_rate * shear_rate + shear_rate_min * shear_rate_min);
-    double eta = viscosity;
+    using std::sqrt;
+    const T gd = sqrt(shear_rate * shear_rate + shear_rate_min * shear_rate_min);
+    T eta = T(viscosity);
     switch (kind)
     {
     case Kind::newtonian: break;
     case Kind::bingham: eta = viscosity + yield_stress / gd; break;
     case Kind::herschel_bulkley:
-      eta = (yield_stress + consistency * std::pow(gd, exponent)) / gd;
+      eta = (yield_stress + consistency * core::apply(gd, std::pow(core::value(gd), exponent),
+                                                      exponent * std::pow(core::value(gd), exponent - 1.0))) /
+            gd;
       break;
     case Kind::mu_i:
     {
-      const double pp = p > 0.0 ? p : 0.0;
-      if (pp == 0.0)
-        return 0.0;
-      const double I = gd * d / std::sqrt(pp / rho_p);
-      eta = law->mu(I) * pp / gd;
+      if (!(core::value(p) > 0.0))
+        return T(0.0);
+      const T I = gd * d / sqrt(p / rho_p);
+      const double Iv = core::value(I);
+      eta = core::apply(I, law->mu(Iv), law->dmu_dI(Iv)) * p / gd;
       break;
     }
     }

@@ -2,7 +2,9 @@
 
 The native solver (cpp/fv/flow2d) holds u, v, p at the cell centroids of a
 PETSc DMDA and solves the finite-volume equations by Newton (PETSc SNES with
-a line search; Jacobian by coloured finite differences; direct LU by MUMPS).
+a line search; the exact Jacobian, by forward-mode differentiation of the
+residual, or coloured finite differences with ``-<prefix>jacobian fd``;
+direct LU by MUMPS).
 Its options prefix (default ``granular_flow_``) lets users tune it, e.g.
 ``granular.set_options({"snes_monitor": None}, prefix="granular_flow_")``
 before the flow is made.
@@ -306,6 +308,18 @@ class StokesFlow2D:
     def residual_time(self, repeats: int = 10) -> float:
         """Mean wall time of one residual evaluation [s] (benchmarks)."""
         return self._solver.time_residual(int(repeats))
+
+    def jacobian_time(self, repeats: int = 3) -> float:
+        """Mean wall time of one exact Jacobian assembly [s] (benchmarks)."""
+        return self._solver.time_jacobian(int(repeats))
+
+    def check_jacobian(self) -> float:
+        """The exact Jacobian (forward-mode differentiation of the residual,
+        what Newton uses unless ``-<prefix>jacobian fd``) against coloured
+        finite differences of the residual at the current state: the
+        largest difference of an entry relative to the largest entry of its
+        row. Finite differences are good to about 1e-7 here; collective."""
+        return float(self._solver.jacobian_discrepancy())
 
     # -- solve ----------------------------------------------------------------------
     def solve(self, continuation: Optional[Sequence[float]] = None, progress: bool = False) -> Result:

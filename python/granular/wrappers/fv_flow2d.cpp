@@ -322,6 +322,9 @@ void declare_fv_flow2d(py::module_& m)
           },
           py::arg("side"), py::arg("faces"))
       .def("time_residual", &FlowSolver2D::time_residual, py::arg("repeats"))
+      .def("time_jacobian", &FlowSolver2D::time_jacobian, py::arg("repeats"))
+      .def("jacobian_discrepancy", &FlowSolver2D::jacobian_discrepancy)
+      .def_property_readonly("exact_jacobian", &FlowSolver2D::exact_jacobian)
       .def("ownership", &FlowSolver2D::ownership);
 }
 

@@ -1,0 +1,221 @@
+// The exact Jacobian of the 2D flow solver: residual_kernel with dual
+// numbers. Each unknown is seeded in the direction (colour of its cell) x
+// dof + (its component), 25 cell colours so that no two cells within the
+// box stencil of a residual share one; the derivative of a cell's residual
+// in a direction then belongs to the one cell of that colour within two
+// cells of it. One pass of the kernel gives the whole matrix.
+#include "fv/flow2d_residual.h"
+
+#include "core/error.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace granular::fv
+{
+
+template <int K>
+void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
+{
+  using T = core::Dual<K>;
+  const MappedGrid2D& g = *problem_.grid;
+  const int nx = g.nx(), ny = g.ny(), dof = dof_;
+  Vec Xl;
+  GRANULAR_PETSC_CHECK(DMGetLocalVector(da_, &Xl));
+  GRANULAR_PETSC_CHECK(DMGlobalToLocalBegin(da_, X, INSERT_VALUES, Xl));
+  GRANULAR_PETSC_CHECK(DMGlobalToLocalEnd(da_, X, INSERT_VALUES, Xl));
+  PetscScalar*** x;
+  PetscScalar*** xprev = nullptr;
+  PetscScalar*** xdot = nullptr;
+  GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xl, &x));
+  if (xdot_)
+    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_, &xdot));
+  else if (ptc_dt_ > 0.0)
+    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
+  GRANULAR_PETSC_CHECK(MatZeroEntries(P));
+
+  std::vector<MatStencil> cols(K);
+  std::vector<PetscScalar> vals(K);
+  auto emit = [&](int i, int j, int c, const T& r) {
+    MatStencil row{};
+    row.i = i, row.j = j, row.c = c;
+    int n = 0;
+    for (int colour = 0; colour < 25; ++colour)
+    {
+      // The cell of this colour within two cells of (i, j).
+      int di = ((colour % 5 - i) % 5 + 5) % 5, dj = ((colour / 5 - j) % 5 + 5) % 5;
+      di -= di > 2 ? 5 : 0, dj -= dj > 2 ? 5 : 0;
+      const int ci = i + di, cj = j + dj;
+      if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
+        continue;
+      for (int m = 0; m < dof; ++m)
+      {
+        cols[n].i = ci, cols[n].j = cj, cols[n].k = 0, cols[n].c = m;
+        vals[n] = r.d[colour * dof + m];
+        ++n;
+      }
+    }
+    // Added, not inserted: on a periodic grid narrower than the stencil a
+    // cell can be reached along two ways round, and both contribute.
+    GRANULAR_PETSC_CHECK(MatSetValuesStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
+  };
+  residual_kernel<T>(x, xdot, shift, xprev, emit, nullptr, Side::west);
+
+  if (xprev)
+    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xprev_, &xprev));
+  if (xdot)
+    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, xdot_, &xdot));
+  GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xl, &x));
+  GRANULAR_PETSC_CHECK(DMRestoreLocalVector(da_, &Xl));
+  GRANULAR_PETSC_CHECK(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  GRANULAR_PETSC_CHECK(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+}
+
+void FlowSolver2D::assemble_jacobian(Vec X, Mat P, double shift) const
+{
+  if (dof_ == 3)
+    assemble_jacobian_colours<75>(X, P, shift);
+  else
+    assemble_jacobian_colours<100>(X, P, shift);
+}
+
+PetscErrorCode FlowSolver2D::form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx)
+{
+  try
+  {
+    static_cast<const FlowSolver2D*>(ctx)->assemble_jacobian(X, P, 0.0);
+    if (A != P)
+    {
+      PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+      PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+    }
+  }
+  catch (const core::PETScError& e)
+  {
+    return e.code();
+  }
+  catch (const std::exception&)
+  {
+    return PETSC_ERR_NOT_CONVERGED;
+  }
+  return 0;
+}
+
+PetscErrorCode FlowSolver2D::form_ijacobian(TS, PetscReal, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
+                                            void* ctx)
+{
+  auto* self = static_cast<FlowSolver2D*>(ctx);
+  self->xdot_ = Xdot;
+  PetscErrorCode ierr = 0;
+  try
+  {
+    self->assemble_jacobian(X, P, shift);
+    if (A != P)
+    {
+      ierr = MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
+      if (!ierr)
+        ierr = MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
+    }
+  }
+  catch (const core::PETScError& e)
+  {
+    ierr = e.code();
+  }
+  catch (const std::exception&)
+  {
+    ierr = PETSC_ERR_NOT_CONVERGED;
+  }
+  self->xdot_ = nullptr;
+  return ierr;
+}
+
+void FlowSolver2D::set_jacobian(SNES snes, Mat J)
+{
+  if (exact_jacobian_)
+    GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, &FlowSolver2D::form_jacobian, this));
+  else
+    GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, SNESComputeJacobianDefaultColor, nullptr));
+}
+
+double FlowSolver2D::time_jacobian(int repeats)
+{
+  assemble_jacobian(X_, J_, 0.0);
+  const double t0 = MPI_Wtime();
+  for (int r = 0; r < repeats; ++r)
+    assemble_jacobian(X_, J_, 0.0);
+  return (MPI_Wtime() - t0) / std::max(repeats, 1);
+}
+
+double FlowSolver2D::jacobian_discrepancy()
+{
+  Mat A, B;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &A));
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
+  assemble_jacobian(X_, A, 0.0);
+  // Coloured differences of the same residual: the DMDA's colouring, or
+  // the matrix graph's on a periodic grid whose nx is not a multiple of 5
+  // (the DMDA colouring of a periodic direction needs one).
+  ISColoring iscoloring;
+  if (problem_.grid->periodic_i() && problem_.grid->nx() % 5 != 0)
+  {
+    MatColoring mc;
+    GRANULAR_PETSC_CHECK(MatColoringCreate(B, &mc));
+    GRANULAR_PETSC_CHECK(MatColoringSetDistance(mc, 2));
+    GRANULAR_PETSC_CHECK(MatColoringSetType(mc, MATCOLORINGSL));
+    GRANULAR_PETSC_CHECK(MatColoringApply(mc, &iscoloring));
+    MatColoringDestroy(&mc);
+  }
+  else
+    GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, &iscoloring));
+  MatFDColoring fdc;
+  GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
+  GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
+      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(&FlowSolver2D::form_function), this));
+  GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
+  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
+  MatFDColoringDestroy(&fdc);
+  ISColoringDestroy(&iscoloring);
+
+  // max over rows of max |A - B| / max |B| within the row.
+  PetscInt r0, r1;
+  GRANULAR_PETSC_CHECK(MatGetOwnershipRange(B, &r0, &r1));
+  double worst = 0.0;
+  for (PetscInt r = r0; r < r1; ++r)
+  {
+    PetscInt na, nb;
+    const PetscInt *ca, *cb;
+    const PetscScalar *va, *vb;
+    GRANULAR_PETSC_CHECK(MatGetRow(B, r, &nb, &cb, &vb));
+    double scale = 0.0;
+    std::vector<std::pair<PetscInt, double>> fd;
+    for (PetscInt k = 0; k < nb; ++k)
+      scale = std::max(scale, std::abs(vb[k])), fd.emplace_back(cb[k], vb[k]);
+    GRANULAR_PETSC_CHECK(MatRestoreRow(B, r, &nb, &cb, &vb));
+    GRANULAR_PETSC_CHECK(MatGetRow(A, r, &na, &ca, &va));
+    std::vector<std::pair<PetscInt, double>> ex;
+    for (PetscInt k = 0; k < na; ++k)
+      ex.emplace_back(ca[k], va[k]);
+    GRANULAR_PETSC_CHECK(MatRestoreRow(A, r, &na, &ca, &va));
+    // Both rows are sorted by column: merge.
+    std::size_t p = 0, q = 0;
+    double diff = 0.0;
+    while (p < ex.size() || q < fd.size())
+    {
+      if (q == fd.size() || (p < ex.size() && ex[p].first < fd[q].first))
+        diff = std::max(diff, std::abs(ex[p++].second));
+      else if (p == ex.size() || fd[q].first < ex[p].first)
+        diff = std::max(diff, std::abs(fd[q++].second));
+      else
+        diff = std::max(diff, std::abs(ex[p++].second - fd[q++].second));
+    }
+    const double rel = scale > 0.0 ? diff / scale : (diff > 0.0 ? 1.0 : 0.0);
+    worst = std::max(worst, rel);
+  }
+  MatDestroy(&A);
+  MatDestroy(&B);
+  double all = 0.0;
+  MPI_Allreduce(&worst, &all, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return all;
+}
+
+} // namespace granular::fv
