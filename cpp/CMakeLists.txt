@@ -29,6 +29,9 @@ add_library(granular_core STATIC
   fv/flow2d.cpp
   fv/flow2d_residual.cpp
   fv/flow2d_jacobian.cpp
+  fv/flow2d_fields.cpp
+  fv/flow2d_steady.cpp
+  fv/flow2d_transient.cpp
   rheology/generalized_newtonian.cpp
   dem_stochastic/wall_model.cpp
 )

@@ -134,7 +134,11 @@ struct FlowSolveReport
   int time_steps = 0;         ///< advance(): steps taken
   int rejected_steps = 0;     ///< advance(): steps the adaptor rejected
   double simulated_time = 0.0; ///< advance(): the solver's time at the end [s]
+  std::string linear_solver;   ///< solve(): "lu", or Krylov method and preconditioner
 };
+
+/// The linear solver a SNES runs: "lu", or e.g. "fgmres-fieldsplit".
+std::string linear_solver_name(SNES snes);
 
 class FlowSolver2D
 {
@@ -155,7 +159,9 @@ public:
   /// to what it was and a SolverError says why (reason, iterations,
   /// residual, the cell with the largest residual) and carries the failed
   /// iterate.
-  FlowSolveReport solve();
+  /// `pseudo_transient_steps` >= 0 replaces -<prefix>ptc_max_steps for
+  /// this solve (e.g. a few from a good initial guess, then give up).
+  FlowSolveReport solve(int pseudo_transient_steps = -1);
 
   /// Integrates the transient equations over `duration` [s] from the
   /// current state with PETSc TS: rho du/dt on the momentum (rho =
@@ -200,8 +206,9 @@ public:
   std::vector<double> cell_viscosity() const;
   /// Mean wall time of one residual evaluation over `repeats` [s].
   double time_residual(int repeats) const;
-  /// Mean wall time of one exact Jacobian assembly over `repeats` [s].
-  double time_jacobian(int repeats);
+  /// Mean wall time of one Jacobian over `repeats` [s]: the exact
+  /// assembly, or coloured finite differences (exact = false).
+  double time_jacobian(int repeats, bool exact = true);
   /// The exact Jacobian against coloured finite differences at the current
   /// state: the largest difference of an entry, relative to the largest
   /// entry of its row (of the finite-difference Jacobian); collective.
@@ -242,8 +249,8 @@ private:
   template <int K>
   void assemble_jacobian_colours(Vec X, Mat P, double shift) const;
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
-  /// PETSc's convergence test, and convergence at the residual's round-off
-  /// floor (below 1e-6 of the first residual, the step below 1e-10 of the state).
+  /// PETSc's convergence test, and convergence at the residual's floor
+  /// (below 1e-6 of the first residual and no longer falling by a tenth a step).
   static PetscErrorCode converged_at_round_off(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
                                                SNESConvergedReason* reason, void*);
   static PetscErrorCode form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx);
@@ -295,6 +302,7 @@ private:
   double time_ = 0.0;
   std::string prefix_;
   double newton_initial_norm_ = 0.0; ///< the residual Newton started from (convergence test)
+  double newton_last_norm_ = 0.0;    ///< the residual of Newton's last iterate (convergence test)
   bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;

@@ -34,30 +34,42 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
     GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
   GRANULAR_PETSC_CHECK(MatZeroEntries(P));
 
-  std::vector<MatStencil> cols(K);
-  std::vector<PetscScalar> vals(K);
+  // One block row (the dof equations of a cell) at a time, against the
+  // blocks of the cells within two of it: the equations of a cell come one
+  // after the other from the kernel.
+  std::vector<MatStencil> cols(25);
+  std::vector<PetscScalar> vals(static_cast<std::size_t>(dof) * K);
+  std::vector<int> colours(25);
   auto emit = [&](int i, int j, int c, const T& r) {
-    MatStencil row{};
-    row.i = i, row.j = j, row.c = c;
-    int n = 0;
-    for (int colour = 0; colour < 25; ++colour)
+    if (c == 0)
     {
-      // The cell of this colour within two cells of (i, j).
-      int di = ((colour % 5 - i) % 5 + 5) % 5, dj = ((colour / 5 - j) % 5 + 5) % 5;
-      di -= di > 2 ? 5 : 0, dj -= dj > 2 ? 5 : 0;
-      const int ci = i + di, cj = j + dj;
-      if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
-        continue;
-      for (int m = 0; m < dof; ++m)
+      int n = 0;
+      for (int colour = 0; colour < 25; ++colour)
       {
-        cols[n].i = ci, cols[n].j = cj, cols[n].k = 0, cols[n].c = m;
-        vals[n] = r.d[colour * dof + m];
-        ++n;
+        // The cell of this colour within two cells of (i, j).
+        int di = ((colour % 5 - i) % 5 + 5) % 5, dj = ((colour / 5 - j) % 5 + 5) % 5;
+        di -= di > 2 ? 5 : 0, dj -= dj > 2 ? 5 : 0;
+        const int ci = i + di, cj = j + dj;
+        if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
+          continue;
+        cols[n] = MatStencil{};
+        cols[n].i = ci, cols[n].j = cj;
+        colours[n++] = colour;
       }
+      colours.resize(n);
     }
+    const int n = static_cast<int>(colours.size());
+    for (int b = 0; b < n; ++b)
+      for (int m = 0; m < dof; ++m)
+        vals[static_cast<std::size_t>(c) * n * dof + b * dof + m] = r.d[colours[b] * dof + m];
+    if (c < dof - 1)
+      return;
+    MatStencil row{};
+    row.i = i, row.j = j;
     // Added, not inserted: on a periodic grid narrower than the stencil a
     // cell can be reached along two ways round, and both contribute.
-    GRANULAR_PETSC_CHECK(MatSetValuesStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
+    GRANULAR_PETSC_CHECK(MatSetValuesBlockedStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
+    colours.resize(25);
   };
   residual_kernel<T>(x, xdot, shift, xprev, emit, nullptr, Side::west);
 
@@ -137,13 +149,38 @@ void FlowSolver2D::set_jacobian(SNES snes, Mat J)
     GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, SNESComputeJacobianDefaultColor, nullptr));
 }
 
-double FlowSolver2D::time_jacobian(int repeats)
+double FlowSolver2D::time_jacobian(int repeats, bool exact)
 {
-  assemble_jacobian(X_, J_, 0.0);
+  if (exact)
+  {
+    assemble_jacobian(X_, J_, 0.0);
+    const double t0 = MPI_Wtime();
+    for (int r = 0; r < repeats; ++r)
+      assemble_jacobian(X_, J_, 0.0);
+    return (MPI_Wtime() - t0) / std::max(repeats, 1);
+  }
+  // Coloured differences as SNES computes them (the DMDA colouring, made
+  // once; the residual evaluations of each application are what is timed).
+  Mat B;
+  ISColoring iscoloring;
+  MatFDColoring fdc;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
+  if (problem_.grid->periodic_i() && problem_.grid->nx() % 5 != 0)
+    throw core::InvalidArgument("time_jacobian: coloured differences on a periodic grid need nx divisible by 5");
+  GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, &iscoloring));
+  GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
+  GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
+      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)), this));
+  GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
+  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
   const double t0 = MPI_Wtime();
   for (int r = 0; r < repeats; ++r)
-    assemble_jacobian(X_, J_, 0.0);
-  return (MPI_Wtime() - t0) / std::max(repeats, 1);
+    GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
+  const double t = (MPI_Wtime() - t0) / std::max(repeats, 1);
+  MatFDColoringDestroy(&fdc);
+  ISColoringDestroy(&iscoloring);
+  MatDestroy(&B);
+  return t;
 }
 
 double FlowSolver2D::jacobian_discrepancy()
@@ -170,7 +207,7 @@ double FlowSolver2D::jacobian_discrepancy()
   MatFDColoring fdc;
   GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
   GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
-      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(&FlowSolver2D::form_function), this));
+      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)), this));
   GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
   GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
   MatFDColoringDestroy(&fdc);

@@ -40,4 +40,23 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   GRANULAR_PETSC_CHECK(DMRestoreLocalVector(da_, &Xl));
 }
 
+PetscErrorCode FlowSolver2D::form_function(SNES, Vec X, Vec F, void* ctx)
+{
+  try
+  {
+    static_cast<const FlowSolver2D*>(ctx)->evaluate(X, F);
+  }
+  catch (const core::PETScError& e)
+  {
+    return e.code();
+  }
+  catch (const std::exception&)
+  {
+    // A law refused a state mid-iteration: report a domain error so that
+    // the line search backs off.
+    return PETSC_ERR_NOT_CONVERGED;
+  }
+  return 0;
+}
+
 } // namespace granular::fv

@@ -9,7 +9,8 @@
 // correction; convected and conducted heat), plus the volume terms (hoop
 // stress, body force, heating less cooling, the transient's mass terms
 // and the pseudo-transient relaxation), and hands each equation's value to
-// `emit(i, j, component, value)`.
+// `emit(i, j, component, value)`, the components of a cell one after the
+// other in order.
 #pragma once
 
 #include "core/dual.h"

@@ -20,6 +20,7 @@ add_executable(granular_tests
   test_time_integration.cpp
   test_ergun.cpp
   test_mapped_grid2d.cpp
+  test_dual.cpp
 )
 target_link_libraries(granular_tests PRIVATE granular_core Catch2::Catch2)
 

@@ -29,6 +29,30 @@ from granular.result import Result
 BodyForce = Union[None, Sequence[float], Callable, np.ndarray]
 
 
+def grid_level(grid: StructuredGrid2D, newton_iterations: int, linear_iterations: int, time_s: float) -> dict:
+    """One entry of meta["solver_statistics"]["levels"]: the work on one
+    grid of a sequence (a single one without grid sequencing)."""
+    return {"cells": [grid.nx, grid.ny], "newton_iterations": int(newton_iterations),
+            "linear_iterations": int(linear_iterations), "time_s": float(time_s)}
+
+
+def with_levels(statistics: dict, result: Result, levels: Optional[list] = None) -> dict:
+    """A scene's solver statistics with the levels and the linear solver:
+    the given levels, or the one grid of ``result`` with the totals the
+    statistics' steps record."""
+    out = dict(statistics)
+    inner = result.meta.get("solver_statistics", {})
+    if levels is None:
+        (level,) = inner.get("levels", [{"cells": None}])[-1:]
+        steps = out.get("ramp", [])
+        levels = [dict(level, newton_iterations=int(sum(st.get("newton_iterations", 0) for st in steps)),
+                       linear_iterations=int(sum(st.get("linear_iterations", 0) for st in steps)),
+                       time_s=float(out.get("time", 0.0)))]
+    out["levels"] = levels
+    out["linear_solver"] = inner.get("linear_solver", "lu")
+    return out
+
+
 class StokesFlow2D:
     """A steady 2D flow problem: grid, viscosity, boundary conditions, body
     force.
@@ -309,9 +333,10 @@ class StokesFlow2D:
         """Mean wall time of one residual evaluation [s] (benchmarks)."""
         return self._solver.time_residual(int(repeats))
 
-    def jacobian_time(self, repeats: int = 3) -> float:
-        """Mean wall time of one exact Jacobian assembly [s] (benchmarks)."""
-        return self._solver.time_jacobian(int(repeats))
+    def jacobian_time(self, repeats: int = 3, exact: bool = True) -> float:
+        """Mean wall time of one Jacobian [s] (benchmarks): the exact
+        assembly, or coloured finite differences (``exact=False``)."""
+        return self._solver.time_jacobian(int(repeats), bool(exact))
 
     def check_jacobian(self) -> float:
         """The exact Jacobian (forward-mode differentiation of the residual,
@@ -322,11 +347,19 @@ class StokesFlow2D:
         return float(self._solver.jacobian_discrepancy())
 
     # -- solve ----------------------------------------------------------------------
-    def solve(self, continuation: Optional[Sequence[float]] = None, progress: bool = False) -> Result:
+    def solve(self, continuation: Optional[Sequence[float]] = None, progress: bool = False,
+              pseudo_transient_steps: Optional[int] = None) -> Result:
         """Newton from the current state (zero at first). ``continuation``:
         regularisation shear rates gd_min, solved in turn (each from the
         last), before the viscosity's own; a failed step raises SolverError
-        and leaves the last converged state in place."""
+        and leaves the last converged state in place.
+        ``pseudo_transient_steps``: the most pseudo-transient steps after a
+        failed Newton (default -<prefix>ptc_max_steps, 200)."""
+        if pseudo_transient_steps is not None and (int(pseudo_transient_steps) != pseudo_transient_steps
+                                                   or pseudo_transient_steps < 0):
+            raise ValueError(f"pseudo_transient_steps = {pseudo_transient_steps!r} is outside its valid range: an "
+                             "integer >= 0")
+        ptc = -1 if pseudo_transient_steps is None else int(pseudo_transient_steps)
         t0 = time.perf_counter()
         steps = []
         laws = []
@@ -338,7 +371,7 @@ class StokesFlow2D:
         for k, law in enumerate(laws):
             setter(law._cpp)
             try:
-                rep = self._solver.solve()
+                rep = self._solver.solve(ptc)
             except SolverError as err:
                 if k > 0:
                     raise SolverError(f"{err} (continuation step {k + 1} of {len(laws)}, regularisation "
@@ -411,4 +444,7 @@ class StokesFlow2D:
                           "regularization": self.viscosity.describe(),
                           "solver_options": {"options_prefix": self.options_prefix,
                                              "pressure_stabilisation": self.pressure_stabilisation},
-                          "solver_statistics": {"steps": steps, "time": elapsed}})
+                          "solver_statistics": {
+                              "steps": steps, "time": elapsed,
+                              "levels": [grid_level(g, diag["newton_iterations"], diag["linear_iterations"], elapsed)],
+                              "linear_solver": steps[-1].get("linear_solver", "lu")}})

@@ -15,6 +15,7 @@ makes Newton from rest at full discharge diverge.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from typing import Optional, Sequence, Tuple, Union
@@ -27,6 +28,7 @@ from granular.errors import SolverError
 from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
     Symmetry, Velocity
 from granular.flow2d.grid import hopper_mapping
+from granular.flow2d.sequence import hierarchy, prolong
 from granular.result import Result
 from granular.scenes.silo_results import continuation_result, janssen_diagnostics
 
@@ -88,9 +90,21 @@ class Silo:
         self.grid = StructuredGrid2D.mapped(int(nr), int(nz), mapping, grading_x=grading, cluster_x="end",
                                             axisymmetric=True)
         self.cells, self.grading = (int(nr), int(nz)), float(grading)
-        self.flow = StokesFlow2D(self.grid, self.model, self._boundary(self.outlet_velocity),
-                                 body_force=(0.0, -t["rho"] * self.g), theta_boundary={"north": self.inflow_theta},
-                                 initial_theta=self.inflow_theta, comm=comm, options_prefix=options_prefix)
+        self.flow = self._make_flow(self.grid, comm, options_prefix)
+
+    def _make_flow(self, grid: StructuredGrid2D, comm, options_prefix: str) -> StokesFlow2D:
+        return StokesFlow2D(grid, self.model, self._boundary(self.outlet_velocity),
+                            body_force=(0.0, -self.model._params["rho"] * self.g),
+                            theta_boundary={"north": self.inflow_theta}, initial_theta=self.inflow_theta, comm=comm,
+                            options_prefix=options_prefix)
+
+    def _on_grid(self, grid: StructuredGrid2D) -> "Silo":
+        """The same silo on another (nested, coarser) grid: a level of the
+        grid sequence."""
+        level = copy.copy(self)
+        level.grid, level.cells = grid, (grid.nx, grid.ny)
+        level.flow = self._make_flow(grid, self.flow.comm, self.flow.options_prefix)
+        return level
 
     def _boundary(self, V: float) -> dict:
         return {"west": Symmetry(), "east": NavierSlip(self.slip_length), "south": Velocity(0.0, -V),
@@ -104,28 +118,80 @@ class Silo:
                 "grading": self.grading, "model": self.model.describe()}
 
     # -- solve ------------------------------------------------------------------
-    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False) -> Result:
+    #: The coarsest grid a sequence starts from (radial, vertical cells):
+    #: Newton from the prolongated state of a coarser one fails (measured).
+    COARSEST = (8, 40)
+
+    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False,
+              levels: Union[int, str] = "auto") -> Result:
         """The steady discharge, by continuation in the outlet velocity
         (``ramp``: the fractions of it solved in turn, default 1e-4 up to 1
         in nine steps; each from the last with the velocities scaled, a
-        failed increment halved). Returns a Result: fields u (radial), v (vertical),
+        failed increment halved). ``levels``: grid sequencing, the
+        continuation on the coarsest of ``levels`` nested grids (every
+        second vertex of the next), then one Newton solve on each finer
+        grid from the prolongated state (the ramp there too if it fails);
+        "auto" (default): as many levels as keep the coarsest grid at
+        least COARSEST cells (fewer where the counts stop being even), 1:
+        the continuation on this grid only.
+        Returns a Result: fields u (radial), v (vertical),
         p, theta, viscosity, speed on the cells, and the wall profile
         wall_z, wall_r, wall_normal_stress, wall_shear_stress,
         wall_slip_velocity, wall_theta (from the outlet up); diagnostics
         discharge_rate [kg/s], the transition height, the peak wall normal
         stress and its height, the Janssen fit of the cylinder wall and the
-        Walker fit of the hopper wall with their friction angles."""
+        Walker fit of the hopper wall with their friction angles;
+        meta["solver_statistics"]["levels"] one entry per grid (cells,
+        newton_iterations, linear_iterations, time_s), coarsest first."""
         fractions = list(ramp) if ramp is not None else [1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 0.6, 1.0]
         if not fractions or fractions[-1] != 1.0 or any(not (0 < f <= 1) for f in fractions):
             raise ValueError(f"ramp = {ramp!r}: fractions in (0, 1] ending at 1 are needed")
         t0 = time.perf_counter()
+        if levels == "auto":
+            levels = 64
+        elif isinstance(levels, str) or int(levels) != levels or levels < 1:
+            raise ValueError(f"levels = {levels!r} is outside its valid range: \"auto\" or an integer >= 1")
+        grids = hierarchy(self.grid, int(levels), min_cells=self.COARSEST)
+        steps: list = []
+        levels_done: list = []
+        state = None
+        for k, grid in enumerate(grids):
+            silo = self if grid is self.grid else self._on_grid(grid)
+            t_level, first = time.perf_counter(), len(steps)
+            ramped = state is None
+            if state is not None:
+                silo.flow.set_boundary("south", Velocity(0.0, -self.outlet_velocity))
+                silo.flow.set_state(prolong(state))
+                try:
+                    # A few pseudo-transient steps at most: from a good guess
+                    # Newton converges, and the ramp is the cheaper fallback.
+                    r = silo.flow.solve(pseudo_transient_steps=8)
+                    steps.append({"outlet_velocity": self.outlet_velocity, "cells": [grid.nx, grid.ny],
+                                  **{key: r.diagnostics[key] for key in ("newton_iterations", "linear_iterations")}})
+                except SolverError:
+                    ramped = True  # from rest on this grid instead
+            if ramped:
+                r = silo._continuation(fractions, steps, progress)
+            mine = steps[first:]
+            levels_done.append({"cells": [grid.nx, grid.ny], "ramp": ramped, "time_s": time.perf_counter() - t_level,
+                                "newton_iterations": int(sum(st["newton_iterations"] for st in mine)),
+                                "linear_iterations": int(sum(st["linear_iterations"] for st in mine))})
+            if progress and self.flow.comm.rank == 0 and len(grids) > 1:
+                print(f"  silo: grid {grid.nx} x {grid.ny}: {levels_done[-1]['newton_iterations']} Newton "
+                      f"iterations{' (ramp)' if ramped else ''}", flush=True)
+            state = silo.flow.state()
+        out = self._result(r, steps, time.perf_counter() - t0)
+        out.meta["solver_statistics"]["levels"] = levels_done
+        return out
+
+    def _continuation(self, fractions: Sequence[float], steps: list, progress: bool) -> Result:
+        """The ramp in the outlet velocity from rest on this silo's grid."""
         self._rest()
-        steps = []
         V_prev = 0.0
         for f in fractions:
             r = self._ramp(V_prev, f * self.outlet_velocity, steps, len(fractions), depth=0, progress=progress)
             V_prev = f * self.outlet_velocity
-        return self._result(r, steps, time.perf_counter() - t0)
+        return r
 
     def _ramp(self, V_from: float, V_to: float, steps: list, total: int, depth: int, progress: bool) -> Result:
         """Solve at outlet velocity V_to from the converged state at V_from:

@@ -10,6 +10,7 @@ import numpy as np
 
 from granular.analysis import JanssenFit, fit_janssen
 from granular.errors import SolverError
+from granular.flow2d.flow import with_levels
 from granular.result import Result
 
 
@@ -32,7 +33,8 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
     """The Result of a continuation: the last step's fields and diagnostics
     with the totals over the steps (continuation_steps, newton_iterations,
     linear_iterations, solve_time) and the steps themselves in
-    meta["solver_statistics"]["ramp"]."""
+    meta["solver_statistics"]["ramp"], with its "levels" (one: the grid's)
+    and "linear_solver"."""
     diag = dict(diag)
     diag["continuation_steps"] = len(steps)
     diag["newton_iterations"] = int(sum(st["newton_iterations"] for st in steps))
@@ -41,7 +43,7 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
     meta = dict(r.meta)
     meta["scene"] = scene
     meta["model_level"] = "2D axisymmetric incompressible granular-temperature model (MODELS 2.5)"
-    meta["solver_statistics"] = {"ramp": steps, "time": elapsed}
+    meta["solver_statistics"] = with_levels({"ramp": steps, "time": elapsed}, r)
     return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
 
 

@@ -23,6 +23,7 @@ import numpy as np
 from granular import materials as _materials
 from granular.errors import SolverError
 from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, StructuredGrid2D, Traction, Velocity
+from granular.flow2d.flow import with_levels
 from granular.result import Result
 from granular.rheology import Regularization
 
@@ -122,7 +123,8 @@ class VerticalChute2D:
             except SolverError as err:
                 raise SolverError(f"2D chute: inlet velocity {f * U:.4g} m/s (ramp step {len(steps) + 1} of "
                                   f"{len(fractions)}) did not converge: {err}") from err
-            steps.append({"inlet_velocity": f * U, "newton_iterations": r.diagnostics["newton_iterations"]})
+            steps.append({"inlet_velocity": f * U, "newton_iterations": r.diagnostics["newton_iterations"],
+                          "linear_iterations": r.diagnostics["linear_iterations"]})
             if progress and self.flow.comm.rank == 0:
                 print(f"  2D chute: inlet velocity {f * U:.3g} m/s, {r.diagnostics['newton_iterations']} Newton "
                       "iterations", flush=True)
@@ -160,7 +162,7 @@ class VerticalChute2D:
         fields.update(reference_distance=ref["y"], reference_velocity=ref["u"], reference_theta=ref["theta"])
         meta = dict(r.meta)
         meta["scene"] = self.describe()
-        meta["solver_statistics"] = {"ramp": steps, "time": elapsed}
+        meta["solver_statistics"] = with_levels({"ramp": steps, "time": elapsed}, r)
         return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
 
 

@@ -267,8 +267,8 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("wall_law") = nullptr, py::arg("mask") = py::none(),
            py::arg("mask_boundary") = py::none(), py::arg("density") = 0.0)
       .def("solve",
-           [](FlowSolver2D& s) {
-             const FlowSolveReport r = s.solve();
+           [](FlowSolver2D& s, int pseudo_transient_steps) {
+             const FlowSolveReport r = s.solve(pseudo_transient_steps);
              py::dict d;
              d["converged"] = r.converged;
              d["newton_iterations"] = r.newton_iterations;
@@ -278,8 +278,10 @@ void declare_fv_flow2d(py::module_& m)
              d["residual_norm"] = r.residual_norm;
              d["reason"] = r.reason;
              d["time"] = r.time;
+             d["linear_solver"] = r.linear_solver;
              return d;
-           })
+           },
+           py::arg("pseudo_transient_steps") = -1)
       .def("advance",
            [](FlowSolver2D& s, double duration, double dt, const std::string& method) {
              return transient_report(s.advance(duration, dt, method));
@@ -322,7 +324,7 @@ void declare_fv_flow2d(py::module_& m)
           },
           py::arg("side"), py::arg("faces"))
       .def("time_residual", &FlowSolver2D::time_residual, py::arg("repeats"))
-      .def("time_jacobian", &FlowSolver2D::time_jacobian, py::arg("repeats"))
+      .def("time_jacobian", &FlowSolver2D::time_jacobian, py::arg("repeats"), py::arg("exact") = true)
       .def("jacobian_discrepancy", &FlowSolver2D::jacobian_discrepancy)
       .def_property_readonly("exact_jacobian", &FlowSolver2D::exact_jacobian)
       .def("ownership", &FlowSolver2D::ownership);
