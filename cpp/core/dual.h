@@ -20,10 +20,15 @@ template <int K>
 struct Dual
 {
   double v = 0.0;
-  std::array<double, K> d{};
+  std::array<double, K> d;
 
-  Dual() = default;
-  Dual(double value) : v(value) {} // NOLINT: constants mix freely with duals
+  Dual() : d{} {}
+  Dual(double value) : v(value), d{} {} // NOLINT: constants mix freely with duals
+  /// A value whose derivatives the caller fills in (no zeroing first).
+  struct Uninitialised
+  {
+  };
+  Dual(double value, Uninitialised) : v(value) {}
   /// The independent variable number `seed` (derivative 1 there) scaled by w.
   static Dual variable(double value, int seed, double w = 1.0)
   {
@@ -69,7 +74,7 @@ struct Dual
   /// f(v) with f'(v) = slope: the chain rule for any pointwise function.
   Dual chain(double value, double slope) const
   {
-    Dual r(value);
+    Dual r(value, Uninitialised{});
     for (int k = 0; k < K; ++k)
       r.d[k] = slope * d[k];
     return r;
@@ -84,7 +89,7 @@ struct Dual
   friend Dual operator-(double a, const Dual& b) { return b.chain(a - b.v, -1.0); }
   friend Dual operator*(const Dual& a, const Dual& b)
   {
-    Dual r(a.v * b.v);
+    Dual r(a.v * b.v, Uninitialised{});
     for (int k = 0; k < K; ++k)
       r.d[k] = a.v * b.d[k] + b.v * a.d[k];
     return r;
@@ -94,7 +99,7 @@ struct Dual
   friend Dual operator/(const Dual& a, const Dual& b)
   {
     const double q = a.v / b.v, ib = 1.0 / b.v;
-    Dual r(q);
+    Dual r(q, Uninitialised{});
     for (int k = 0; k < K; ++k)
       r.d[k] = (a.d[k] - q * b.d[k]) * ib;
     return r;
@@ -192,7 +197,7 @@ inline double apply2(double, double, double f, double, double) { return f; }
 template <int K>
 Dual<K> apply2(const Dual<K>& a, const Dual<K>& b, double f, double fa, double fb)
 {
-  Dual<K> r(f);
+  Dual<K> r(f, typename Dual<K>::Uninitialised{});
   for (int k = 0; k < K; ++k)
     r.d[k] = fa * a.d[k] + fb * b.d[k];
   return r;

@@ -53,8 +53,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     core::require(tm.friction >= 0.0 && std::isfinite(tm.friction), "friction", tm.friction, "[0, inf)");
     core::require(tm.shear_rate_min > 0.0 && std::isfinite(tm.shear_rate_min), "shear_rate_min",
                   tm.shear_rate_min, "(0, inf) 1/s");
-    core::require(tm.viscosity_max >= 0.0 && std::isfinite(tm.viscosity_max), "viscosity_max",
-                  tm.viscosity_max, "[0, inf) Pa s (0: no cap)");
+    make_eyring();
     dof_ = 4;
   }
   else
@@ -103,6 +102,9 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
         check_theta_wall_law(f, problem_.wall_law.get());
     }
   }
+  if (problem_.inertia && !tm.enabled)
+    core::require(problem_.density > 0.0 && std::isfinite(problem_.density), "density", problem_.density,
+                  "(0, inf) kg/m^3 with inertia");
   core::require(problem_.pressure_stabilisation > 0.0, "pressure_stabilisation",
                 problem_.pressure_stabilisation, "(0, inf)");
   core::require(problem_.reference_viscosity > 0.0 && std::isfinite(problem_.reference_viscosity),
@@ -364,9 +366,29 @@ void FlowSolver2D::set_temperature(const TemperatureModel2D& temperature)
 {
   if (!problem_.temperature.enabled || !temperature.enabled)
     throw core::InvalidArgument("temperature: the solver was made without (or with) the temperature model");
-  core::require(temperature.viscosity_max >= 0.0 && std::isfinite(temperature.viscosity_max),
-                "viscosity_max", temperature.viscosity_max, "[0, inf) Pa s (0: no cap)");
+  const TemperatureModel2D previous = problem_.temperature;
   problem_.temperature = temperature;
+  try
+  {
+    make_eyring();
+  }
+  catch (...)
+  {
+    problem_.temperature = previous;
+    throw;
+  }
+}
+
+void FlowSolver2D::make_eyring()
+{
+  const TemperatureModel2D& tm = problem_.temperature;
+  rheology::Regularization reg;
+  reg.eta_max = tm.viscosity_max;
+  reg.cap_form = rheology::CapForm::smooth;
+  core::require(std::isfinite(tm.viscosity_max) && tm.viscosity_max > 0.0, "viscosity_max", tm.viscosity_max,
+                "(rho d^2 eta_0, inf) Pa s: the Eyring viscosity is always capped");
+  eyring_ = std::make_unique<rheology::EyringTemperatureModel>(tm.rho, tm.d, tm.eta_0, tm.k_0, tm.theta_star,
+                                                              tm.friction, reg);
 }
 
 void FlowSolver2D::set_viscosity(const rheology::GeneralizedNewtonian& viscosity)

@@ -22,6 +22,7 @@
 
 #include "fv/mapped_grid2d.h"
 #include "rheology/generalized_newtonian.h"
+#include "rheology/temperature_model.h"
 #include "rheology/wall_laws.h"
 
 #include <petscdmda.h>
@@ -65,7 +66,7 @@ struct BoundaryFace
 
 /// The fluctuating-energy model of MODELS 2.5 (incompressible form): the
 /// viscosity eta = rho d^2 eta_0 exp(theta_star / theta) (capped smoothly at
-/// viscosity_max, evaluated in logarithms so that it never overflows), and
+/// viscosity_max: rheology::EyringTemperatureModel's), and
 /// a fourth unknown, ln theta, with the balance
 ///   (3/2) rho v.grad theta = div(k grad theta) + |gd| (tau - mu p),
 /// k = rho d^2 k_0, tau = eta |gd|. Convection is upwind.
@@ -74,7 +75,7 @@ struct TemperatureModel2D
   bool enabled = false;
   double rho = 1000.0, d = 3e-3, eta_0 = 1.0, k_0 = 1.0, theta_star = 10.0;
   double friction = 0.3;        ///< mu of the frictional cooling
-  double viscosity_max = 0.0;   ///< cap [Pa s]; 0: none
+  double viscosity_max = 1e6;   ///< cap [Pa s], above rho d^2 eta_0 (the Eyring viscosity is always capped)
   double heat_capacity = 1.5;   ///< the 3/2 of the balance
   /// The cooling mu p |gd| has a kink at |gd| = 0, which jammed zones sit
   /// on; it uses sqrt(|gd|^2 + gd_min^2) - gd_min instead (smooth, zero at
@@ -115,6 +116,12 @@ struct FlowProblem2D
   /// Density of the inertia in transients without the temperature model
   /// [kg/m^3] (the temperature model brings its own).
   double density = 0.0;
+  /// Momentum inertia rho (v . grad) v in the steady residual and in
+  /// transients (the convective flux rho v (v . n) through each face, v at
+  /// the face by the same distance weights as the mass flux: second order;
+  /// the mass flux with its Rhie-Chow correction); off: the Stokes limit.
+  /// rho as for transients.
+  bool inertia = false;
   /// Rhie-Chow coefficient beta of d_f = beta delta^2 / eta_f.
   double pressure_stabilisation = 0.25;
   /// Viscosity scaling the continuity rows (conditioning only) [Pa s].
@@ -301,6 +308,9 @@ private:
   double abstol_ = 1e-50; ///< Newton's absolute tolerance (from the forcing)
   double time_ = 0.0;
   std::string prefix_;
+  /// The Eyring law of the temperature model (made from problem_.temperature).
+  std::unique_ptr<rheology::EyringTemperatureModel> eyring_;
+  void make_eyring();
   double newton_initial_norm_ = 0.0; ///< the residual Newton started from (convergence test)
   double newton_last_norm_ = 0.0;    ///< the residual of Newton's last iterate (convergence test)
   bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)

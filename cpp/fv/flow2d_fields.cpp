@@ -113,7 +113,7 @@ std::vector<double> FlowSolver2D::cell_viscosity() const
       const double gd = std::sqrt(2.0 * (dxx * dxx + dyy * dyy + 2.0 * dxy * dxy + hoop * hoop));
       const std::size_t k = static_cast<std::size_t>(j) * nx + i;
       eta[k] = detail::factor_or_one(problem_.viscosity_factor_cells, k) *
-               (dof_ == 4 ? detail::thermal_viscosity(problem_.temperature, at(i, j, 3))
+               (dof_ == 4 ? detail::thermal_viscosity(*eyring_, at(i, j, 3))
                           : problem_.viscosity(gd, at(i, j, 2)));
     }
   return eta;

@@ -45,17 +45,16 @@ V2<T> gradient_from_two_differences(Point2 e1, const T& d1, Point2 e2, const T& 
   return {(d1 * e2.y - d2 * e1.y) / det, (e1.x * d2 - e2.x * d1) / det};
 }
 
-/// The Eyring viscosity rho d^2 eta_0 exp(theta_star / theta), capped
-/// smoothly at viscosity_max, in logarithms: exp(theta_star / theta)
-/// overflows long before the cap takes over.
+/// The Eyring viscosity of the temperature model (rheology::
+/// EyringTemperatureModel, smooth cap: one law for the 1D and the 2D
+/// solvers) as a function of the unknown ln theta; ln theta is floored at
+/// -700 so that theta stays a positive double (the cap holds there).
 template <class T>
-T thermal_viscosity(const TemperatureModel2D& tm, const T& ln_theta)
+T thermal_viscosity(const rheology::EyringTemperatureModel& model, const T& ln_theta)
 {
-  using std::exp;
-  const T log_eta = std::log(tm.rho * tm.d * tm.d * tm.eta_0) + tm.theta_star * exp(-ln_theta);
-  if (tm.viscosity_max <= 0.0)
-    return exp(core::min_of(log_eta, 700.0));
-  return tm.viscosity_max / (1.0 + exp(core::min_of(std::log(tm.viscosity_max) - log_eta, 700.0)));
+  const double theta = std::exp(std::max(core::value(ln_theta), -700.0));
+  const rheology::Value2 eta = model.viscosity(theta);
+  return core::apply(ln_theta, eta.value, eta.d_a * theta);
 }
 
 /// Precedence of boundary values at a vertex shared by two kinds of
@@ -112,10 +111,11 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   const rheology::GeneralizedNewtonian& visc = problem_.viscosity;
   const TemperatureModel2D& tm = problem_.temperature;
   const bool thermal = tm.enabled;
-  const int nf = dof_; // fields with gradients: u, v, p (, ln theta)
+  const int nf = 3; // fields with cell gradients: u, v, p (theta's face gradients come from two differences)
   const double eta_floor = 1e-12 * problem_.reference_viscosity;
   const double theta_floor = thermal ? 1e-6 * tm.theta_star : 0.0;
   const double conductivity = thermal ? tm.rho * tm.d * tm.d * tm.k_0 : 0.0;
+  const double rho_inertia = problem_.inertia ? (thermal ? tm.rho : problem_.density) : 0.0;
 
   const std::size_t patch = static_cast<std::size_t>(gxm_) * gym_;
   auto pidx = [&](int i, int j) { return static_cast<std::size_t>(j - gys_) * gxm_ + (i - gxs_); };
@@ -152,7 +152,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   };
 
   // Cell gradients (least squares) where they are needed.
-  std::vector<std::array<V2<T>, 4>> grad(patch);
+  std::vector<std::array<V2<T>, 3>> grad(patch);
   for (int j = gys_; j < gys_ + gym_; ++j)
     for (int i = gxs_; i < gxs_ + gxm_; ++i)
     {
@@ -183,7 +183,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
     T eta, dxx, dxy, dyy, gd; // eta, the strain-rate tensor D and |gd|
   };
   auto viscosity_of = [&](const T& gd, const T& p, const T& ln_theta) -> T {
-    return thermal ? detail::thermal_viscosity(tm, ln_theta) : visc(gd, p);
+    return thermal ? detail::thermal_viscosity(*eyring_, ln_theta) : visc(gd, p);
   };
   auto stress = [&](const V2<T>& gu, const V2<T>& gv, const T& hoop, const T& p, double factor,
                     const T& ln_theta) -> Stress {
@@ -514,6 +514,12 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
                           df * ((pN - pP) / delta - predicted) * dot(ehat, fc.normal)) *
                          fc.area;
           Rm += flux;
+          if (rho_inertia > 0.0)
+          {
+            // Convected momentum rho v (v . n) A out of the cell.
+            Ru += rho_inertia * flux * uf;
+            Rv += rho_inertia * flux * vf;
+          }
           if (thermal)
           {
             const T thN = exp(X(in, jn, 3));
@@ -574,6 +580,11 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
             Rv -= ty * fc.area;
           }
           Rm += flux;
+          if (rho_inertia > 0.0)
+          {
+            Ru += rho_inertia * flux * ub.x;
+            Rv += rho_inertia * flux * ub.y;
+          }
           if (thermal)
           {
             // Inflow brings the boundary's theta (the cell's when insulated);

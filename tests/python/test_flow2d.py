@@ -516,3 +516,32 @@ def test_solvers_may_be_freed_at_different_times_on_different_ranks():
     gc.collect()
     y = g.grid.centroids[:, 0, 1]
     np.testing.assert_allclose(r["u"][:, 0], 4.0 / 2 * y * (1 - y), atol=0.01)
+
+
+# Ghia, Ghia & Shin (1982), lid-driven cavity at Re = 100: u along the
+# vertical centre line x = 1/2 (lid velocity 1 at y = 1).
+GHIA_RE100 = [(0.9766, 0.84123), (0.9531, 0.68717), (0.8516, 0.23151), (0.7344, 0.00332), (0.6172, -0.13641),
+              (0.5000, -0.20581), (0.4531, -0.21090), (0.2813, -0.15662), (0.1719, -0.10150), (0.1016, -0.06434),
+              (0.0547, -0.03717)]
+
+
+def test_inertia_lid_driven_cavity_against_ghia():
+    """Navier-Stokes (inertia on) in the lid-driven cavity at Re = 100
+    against the benchmark of Ghia, Ghia & Shin (their 129^2 grid's values
+    are good to about 3e-3): within that from 32^2 cells on, much further on
+    16^2; without inertia the flow is the Stokes one (symmetric about
+    x = 1/2)."""
+    errors = []
+    for n in (16, 32, 64):
+        g = StructuredGrid2D.rectangle(1.0, 1.0, n, n)
+        walls = {"south": NoSlip(), "west": NoSlip(), "east": NoSlip(), "north": Velocity(1.0, 0.0)}
+        r = StokesFlow2D(g, Newtonian(0.01), walls, density=1.0, inertia=True, options_prefix=f"ghia{n}_").solve()
+        y = r["y"][:, 0]
+        centre = 0.5 * (r["u"][:, n // 2 - 1] + r["u"][:, n // 2])
+        errors.append(max(abs(np.interp(yy, y, centre) - uu) for yy, uu in GHIA_RE100))
+        assert "with inertia" in r.meta["model_level"]
+    assert errors[0] > 2 * errors[1] and max(errors[1:]) < 6e-3, errors
+    stokes = StokesFlow2D(StructuredGrid2D.rectangle(1.0, 1.0, 32, 32), Newtonian(0.01), walls).solve()
+    np.testing.assert_allclose(stokes["v"], -stokes["v"][:, ::-1], atol=1e-10)
+    with pytest.raises(ValueError, match="density"):
+        StokesFlow2D(g, Newtonian(0.01), walls, inertia=True)

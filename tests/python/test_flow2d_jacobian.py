@@ -121,3 +121,16 @@ def test_exact_jacobian_gives_one_newton_step_on_linear_problems():
         counts[kind] = steps + [flow.solve().diagnostics["newton_iterations"]]
     assert counts["exact"] == [1, 1, 1, 1]
     assert sum(counts["fd"]) > sum(counts["exact"])
+
+
+@pytest.mark.parametrize("thermal", [False, True])
+def test_exact_jacobian_with_inertia(thermal):
+    if thermal:
+        model = GranularTemperatureModel(d=3e-3, viscosity_max=1e4, shear_rate_min=1e-2)
+        flow = box_flow(model, NavierSlip(3e-3), theta_boundary={"south": 0.5}, inertia=True,
+                        options_prefix="jac_inertia_theta_")
+        smooth_state(flow, p0=500.0, theta0=0.8)
+    else:
+        flow = smooth_state(box_flow(Newtonian(0.05), NoSlip(), density=2.0, inertia=True,
+                                     options_prefix="jac_inertia_"))
+    assert flow.check_jacobian() < TOL

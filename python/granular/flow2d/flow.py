@@ -85,8 +85,12 @@ class StokesFlow2D:
         or a boolean array (ny, nx); masked cells hold no material.
     mask_boundary: the wall condition on the obstacles' faces (default
         NoSlip(); a velocity, Navier or friction wall; theta insulated).
-    density: the density of the inertia in transients (step()) [kg/m^3];
-        the temperature model brings its own.
+    density: the density of the inertia in transients (step()) and with
+        ``inertia`` [kg/m^3]; the temperature model brings its own.
+    inertia: momentum inertia rho (v . grad) v in the steady equations and
+        in transients (Navier-Stokes; the convective flux through each face
+        with the face velocity by distance weights, second order);
+        default off (the Stokes limit).
     initial_pressure: the uniform pressure Newton starts from [Pa] (default
         the pressure_reference, else 0); a pressure-dependent viscosity
         (mu(I)) vanishes at zero pressure, so it needs one.
@@ -98,7 +102,8 @@ class StokesFlow2D:
                  comm=None, options_prefix: str = "granular_flow_",
                  theta_boundary: Optional[Mapping[str, Union[None, float, str]]] = None, initial_theta: float = 1.0,
                  initial_pressure: Optional[float] = None, mask: Union[None, Callable, np.ndarray] = None,
-                 mask_boundary: Optional[SideSpec] = None, density: Optional[float] = None):
+                 mask_boundary: Optional[SideSpec] = None, density: Optional[float] = None,
+                 inertia: bool = False):
         if not isinstance(grid, StructuredGrid2D):
             raise ValueError(f"grid must be a StructuredGrid2D, got {type(grid).__name__}")
         if not isinstance(viscosity, Viscosity):
@@ -116,6 +121,11 @@ class StokesFlow2D:
             raise ValueError(f"pressure_stabilisation = {pressure_stabilisation!r} is outside its valid range (0, inf)")
         if not isinstance(options_prefix, str) or options_prefix.startswith("-"):
             raise ValueError(f"options_prefix = {options_prefix!r} must be a string not starting with '-'")
+        if not isinstance(inertia, bool):
+            raise ValueError(f"inertia must be True or False, got {inertia!r}")
+        if inertia and density is None and not isinstance(viscosity, GranularTemperatureModel):
+            raise ValueError("density: inertia needs the density (kg/m^3) unless the temperature model gives it")
+        self.inertia = inertia
         self.grid, self.viscosity = grid, viscosity
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.options_prefix = options_prefix
@@ -171,7 +181,7 @@ class StokesFlow2D:
             float(viscosity.reference_viscosity), options_prefix, viscosity._cpp if self.thermal else None,
             None if self.wall_law is None else self.wall_law._cpp,
             None if self.mask is None else self.mask.astype(np.int32).ravel(), mask_entry,
-            self._density(density, viscosity))
+            self._density(density, viscosity), inertia=bool(inertia))
         start = np.zeros((grid.ny, grid.nx, self._solver.dof))
         p_start = initial_pressure if initial_pressure is not None else self.pressure_reference
         if not math.isfinite(p_start):
@@ -440,7 +450,8 @@ class StokesFlow2D:
                       meta={"scene": {"grid": g.describe(), "boundary": {
                           k: ([c.describe() for c in v] if isinstance(v, (list, tuple)) else v.describe())
                           for k, v in self.boundary_spec.items()}},
-                          "model_level": "2D incompressible generalised-Newtonian flow",
+                          "model_level": "2D incompressible generalised-Newtonian flow"
+                                         + (" with inertia" if self.inertia else " (Stokes limit)"),
                           "regularization": self.viscosity.describe(),
                           "solver_options": {"options_prefix": self.options_prefix,
                                              "pressure_stabilisation": self.pressure_stabilisation},

@@ -149,11 +149,20 @@ class GranularTemperatureModel(Viscosity):
         self._cpp = _cpp.fv.TemperatureModel2D(**self._params)
 
     def viscosity(self, theta) -> np.ndarray:
-        """eta(theta) with the cap, as the solver evaluates it."""
+        """eta(theta) with the smooth cap: the law the solver evaluates
+        (granular.rheology.EyringTemperatureModel, one implementation)."""
+        return np.asarray(self.law.viscosity(theta), float)
+
+    @property
+    def law(self):
+        """The Eyring law (granular.rheology.EyringTemperatureModel) with this
+        model's constants and the smooth cap at viscosity_max."""
+        from granular.rheology import EyringTemperatureModel, Regularization
+
         p = self._params
-        th = np.asarray(theta, float)
-        log_eta = np.log(p["rho"] * p["d"] ** 2 * p["eta_0"]) + p["theta_star"] / th
-        return p["viscosity_max"] / (1.0 + np.exp(np.minimum(np.log(p["viscosity_max"]) - log_eta, 700.0)))
+        return EyringTemperatureModel(rho=p["rho"], d=p["d"], eta_0=p["eta_0"], k_0=p["k_0"],
+                                      theta_star=p["theta_star"], mu=p["friction"],
+                                      regularization=Regularization(eta_max=p["viscosity_max"], cap_form="smooth"))
 
     def __call__(self, shear_rate, p=0.0):
         raise ValueError("the granular-temperature viscosity depends on theta: use viscosity(theta)")

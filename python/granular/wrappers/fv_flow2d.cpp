@@ -216,7 +216,7 @@ void declare_fv_flow2d(py::module_& m)
              return t;
            }),
            py::arg("rho"), py::arg("d"), py::arg("eta_0"), py::arg("k_0"), py::arg("theta_star"),
-           py::arg("friction"), py::arg("viscosity_max") = 0.0, py::arg("heat_capacity") = 1.5,
+           py::arg("friction"), py::arg("viscosity_max") = 1e6, py::arg("heat_capacity") = 1.5,
            py::arg("shear_rate_min") = 1e-3);
 
   py::class_<FlowSolver2D>(m, "FlowSolver2D")
@@ -226,7 +226,7 @@ void declare_fv_flow2d(py::module_& m)
                        double stabilisation, double reference_viscosity, const std::string& prefix,
                        std::optional<TemperatureModel2D> temperature,
                        std::shared_ptr<const rheology::WallLaw> wall_law, py::object mask,
-                       py::object mask_boundary, double density) {
+                       py::object mask_boundary, double density, bool inertia) {
              FlowProblem2D pr;
              pr.grid = std::move(grid);
              pr.viscosity = viscosity;
@@ -234,6 +234,7 @@ void declare_fv_flow2d(py::module_& m)
                pr.temperature = *temperature;
              pr.wall_law = std::move(wall_law);
              pr.density = density;
+             pr.inertia = inertia;
              if (!mask.is_none())
              {
                const auto m = mask.cast<py::array_t<int, py::array::c_style | py::array::forcecast>>();
@@ -265,7 +266,7 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("pressure_reference"), py::arg("pressure_stabilisation"),
            py::arg("reference_viscosity"), py::arg("prefix"), py::arg("temperature") = std::nullopt,
            py::arg("wall_law") = nullptr, py::arg("mask") = py::none(),
-           py::arg("mask_boundary") = py::none(), py::arg("density") = 0.0)
+           py::arg("mask_boundary") = py::none(), py::arg("density") = 0.0, py::arg("inertia") = false)
       .def("solve",
            [](FlowSolver2D& s, int pseudo_transient_steps) {
              const FlowSolveReport r = s.solve(pseudo_transient_steps);

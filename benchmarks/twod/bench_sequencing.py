@@ -1,0 +1,101 @@
+"""The silo of Table 3.1 under refinement with grid sequencing
+(granular.Silo.solve(levels="auto"): the outlet ramp on the coarsest grid
+of at least Silo.COARSEST cells, then Newton on each finer nested grid from
+the prolongated state), measured in one run.
+
+    python benchmarks/twod/bench_sequencing.py [--quick] [--out DIR] [--sizes 16x80,32x160,...]
+
+Each size runs in its own process on one rank (OMP_NUM_THREADS=1) and is
+stopped after LIMIT s. Per size: wall time, per level (coarsest first) the
+cells, Newton and linear iterations and time, the linear solver, and the
+cost per unknown of the finest level. The exponent of the total cost per
+unknown against the number of unknowns is fitted between consecutive
+sizes. Writes DIR/twod_sequencing.json (DIR defaulting to
+benchmarks/results; with --quick only where --out is given). Never
+pass/fail on time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import common  # noqa: E402
+
+LIMIT = 1500.0
+
+CHILD = r"""
+import json, sys, time
+import granular
+nr, nz = int(sys.argv[1]), int(sys.argv[2])
+t0 = time.perf_counter()
+silo = granular.Silo(cells=(nr, nz), options_prefix="bench_seq_")
+r = silo.solve()
+st = r.meta["solver_statistics"]
+print(json.dumps({"cells": [nr, nz], "time_s": time.perf_counter() - t0, "levels": st["levels"],
+                  "linear_solver": st["linear_solver"],
+                  "peak_wall_normal_stress": r.diagnostics["peak_wall_normal_stress"],
+                  "janssen_wall_friction": r.diagnostics.get("janssen_wall_friction")}))
+"""
+
+
+def run(nr: int, nz: int) -> dict:
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    t0 = time.perf_counter()
+    try:
+        out = subprocess.run([sys.executable, "-c", CHILD, str(nr), str(nz)], capture_output=True, text=True,
+                             timeout=LIMIT, env=env)
+    except subprocess.TimeoutExpired:
+        return {"cells": [nr, nz], "finished": False, "time_s": time.perf_counter() - t0,
+                "reason": f"stopped after {LIMIT:.0f} s"}
+    if out.returncode != 0:
+        return {"cells": [nr, nz], "finished": False, "time_s": time.perf_counter() - t0,
+                "reason": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"rc {out.returncode}"}
+    rec = json.loads(out.stdout.strip().splitlines()[-1])
+    rec["finished"] = True
+    unknowns = 4 * nr * nz
+    rec["unknowns"] = unknowns
+    rec["finest_time_per_unknown_s"] = rec["levels"][-1]["time_s"] / unknowns
+    rec["time_per_unknown_s"] = rec["time_s"] / unknowns
+    return rec
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--sizes", default=None, help="comma-separated NRxNZ, e.g. 16x80,32x160")
+    args = ap.parse_args()
+    spec = args.sizes or ("8x40,16x80" if args.quick else "16x80,32x160,64x320,128x640")
+    sizes = [tuple(int(v) for v in s.split("x")) for s in spec.split(",")]
+    load = [os.getloadavg()[0]]
+    records = []
+    for nr, nz in sizes:
+        rec = run(nr, nz)
+        records.append(rec)
+        if rec["finished"]:
+            lv = ", ".join(f"{l['cells'][0]}x{l['cells'][1]}: {l['newton_iterations']} Newton "
+                           f"{l['time_s']:.1f} s" for l in rec["levels"])
+            print(f"silo {nr} x {nz}: {rec['time_s']:.1f} s ({lv})", flush=True)
+        else:
+            print(f"silo {nr} x {nz}: not finished ({rec['reason']})", flush=True)
+            break
+    done = [r for r in records if r["finished"]]
+    for a, b in zip(done, done[1:]):
+        b["cost_exponent_vs_previous"] = math.log(b["time_s"] / a["time_s"]) / math.log(b["unknowns"] / a["unknowns"])
+    load.append(os.getloadavg()[0])
+    if args.quick and args.out is None:
+        return
+    print("wrote", common.write("twod_sequencing", {"load_average_1min": load, "limit_s": LIMIT, "sizes": records},
+                                args.out))
+
+
+if __name__ == "__main__":
+    main()
