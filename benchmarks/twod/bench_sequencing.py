@@ -6,7 +6,9 @@ the prolongated state), measured in one run.
     python benchmarks/twod/bench_sequencing.py [--quick] [--out DIR] [--sizes 16x80,32x160,...]
 
 Each size runs in its own process on one rank (OMP_NUM_THREADS=1) and is
-stopped after LIMIT s. Per size: wall time, per level (coarsest first) the
+stopped after LIMIT s; the --mpi-sizes again under mpirun -n 2 (speedup
+against the 1-rank run of the same size, and the relative difference of
+the peak wall normal stress). Per size: wall time, per level (coarsest first) the
 cells, Newton and linear iterations and time, the linear solver, and the
 cost per unknown of the finest level. The exponent of the total cost per
 unknown against the number of unknowns is fitted between consecutive
@@ -46,12 +48,16 @@ print(json.dumps({"cells": [nr, nz], "time_s": time.perf_counter() - t0, "levels
 """
 
 
-def run(nr: int, nz: int) -> dict:
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+def run(nr: int, nz: int, ranks: int = 1) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_RANK"))}
+    env.update(OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    cmd = [sys.executable, "-c", CHILD, str(nr), str(nz)]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks)] + cmd
     t0 = time.perf_counter()
     try:
-        out = subprocess.run([sys.executable, "-c", CHILD, str(nr), str(nz)], capture_output=True, text=True,
-                             timeout=LIMIT, env=env)
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=LIMIT, env=env)
     except subprocess.TimeoutExpired:
         return {"cells": [nr, nz], "finished": False, "time_s": time.perf_counter() - t0,
                 "reason": f"stopped after {LIMIT:.0f} s"}
@@ -60,6 +66,7 @@ def run(nr: int, nz: int) -> dict:
                 "reason": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"rc {out.returncode}"}
     rec = json.loads(out.stdout.strip().splitlines()[-1])
     rec["finished"] = True
+    rec["ranks"] = ranks
     unknowns = 4 * nr * nz
     rec["unknowns"] = unknowns
     rec["finest_time_per_unknown_s"] = rec["levels"][-1]["time_s"] / unknowns
@@ -72,6 +79,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--sizes", default=None, help="comma-separated NRxNZ, e.g. 16x80,32x160")
+    ap.add_argument("--name", default="twod_sequencing", help="name of the JSON record")
+    ap.add_argument("--mpi-sizes", default=None, help="sizes also run on 2 ranks (default 64x320; quick 16x80)")
     args = ap.parse_args()
     spec = args.sizes or ("8x40,16x80" if args.quick else "16x80,32x160,64x320,128x640")
     sizes = [tuple(int(v) for v in s.split("x")) for s in spec.split(",")]
@@ -90,10 +99,24 @@ def main() -> None:
     done = [r for r in records if r["finished"]]
     for a, b in zip(done, done[1:]):
         b["cost_exponent_vs_previous"] = math.log(b["time_s"] / a["time_s"]) / math.log(b["unknowns"] / a["unknowns"])
+    mpi = []
+    for s in (args.mpi_sizes or ("16x80" if args.quick else "64x320")).split(","):
+        nr, nz = (int(v) for v in s.split("x"))
+        one = next((r for r in done if r["cells"] == [nr, nz]), None)
+        if one is None:
+            continue
+        two = run(nr, nz, ranks=2)
+        if two["finished"]:
+            two["speedup"] = one["time_s"] / two["time_s"]
+            two["peak_wall_normal_stress_relative_difference"] = abs(
+                two["peak_wall_normal_stress"] / one["peak_wall_normal_stress"] - 1.0)
+            print(f"silo {nr} x {nz} on 2 ranks: {two['time_s']:.1f} s, speedup {two['speedup']:.2f}", flush=True)
+        mpi.append(two)
     load.append(os.getloadavg()[0])
     if args.quick and args.out is None:
         return
-    print("wrote", common.write("twod_sequencing", {"load_average_1min": load, "limit_s": LIMIT, "sizes": records},
+    print("wrote", common.write(args.name, {"load_average_1min": load, "limit_s": LIMIT, "sizes": records,
+                                                   "two_ranks": mpi},
                                 args.out))
 
 

@@ -225,15 +225,17 @@ void FlowSolver2D::release_factorisation()
   if (ts_)
     GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &ts_snes));
   for (SNES s : {snes_, ts_snes})
-  {
-    if (!s)
-      continue;
-    KSP ksp;
-    PC pc;
-    GRANULAR_PETSC_CHECK(SNESGetKSP(s, &ksp));
-    GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-    GRANULAR_PETSC_CHECK(PCReset(pc));
-  }
+    if (s)
+      reset_preconditioner(s);
+}
+
+void reset_preconditioner(SNES snes)
+{
+  KSP ksp;
+  PC pc;
+  GRANULAR_PETSC_CHECK(SNESGetKSP(snes, &ksp));
+  GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
+  GRANULAR_PETSC_CHECK(PCReset(pc));
 }
 
 FlowSolver2D::FactorisationGuard::~FactorisationGuard()

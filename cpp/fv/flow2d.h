@@ -146,6 +146,9 @@ struct FlowSolveReport
 
 /// The linear solver a SNES runs: "lu", or e.g. "fgmres-fieldsplit".
 std::string linear_solver_name(SNES snes);
+/// Frees the preconditioner's data (LU factors; an error state after a
+/// failed factorisation), keeping its type and options. Collective.
+void reset_preconditioner(SNES snes);
 
 class FlowSolver2D
 {

@@ -20,18 +20,7 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
   using T = core::Dual<K>;
   const MappedGrid2D& g = *problem_.grid;
   const int nx = g.nx(), ny = g.ny(), dof = dof_;
-  Vec Xl;
-  GRANULAR_PETSC_CHECK(DMGetLocalVector(da_, &Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalBegin(da_, X, INSERT_VALUES, Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalEnd(da_, X, INSERT_VALUES, Xl));
-  PetscScalar*** x;
-  PetscScalar*** xprev = nullptr;
-  PetscScalar*** xdot = nullptr;
-  GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xl, &x));
-  if (xdot_)
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_, &xdot));
-  else if (ptc_dt_ > 0.0)
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
+  const detail::KernelInputs in(da_, X, xdot_, !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
   GRANULAR_PETSC_CHECK(MatZeroEntries(P));
 
   // One block row (the dof equations of a cell) at a time, against the
@@ -71,14 +60,7 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
     GRANULAR_PETSC_CHECK(MatSetValuesBlockedStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
     colours.resize(25);
   };
-  residual_kernel<T>(x, xdot, shift, xprev, emit, nullptr, Side::west);
-
-  if (xprev)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xprev_, &xprev));
-  if (xdot)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, xdot_, &xdot));
-  GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xl, &x));
-  GRANULAR_PETSC_CHECK(DMRestoreLocalVector(da_, &Xl));
+  residual_kernel<T>(in.x, in.xdot, shift, in.xprev, emit, nullptr, Side::west);
   GRANULAR_PETSC_CHECK(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   GRANULAR_PETSC_CHECK(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
 }

@@ -8,36 +8,26 @@ namespace granular::fv
 
 void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side record_side) const
 {
-  Vec Xl;
-  GRANULAR_PETSC_CHECK(DMGetLocalVector(da_, &Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalBegin(da_, X, INSERT_VALUES, Xl));
-  GRANULAR_PETSC_CHECK(DMGlobalToLocalEnd(da_, X, INSERT_VALUES, Xl));
-  PetscScalar*** x;
-  PetscScalar*** f = nullptr;
-  PetscScalar*** xprev = nullptr;
-  PetscScalar*** xdot = nullptr; // owned cells of a global vector
-  GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xl, &x));
-  if (F)
+  // Without F only the boundary record is wanted: no transient terms.
+  const detail::KernelInputs in(da_, X, F ? xdot_ : nullptr, F && !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
+  if (!F)
   {
-    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOF(da_, F, &f));
-    if (xdot_)
-      GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_, &xdot));
-    else if (ptc_dt_ > 0.0)
-      GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, Xprev_, &xprev));
+    residual_kernel<double>(in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, record, record_side);
+    return;
   }
-  if (f)
-    residual_kernel<double>(x, xdot, 0.0, xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; }, record,
-                            record_side);
-  else
-    residual_kernel<double>(x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, record, record_side);
-  if (xprev)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xprev_, &xprev));
-  if (xdot)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, xdot_, &xdot));
-  GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOFRead(da_, Xl, &x));
-  if (F)
-    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
-  GRANULAR_PETSC_CHECK(DMRestoreLocalVector(da_, &Xl));
+  PetscScalar*** f;
+  GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOF(da_, F, &f));
+  try
+  {
+    residual_kernel<double>(in.x, in.xdot, 0.0, in.xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; },
+                            record, record_side);
+  }
+  catch (...)
+  {
+    DMDAVecRestoreArrayDOF(da_, F, &f);
+    throw;
+  }
+  GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
 }
 
 PetscErrorCode FlowSolver2D::form_function(SNES, Vec X, Vec F, void* ctx)

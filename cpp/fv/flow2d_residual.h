@@ -14,6 +14,7 @@
 #pragma once
 
 #include "core/dual.h"
+#include "core/error.h"
 #include "fv/flow2d.h"
 
 #include <cmath>
@@ -89,6 +90,47 @@ core::Dual<K> implicit_root(double x, const core::Dual<K>& f_at_root, double df_
 {
   return f_at_root.chain(x, -1.0 / df_dx);
 }
+
+/// The arrays the kernel reads, held for one evaluation and given back
+/// however it ends: the state with its ghosts (a local vector of the DM),
+/// and while they are on the transient's time derivative or the
+/// pseudo-transient's previous state (owned cells of global vectors).
+class KernelInputs
+{
+public:
+  KernelInputs(DM da, Vec state, Vec time_derivative, Vec previous_state)
+      : da_(da), xdot_vec_(time_derivative), xprev_vec_(previous_state)
+  {
+    GRANULAR_PETSC_CHECK(DMGetLocalVector(da_, &local_));
+    GRANULAR_PETSC_CHECK(DMGlobalToLocalBegin(da_, state, INSERT_VALUES, local_));
+    GRANULAR_PETSC_CHECK(DMGlobalToLocalEnd(da_, state, INSERT_VALUES, local_));
+    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, local_, &x));
+    if (xdot_vec_)
+      GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xdot_vec_, &xdot));
+    if (xprev_vec_)
+      GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOFRead(da_, xprev_vec_, &xprev));
+  }
+  ~KernelInputs()
+  {
+    if (xprev)
+      DMDAVecRestoreArrayDOFRead(da_, xprev_vec_, &xprev);
+    if (xdot)
+      DMDAVecRestoreArrayDOFRead(da_, xdot_vec_, &xdot);
+    if (x)
+      DMDAVecRestoreArrayDOFRead(da_, local_, &x);
+    DMRestoreLocalVector(da_, &local_);
+  }
+  KernelInputs(const KernelInputs&) = delete;
+  KernelInputs& operator=(const KernelInputs&) = delete;
+
+  PetscScalar*** x = nullptr;
+  PetscScalar*** xdot = nullptr;
+  PetscScalar*** xprev = nullptr;
+
+private:
+  DM da_;
+  Vec local_ = nullptr, xdot_vec_, xprev_vec_;
+};
 
 } // namespace detail
 

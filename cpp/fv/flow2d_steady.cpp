@@ -48,11 +48,7 @@ FlowSolver2D::Attempt FlowSolver2D::newton()
     // on a zero pivot) leaves the preconditioner in its error state, and
     // every later solve would stop at once with a PETSc error: start the
     // next attempt from a fresh one.
-    KSP ksp;
-    PC pc;
-    GRANULAR_PETSC_CHECK(SNESGetKSP(snes_, &ksp));
-    GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-    GRANULAR_PETSC_CHECK(PCReset(pc));
+    reset_preconditioner(snes_);
   }
   return a;
 }

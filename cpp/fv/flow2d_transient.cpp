@@ -131,12 +131,8 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     // A failed factorisation leaves the preconditioner in its error state
     // (see newton()): the next advance starts from a fresh one.
     SNES snes;
-    KSP ksp;
-    PC pc;
     GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &snes));
-    GRANULAR_PETSC_CHECK(SNESGetKSP(snes, &ksp));
-    GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-    GRANULAR_PETSC_CHECK(PCReset(pc));
+    reset_preconditioner(snes);
     GRANULAR_PETSC_CHECK(VecCopy(Xprev_, X_));
     throw core::SolverError("2D flow: the transient (" + method + ", dt " + core::fmt(dt) + " s) failed at t = " +
                             core::fmt(t_end) + " s, " + core::fmt(t_end - time_) + " s into the " +

@@ -68,10 +68,27 @@ def test_silo_by_grid_sequencing():
 
 
 def test_a_failed_step_does_not_poison_the_next_solves():
-    """A continuation step too large for Newton (here straight from 1e-4 of
-    the outlet velocity to all of it) fails with a failed factorisation; the
-    halved steps after it must still converge (they stopped at once with a
-    PETSc error when the preconditioner kept its error state)."""
-    granular.set_options({"ptc_max_steps": 2}, prefix="seq_jump_")
-    r = granular.Silo(cells=(6, 30), options_prefix="seq_jump_").solve(ramp=[1e-4, 1.0])
-    assert r.diagnostics["continuation_steps"] > 2
+    """A step far too large for Newton (the silo's velocities scaled by
+    1e4 at once) ends in a failed factorisation; the next solve, from the
+    good state, must converge (it stopped at once with a PETSc error while
+    the preconditioner kept its error state)."""
+    from granular.errors import SolverError
+    from granular.flow2d import Velocity
+
+    silo = granular.Silo(cells=(8, 40), options_prefix="seq_jump_")
+    silo._rest()
+    V = silo.outlet_velocity
+    silo.flow.set_boundary("south", Velocity(0.0, -1e-4 * V))
+    silo.flow.solve()
+    good = silo.flow.state()
+    jump = good.copy()
+    jump[..., :2] *= 1e4
+    silo.flow.set_state(jump)
+    silo.flow.set_boundary("south", Velocity(0.0, -V))
+    with pytest.raises(SolverError) as failed:
+        silo.flow.solve(pseudo_transient_steps=0)
+    if silo.flow.comm.size == 1:  # on more ranks the line search gives up first
+        assert "DIVERGED_LINEAR_SOLVE" in str(failed.value)
+    silo.flow.set_state(good)
+    silo.flow.set_boundary("south", Velocity(0.0, -3e-4 * V))
+    assert silo.flow.solve(pseudo_transient_steps=0).diagnostics["newton_iterations"] <= 10

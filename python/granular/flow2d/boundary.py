@@ -13,9 +13,13 @@ from typing import Callable, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from granular import _cpp
+
 Where = Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]]
-# Codes of cpp/fv/flow2d.h BoundaryKind.
-_VELOCITY, _NAVIER, _TRACTION, _SYMMETRY, _FRICTION = 0, 1, 2, 3, 4
+# Codes of cpp/fv/flow2d.h BoundaryKind, from the binding.
+_KIND = _cpp.fv.BoundaryKind
+_VELOCITY, _NAVIER, _TRACTION, _SYMMETRY, _FRICTION = (int(_KIND.velocity), int(_KIND.navier_slip),
+                                                      int(_KIND.traction), int(_KIND.symmetry), int(_KIND.friction))
 
 
 def _values(value, x: np.ndarray, y: np.ndarray, name: str) -> np.ndarray:

@@ -21,7 +21,7 @@ from mpi4py import MPI
 
 from granular import _cpp
 from granular.errors import SolverError
-from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, side_arrays
+from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, Velocity, side_arrays
 from granular.flow2d.grid import SIDES, StructuredGrid2D
 from granular.flow2d.viscosity import GranularTemperatureModel, Viscosity
 from granular.result import Result
@@ -198,12 +198,13 @@ class StokesFlow2D:
             th = self.theta_boundary.get(side)
             n = len(kinds)
             if th == "wall_law":
-                entry += (np.full(n, 2, dtype=np.int32), np.zeros(n))
+                entry += (np.full(n, int(_cpp.fv.ThetaBoundaryKind.wall_law), dtype=np.int32), np.zeros(n))
                 return entry
             if th is not None and (isinstance(th, str) or not (th > 0 and math.isfinite(th))):
                 raise ValueError(f"theta_boundary[{side!r}] = {th!r} is outside its valid range: None, a theta "
                                  "in (0, inf) m^2/s^2 or \"wall_law\"")
-            entry += (np.full(n, 0 if th is None else 1, dtype=np.int32), np.full(n, 0.0 if th is None else th))
+            kind = _cpp.fv.ThetaBoundaryKind.insulated if th is None else _cpp.fv.ThetaBoundaryKind.fixed
+            entry += (np.full(n, int(kind), dtype=np.int32), np.full(n, 0.0 if th is None else th))
         return entry
 
     def set_boundary(self, side: str, spec: SideSpec) -> None:
@@ -421,7 +422,7 @@ class StokesFlow2D:
         """Volume flux out through the velocity faces of one side [m^3/s per
         radian when axisymmetric, m^2/s planar] (imposed there exactly)."""
         d = self._side_data[side]
-        mask = d["kinds"] == 0
+        mask = d["kinds"] == Velocity.kind
         un = d["a"] * d["normal"][:, 0] + d["b"] * d["normal"][:, 1]
         return float(np.sum((un * d["area"])[mask]))
 

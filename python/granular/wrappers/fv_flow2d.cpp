@@ -173,6 +173,18 @@ void declare_fv_flow2d(py::module_& m)
         return py::make_tuple(shaped(fi, {g.ny(), g.nx() + 1, 2}), shaped(fj, {g.ny() + 1, g.nx(), 2}));
       });
 
+  // The boundary kinds, for Python's condition classes (one source of the codes).
+  py::enum_<BoundaryKind>(m, "BoundaryKind")
+      .value("velocity", BoundaryKind::velocity)
+      .value("navier_slip", BoundaryKind::navier_slip)
+      .value("traction", BoundaryKind::traction)
+      .value("symmetry", BoundaryKind::symmetry)
+      .value("friction", BoundaryKind::friction);
+  py::enum_<ThetaBoundaryKind>(m, "ThetaBoundaryKind")
+      .value("insulated", ThetaBoundaryKind::insulated)
+      .value("fixed", ThetaBoundaryKind::fixed)
+      .value("wall_law", ThetaBoundaryKind::wall_law);
+
   using GN = rheology::GeneralizedNewtonian;
   py::class_<GN>(m, "GeneralizedNewtonian")
       .def(py::init([](const std::string& kind, double viscosity, double yield_stress,
