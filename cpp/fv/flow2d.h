@@ -258,6 +258,9 @@ private:
   void assemble_jacobian(Vec X, Mat P, double shift) const;
   template <int K>
   void assemble_jacobian_colours(Vec X, Mat P, double shift) const;
+  /// Coloured finite differences of the residual into matrices like B
+  /// (the comparison and the timing of the exact Jacobian).
+  MatFDColoring make_fd_colouring(Mat B) const;
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
   /// PETSc's convergence test, and convergence at the residual's floor
   /// (below 1e-6 of the first residual and no longer falling by a tenth a step).

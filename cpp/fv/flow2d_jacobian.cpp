@@ -131,49 +131,11 @@ void FlowSolver2D::set_jacobian(SNES snes, Mat J)
     GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, SNESComputeJacobianDefaultColor, nullptr));
 }
 
-double FlowSolver2D::time_jacobian(int repeats, bool exact)
+MatFDColoring FlowSolver2D::make_fd_colouring(Mat B) const
 {
-  if (exact)
-  {
-    assemble_jacobian(X_, J_, 0.0);
-    const double t0 = MPI_Wtime();
-    for (int r = 0; r < repeats; ++r)
-      assemble_jacobian(X_, J_, 0.0);
-    return (MPI_Wtime() - t0) / std::max(repeats, 1);
-  }
-  // Coloured differences as SNES computes them (the DMDA colouring, made
-  // once; the residual evaluations of each application are what is timed).
-  Mat B;
-  ISColoring iscoloring;
-  MatFDColoring fdc;
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
-  if (problem_.grid->periodic_i() && problem_.grid->nx() % 5 != 0)
-    throw core::InvalidArgument("time_jacobian: coloured differences on a periodic grid need nx divisible by 5");
-  GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, &iscoloring));
-  GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
-  GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
-      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)), this));
-  GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
-  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
-  const double t0 = MPI_Wtime();
-  for (int r = 0; r < repeats; ++r)
-    GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
-  const double t = (MPI_Wtime() - t0) / std::max(repeats, 1);
-  MatFDColoringDestroy(&fdc);
-  ISColoringDestroy(&iscoloring);
-  MatDestroy(&B);
-  return t;
-}
-
-double FlowSolver2D::jacobian_discrepancy()
-{
-  Mat A, B;
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &A));
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
-  assemble_jacobian(X_, A, 0.0);
-  // Coloured differences of the same residual: the DMDA's colouring, or
-  // the matrix graph's on a periodic grid whose nx is not a multiple of 5
-  // (the DMDA colouring of a periodic direction needs one).
+  // The DMDA's colouring, or the matrix graph's on a periodic grid whose nx
+  // is not a multiple of 5 (the DMDA colouring of a periodic direction
+  // needs one).
   ISColoring iscoloring;
   if (problem_.grid->periodic_i() && problem_.grid->nx() % 5 != 0)
   {
@@ -189,11 +151,48 @@ double FlowSolver2D::jacobian_discrepancy()
   MatFDColoring fdc;
   GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
   GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
-      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)), this));
+      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)),
+      const_cast<FlowSolver2D*>(this)));
   GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
+  ISColoringDestroy(&iscoloring);
+  return fdc;
+}
+
+double FlowSolver2D::time_jacobian(int repeats, bool exact)
+{
+  if (exact)
+  {
+    assemble_jacobian(X_, J_, 0.0);
+    const double t0 = MPI_Wtime();
+    for (int r = 0; r < repeats; ++r)
+      assemble_jacobian(X_, J_, 0.0);
+    return (MPI_Wtime() - t0) / std::max(repeats, 1);
+  }
+  // Coloured differences as SNES computes them (the colouring made once;
+  // the residual evaluations of each application are what is timed).
+  Mat B;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
+  MatFDColoring fdc = make_fd_colouring(B);
+  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
+  const double t0 = MPI_Wtime();
+  for (int r = 0; r < repeats; ++r)
+    GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
+  const double t = (MPI_Wtime() - t0) / std::max(repeats, 1);
+  MatFDColoringDestroy(&fdc);
+  MatDestroy(&B);
+  return t;
+}
+
+double FlowSolver2D::jacobian_discrepancy()
+{
+  Mat A, B;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &A));
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
+  assemble_jacobian(X_, A, 0.0);
+  // Coloured differences of the same residual.
+  MatFDColoring fdc = make_fd_colouring(B);
   GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
   MatFDColoringDestroy(&fdc);
-  ISColoringDestroy(&iscoloring);
 
   // max over rows of max |A - B| / max |B| within the row.
   PetscInt r0, r1;

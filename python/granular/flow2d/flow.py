@@ -36,20 +36,16 @@ def grid_level(grid: StructuredGrid2D, newton_iterations: int, linear_iterations
             "linear_iterations": int(linear_iterations), "time_s": float(time_s)}
 
 
-def with_levels(statistics: dict, result: Result, levels: Optional[list] = None) -> dict:
+def with_levels(statistics: dict, result: Result) -> dict:
     """A scene's solver statistics with the levels and the linear solver:
-    the given levels, or the one grid of ``result`` with the totals the
-    statistics' steps record."""
+    the one grid of ``result``, with the totals its steps ("ramp") record."""
     out = dict(statistics)
-    inner = result.meta.get("solver_statistics", {})
-    if levels is None:
-        (level,) = inner.get("levels", [{"cells": None}])[-1:]
-        steps = out.get("ramp", [])
-        levels = [dict(level, newton_iterations=int(sum(st.get("newton_iterations", 0) for st in steps)),
-                       linear_iterations=int(sum(st.get("linear_iterations", 0) for st in steps)),
-                       time_s=float(out.get("time", 0.0)))]
-    out["levels"] = levels
-    out["linear_solver"] = inner.get("linear_solver", "lu")
+    inner = result.meta["solver_statistics"]
+    steps = out.get("ramp", [])
+    out["levels"] = [dict(inner["levels"][-1], newton_iterations=int(sum(st["newton_iterations"] for st in steps)),
+                          linear_iterations=int(sum(st.get("linear_iterations", 0) for st in steps)),
+                          time_s=float(out.get("time", 0.0)))]
+    out["linear_solver"] = inner["linear_solver"]
     return out
 
 
@@ -181,7 +177,7 @@ class StokesFlow2D:
             float(viscosity.reference_viscosity), options_prefix, viscosity._cpp if self.thermal else None,
             None if self.wall_law is None else self.wall_law._cpp,
             None if self.mask is None else self.mask.astype(np.int32).ravel(), mask_entry,
-            self._density(density, viscosity), inertia=bool(inertia))
+            self._density(density, viscosity), inertia=inertia)
         start = np.zeros((grid.ny, grid.nx, self._solver.dof))
         p_start = initial_pressure if initial_pressure is not None else self.pressure_reference
         if not math.isfinite(p_start):
