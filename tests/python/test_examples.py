@@ -34,11 +34,25 @@ def run_example(script, out, ranks=1, check=False):
     return subprocess.run(cmd, capture_output=True, text=True, env=clean_env(), check=check)
 
 
-def serial_then_mpi(script, tmp_path):
+_serial_runs = {}
+
+
+def serial_run(script, tmp_path_factory):
+    """The serial run of an example (completed process, its folder): run
+    once per session and shared by its serial test and its comparison with
+    mpirun -n 2, so that the slow examples are not run serially twice."""
+    if script not in _serial_runs:
+        out = tmp_path_factory.mktemp(Path(script).stem)
+        _serial_runs[script] = (run_example(script, out), out)
+    return _serial_runs[script]
+
+
+def serial_then_mpi(script, tmp_path, tmp_path_factory):
     """Run an example serially (it must succeed) and under mpirun -n 2:
     (serial run, its folder, mpi run, its folder); the mpi run succeeded."""
-    serial, out = tmp_path / "serial", tmp_path / "mpi"
-    s = run_example(script, serial, check=True)
+    s, serial = serial_run(script, tmp_path_factory)
+    assert s.returncode == 0, s.stderr
+    out = tmp_path / "mpi"
     r = run_example(script, out, ranks=2)
     assert r.returncode == 0, r.stderr
     return s, serial, r, out
@@ -107,16 +121,16 @@ def check_stochastic_wall_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_stochastic_wall_example_serial(tmp_path):
-    r = run_example("stochastic_wall.py", tmp_path)
+def test_stochastic_wall_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("stochastic_wall.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_stochastic_wall_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_stochastic_wall_example_mpi(tmp_path):
-    _, serial, r, out = serial_then_mpi("stochastic_wall.py", tmp_path)
+def test_stochastic_wall_example_mpi(tmp_path, tmp_path_factory):
+    _, serial, r, out = serial_then_mpi("stochastic_wall.py", tmp_path, tmp_path_factory)
     result = check_stochastic_wall_output(out, r.stdout)
     # Each T' has its own random stream: the ranks reproduce the serial run.
     import numpy as np
@@ -168,16 +182,16 @@ def check_vertical_chute_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_vertical_chute_example_serial(tmp_path):
-    r = run_example("vertical_chute.py", tmp_path)
+def test_vertical_chute_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("vertical_chute.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_vertical_chute_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_vertical_chute_example_mpi(tmp_path):
-    _, serial, r, out = serial_then_mpi("vertical_chute.py", tmp_path)
+def test_vertical_chute_example_mpi(tmp_path, tmp_path_factory):
+    _, serial, r, out = serial_then_mpi("vertical_chute.py", tmp_path, tmp_path_factory)
     result, tables = check_vertical_chute_output(out, r.stdout)
     import json
 
@@ -234,16 +248,16 @@ def check_shear_cell_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_shear_cell_example_serial(tmp_path):
-    r = run_example("shear_cell_regimes.py", tmp_path)
+def test_shear_cell_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("shear_cell_regimes.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_shear_cell_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_shear_cell_example_mpi(tmp_path):
-    s, serial, r, out = serial_then_mpi("shear_cell_regimes.py", tmp_path)
+def test_shear_cell_example_mpi(tmp_path, tmp_path_factory):
+    s, serial, r, out = serial_then_mpi("shear_cell_regimes.py", tmp_path, tmp_path_factory)
     results = check_shear_cell_output(out, r.stdout)
     # The sweep is shared among the ranks: the same summary, the same profiles.
     same_report(s, serial, r, out)
@@ -273,16 +287,16 @@ def check_hysteresis_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_hysteresis_example_serial(tmp_path):
-    r = run_example("inclined_chute_hysteresis.py", tmp_path)
+def test_hysteresis_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("inclined_chute_hysteresis.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_hysteresis_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_hysteresis_example_mpi(tmp_path):
-    s, serial, r, out = serial_then_mpi("inclined_chute_hysteresis.py", tmp_path)
+def test_hysteresis_example_mpi(tmp_path, tmp_path_factory):
+    s, serial, r, out = serial_then_mpi("inclined_chute_hysteresis.py", tmp_path, tmp_path_factory)
     check_hysteresis_output(out, r.stdout)
     # The cases are shared among the ranks: the same table.
     same_report(s, serial, r, out)
@@ -393,16 +407,16 @@ def check_moving_bed_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_moving_bed_example_serial(tmp_path):
-    r = run_example("moving_bed_maps.py", tmp_path)
+def test_moving_bed_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("moving_bed_maps.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_moving_bed_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_moving_bed_example_mpi(tmp_path):
-    s, serial, r, out = serial_then_mpi("moving_bed_maps.py", tmp_path)
+def test_moving_bed_example_mpi(tmp_path, tmp_path_factory):
+    s, serial, r, out = serial_then_mpi("moving_bed_maps.py", tmp_path, tmp_path_factory)
     check_moving_bed_output(out, r.stdout)
     same_report(s, serial, r, out)
 
@@ -428,17 +442,17 @@ def check_silo_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_silo_example_serial(tmp_path):
-    r = run_example("silo_discharge.py", tmp_path)
+def test_silo_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("silo_discharge.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_silo_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_silo_example_mpi(tmp_path):
+def test_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, to the digits printed."""
-    s, serial, r, out = serial_then_mpi("silo_discharge.py", tmp_path)
+    s, serial, r, out = serial_then_mpi("silo_discharge.py", tmp_path, tmp_path_factory)
     check_silo_output(out, r.stdout)
     same_report(s, serial, r, out)
 
@@ -471,17 +485,17 @@ def check_flat_bottom_silo_output(out: Path, stdout: str):
 
 
 @serial_only
-def test_flat_bottom_silo_example_serial(tmp_path):
-    r = run_example("flat_bottom_silo.py", tmp_path)
+def test_flat_bottom_silo_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("flat_bottom_silo.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_flat_bottom_silo_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_flat_bottom_silo_example_mpi(tmp_path):
+def test_flat_bottom_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, stagnant zone and wall
     stress, to the digits printed."""
-    s, serial, r, out = serial_then_mpi("flat_bottom_silo.py", tmp_path)
+    s, serial, r, out = serial_then_mpi("flat_bottom_silo.py", tmp_path, tmp_path_factory)
     check_flat_bottom_silo_output(out, r.stdout)
     same_report(s, serial, r, out)

@@ -235,7 +235,7 @@ class Silo:
         values, and least_wall_normal_stress (negative: the incompressible
         pseudo-fluid pulls on the wall while the cold, stiff material is set
         moving, which a granular material cannot). Steps where Newton fails
-        are halved (down to 1/64). The silo's state is the final one
+        are taken in sub-steps (down to 1/64 of a step). The silo's state is the final one
         afterwards."""
         for name, v in (("ramp_time", ramp_time), ("duration", duration)):
             if not (v > 0 and math.isfinite(v)):
@@ -249,12 +249,18 @@ class Silo:
         self.flow.solve()
         dt = duration / steps
         keep = set(np.round(np.linspace(0, steps, snapshots)).astype(int))
-        times, stresses, outlet, newton = [], [], [], 0
+        # The outlet's start and the ramp's end are kinks in the boundary
+        # data: sub-steps start small there (dt / 64 from rest, dt / 8 at the
+        # ramp's end) and grow back rather than fail at full size first.
+        times, stresses, outlet, newton, substep = [], [], [], 0, dt / 64
         z = self.flow.wall_profile("east")["y"]
         for k in range(steps + 1):
             t = k * dt
+            if k > 0 and t - dt <= ramp_time < t:
+                substep = min(substep, dt / 8)
             if k > 0:
-                newton += self._advance(t - dt, dt, ramp_time, depth=0, label=f"step {k} of {steps}")
+                n, substep = self._advance(t - dt, dt, substep, ramp_time, label=f"step {k} of {steps}")
+                newton += n
             if k in keep:
                 w = self.flow.wall_profile("east")
                 times.append(t)
@@ -285,19 +291,31 @@ class Silo:
         start[..., 3] = math.log(self.inflow_theta)
         self.flow.set_state(start)
 
-    def _advance(self, t: float, dt: float, ramp_time: float, depth: int, label: str) -> int:
-        """From t to t + dt, halving the step where Newton fails (down to
-        1/64 of it); the outlet velocity at the end of each sub-step."""
-        V = self.outlet_velocity * min((t + dt) / ramp_time, 1.0)
-        self.flow.set_boundary("south", Velocity(0.0, -V))
-        try:
-            return self.flow.step(dt)["newton_iterations"]
-        except SolverError as err:
-            if depth >= 6:
-                raise SolverError(f"silo onset: {label} (t = {t + dt:.4g} s) failed after halving the step "
-                                  f"six times: {err}") from err
-        n = self._advance(t, 0.5 * dt, ramp_time, depth + 1, label)
-        return n + self._advance(t + 0.5 * dt, 0.5 * dt, ramp_time, depth + 1, label)
+    def _advance(self, t: float, dt: float, substep: float, ramp_time: float, label: str) -> tuple[int, float]:
+        """From t to t + dt in sub-steps, the outlet velocity at the end of
+        each: the first as long as the one that last worked (``substep``),
+        halved where Newton fails (down to dt / 64), doubled again after two
+        in a row succeed (the ramp's start and end are kinks that need small
+        steps, the rest does not). Returns the Newton iterations and the
+        sub-step to start the next step with."""
+        end, h, newton, streak = t + dt, min(substep, dt), 0, 0
+        while t < end - 1e-9 * dt:
+            h = min(h, end - t)
+            V = self.outlet_velocity * min((t + h) / ramp_time, 1.0)
+            self.flow.set_boundary("south", Velocity(0.0, -V))
+            try:
+                newton += self.flow.step(h)["newton_iterations"]
+            except SolverError as err:
+                if h <= dt / 64 * (1 + 1e-9):
+                    raise SolverError(f"silo onset: {label} (t = {t + h:.4g} s) failed with sub-steps down to "
+                                      f"dt / 64 = {h:.3g} s: {err}") from err
+                h, streak = 0.5 * h, 0
+                continue
+            t += h
+            streak += 1
+            if streak == 2:
+                h, streak = min(2.0 * h, dt), 0
+        return newton, h
 
     def _result(self, r: Result, steps, elapsed) -> Result:
         w = self.flow.wall_profile("east")
