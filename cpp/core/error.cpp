@@ -5,8 +5,7 @@
 namespace granular::core
 {
 
-std::string petsc_error_message(PetscErrorCode code, const char* call,
-                                const char* file, int line)
+std::string petsc_error_text(PetscErrorCode code)
 {
   const char* text = nullptr;
   char* specific = nullptr;
@@ -16,8 +15,13 @@ std::string petsc_error_message(PetscErrorCode code, const char* call,
     << (text ? text : "unknown error") << ")";
   if (specific && *specific)
     s << ": " << specific;
-  s << " in " << call << " at " << file << ":" << line;
   return s.str();
+}
+
+std::string petsc_error_message(PetscErrorCode code, const char* call,
+                                const char* file, int line)
+{
+  return petsc_error_text(code) + " in " + call + " at " + file + ":" + std::to_string(line);
 }
 
 std::string fmt(double value)

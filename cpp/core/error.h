@@ -76,6 +76,10 @@ private:
   Iterate last_iterate_;
 };
 
+/// PETSc's text for an error code and the message of the error that raised
+/// it ("PETSc error 63 (Argument out of range): ...").
+std::string petsc_error_text(PetscErrorCode code);
+
 /// Builds the text of a PETScError from the error code, PETSc's message for
 /// it and the call that failed.
 std::string petsc_error_message(PetscErrorCode code, const char* call,

@@ -131,7 +131,6 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   GRANULAR_PETSC_CHECK(VecDuplicate(X_, &R_));
   GRANULAR_PETSC_CHECK(VecDuplicate(X_, &Xprev_));
   GRANULAR_PETSC_CHECK(VecSet(X_, 0.0));
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &J_));
   GRANULAR_PETSC_CHECK(SNESCreate(comm_, &snes_));
   GRANULAR_PETSC_CHECK(SNESSetOptionsPrefix(snes_, prefix.c_str()));
   GRANULAR_PETSC_CHECK(SNESSetDM(snes_, da_));
@@ -147,6 +146,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
       throw core::InvalidArgument("-" + prefix + "jacobian = " + k + ": exact or fd");
     exact_jacobian_ = k == "exact";
   }
+  J_ = create_newton_matrix(da_);
   set_jacobian(snes_, J_);
   // MUMPS's workspace estimate does not foresee the fill that pivoting on
   // the saddle-point rows brings: give it room unless the user chose.

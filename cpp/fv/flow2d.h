@@ -261,12 +261,19 @@ private:
   /// Coloured finite differences of the residual into matrices like B
   /// (the comparison and the timing of the exact Jacobian).
   MatFDColoring make_fd_colouring(Mat B) const;
+  /// The matrix of Newton's Jacobian on da (the steady or the transient
+  /// DM): sparse as the residual for the exact Jacobian, the box stencil
+  /// for coloured differences.
+  Mat create_newton_matrix(DM da) const;
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
   /// PETSc's convergence test, and convergence at the residual's floor
   /// (below 1e-6 of the first residual and no longer falling by a tenth a step).
   static PetscErrorCode converged_at_round_off(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
                                                SNESConvergedReason* reason, void*);
   static PetscErrorCode form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx);
+  /// Records a law's refusal of the state while assembling P and flags it
+  /// to snes as a Jacobian domain error.
+  PetscErrorCode jacobian_domain_error(SNES snes, Mat P, const std::exception& e) const;
   static PetscErrorCode form_ifunction(TS, PetscReal t, Vec X, Vec Xdot, Vec F, void* ctx);
   static PetscErrorCode form_ijacobian(TS, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
                                        void* ctx);
@@ -319,6 +326,9 @@ private:
   void make_eyring();
   double newton_initial_norm_ = 0.0; ///< the residual Newton started from (convergence test)
   double newton_last_norm_ = 0.0;    ///< the residual of Newton's last iterate (convergence test)
+  /// What a law said when it last refused a state in the residual or the
+  /// Jacobian (a domain error for Newton), cleared at each solve.
+  mutable std::string domain_error_;
   bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;

@@ -23,16 +23,18 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
   const detail::KernelInputs in(da_, X, xdot_, !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
   GRANULAR_PETSC_CHECK(MatZeroEntries(P));
 
-  // One block row (the dof equations of a cell) at a time, against the
-  // blocks of the cells within two of it: the equations of a cell come one
-  // after the other from the kernel.
-  std::vector<MatStencil> cols(25);
-  std::vector<PetscScalar> vals(static_cast<std::size_t>(dof) * K);
+  // One equation at a time, against the unknowns of the cells within two
+  // of its cell, of which only the nonzero derivatives are entered (and the
+  // diagonal, which some preconditioners need): the matrix is created with
+  // room for the box stencil but no structure (create_newton_matrix).
+  std::vector<MatStencil> cells(25), cols(static_cast<std::size_t>(dof) * 25);
+  std::vector<PetscScalar> vals(static_cast<std::size_t>(dof) * 25);
   std::vector<int> colours(25);
+  int ncells = 0;
   auto emit = [&](int i, int j, int c, const T& r) {
     if (c == 0)
     {
-      int n = 0;
+      ncells = 0;
       for (int colour = 0; colour < 25; ++colour)
       {
         // The cell of this colour within two cells of (i, j).
@@ -41,24 +43,26 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
         const int ci = i + di, cj = j + dj;
         if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
           continue;
-        cols[n] = MatStencil{};
-        cols[n].i = ci, cols[n].j = cj;
-        colours[n++] = colour;
+        cells[ncells] = MatStencil{};
+        cells[ncells].i = ci, cells[ncells].j = cj;
+        colours[ncells++] = colour;
       }
-      colours.resize(n);
     }
-    const int n = static_cast<int>(colours.size());
-    for (int b = 0; b < n; ++b)
+    int n = 0;
+    for (int b = 0; b < ncells; ++b)
       for (int m = 0; m < dof; ++m)
-        vals[static_cast<std::size_t>(c) * n * dof + b * dof + m] = r.d[colours[b] * dof + m];
-    if (c < dof - 1)
-      return;
+      {
+        const double v = r.d[colours[b] * dof + m];
+        const bool diagonal = m == c && cells[b].i == i && cells[b].j == j;
+        if (v == 0.0 && !diagonal)
+          continue;
+        cols[n] = cells[b], cols[n].c = m, vals[n++] = v;
+      }
     MatStencil row{};
-    row.i = i, row.j = j;
+    row.i = i, row.j = j, row.c = c;
     // Added, not inserted: on a periodic grid narrower than the stencil a
     // cell can be reached along two ways round, and both contribute.
-    GRANULAR_PETSC_CHECK(MatSetValuesBlockedStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
-    colours.resize(25);
+    GRANULAR_PETSC_CHECK(MatSetValuesStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
   };
   residual_kernel<T>(in.x, in.xdot, shift, in.xprev, emit, nullptr, Side::west);
   GRANULAR_PETSC_CHECK(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
@@ -73,11 +77,22 @@ void FlowSolver2D::assemble_jacobian(Vec X, Mat P, double shift) const
     assemble_jacobian_colours<100>(X, P, shift);
 }
 
-PetscErrorCode FlowSolver2D::form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx)
+PetscErrorCode FlowSolver2D::jacobian_domain_error(SNES snes, Mat P, const std::exception& e) const
 {
+  // A law refused the state: Newton stops with DIVERGED_JACOBIAN_DOMAIN and
+  // the law's message; the matrix is left assembled for the next attempt.
+  domain_error_ = e.what();
+  PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  return SNESSetJacobianDomainError(snes);
+}
+
+PetscErrorCode FlowSolver2D::form_jacobian(SNES snes, Vec X, Mat A, Mat P, void* ctx)
+{
+  auto* self = static_cast<const FlowSolver2D*>(ctx);
   try
   {
-    static_cast<const FlowSolver2D*>(ctx)->assemble_jacobian(X, P, 0.0);
+    self->assemble_jacobian(X, P, 0.0);
     if (A != P)
     {
       PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
@@ -88,14 +103,14 @@ PetscErrorCode FlowSolver2D::form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx)
   {
     return e.code();
   }
-  catch (const std::exception&)
+  catch (const std::exception& e)
   {
-    return PETSC_ERR_NOT_CONVERGED;
+    return self->jacobian_domain_error(snes, P, e);
   }
   return 0;
 }
 
-PetscErrorCode FlowSolver2D::form_ijacobian(TS, PetscReal, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
+PetscErrorCode FlowSolver2D::form_ijacobian(TS ts, PetscReal, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
                                             void* ctx)
 {
   auto* self = static_cast<FlowSolver2D*>(ctx);
@@ -115,9 +130,12 @@ PetscErrorCode FlowSolver2D::form_ijacobian(TS, PetscReal, Vec X, Vec Xdot, Pets
   {
     ierr = e.code();
   }
-  catch (const std::exception&)
+  catch (const std::exception& e)
   {
-    ierr = PETSC_ERR_NOT_CONVERGED;
+    SNES snes;
+    ierr = TSGetSNES(ts, &snes);
+    if (!ierr)
+      ierr = self->jacobian_domain_error(snes, P, e);
   }
   self->xdot_ = nullptr;
   return ierr;
@@ -129,6 +147,37 @@ void FlowSolver2D::set_jacobian(SNES snes, Mat J)
     GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, &FlowSolver2D::form_jacobian, this));
   else
     GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, SNESComputeJacobianDefaultColor, nullptr));
+}
+
+Mat FlowSolver2D::create_newton_matrix(DM da) const
+{
+  Mat J;
+  if (!exact_jacobian_)
+  {
+    // Coloured differences take their columns from the matrix's structure:
+    // the DMDA's whole box stencil.
+    GRANULAR_PETSC_CHECK(DMCreateMatrix(da, &J));
+    return J;
+  }
+  // The exact Jacobian enters only the entries the residual depends on:
+  // room for the whole box stencil, but its structure is what has been
+  // assembled (the box's corner blocks and most pairs of unknowns within a
+  // block never are), which the factorisation and its fill then see. The
+  // structure may grow where a branch of the residual first becomes active
+  // (a wall starting to slip): the assembly then allocates (the unused room
+  // is given back at the first assembly) and the preconditioner sets up
+  // afresh.
+  GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_TRUE));
+  const PetscErrorCode ierr = DMCreateMatrix(da, &J);
+  GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_FALSE));
+  GRANULAR_PETSC_CHECK(ierr);
+  // Not the DMDA's promise that each row comes whole in one call: an
+  // equation's entries come in one call, but added up (periodic wrap).
+  GRANULAR_PETSC_CHECK(MatSetOption(J, MAT_SORTED_FULL, PETSC_FALSE));
+  GRANULAR_PETSC_CHECK(MatSetOption(J, MAT_IGNORE_ZERO_ENTRIES, PETSC_TRUE));
+  GRANULAR_PETSC_CHECK(MatSetOption(J, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_FALSE));
+  GRANULAR_PETSC_CHECK(MatSetOption(J, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  return J;
 }
 
 MatFDColoring FlowSolver2D::make_fd_colouring(Mat B) const

@@ -30,21 +30,23 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
 }
 
-PetscErrorCode FlowSolver2D::form_function(SNES, Vec X, Vec F, void* ctx)
+PetscErrorCode FlowSolver2D::form_function(SNES snes, Vec X, Vec F, void* ctx)
 {
+  auto* self = static_cast<const FlowSolver2D*>(ctx);
   try
   {
-    static_cast<const FlowSolver2D*>(ctx)->evaluate(X, F);
+    self->evaluate(X, F);
   }
   catch (const core::PETScError& e)
   {
     return e.code();
   }
-  catch (const std::exception&)
+  catch (const std::exception& e)
   {
-    // A law refused a state mid-iteration: report a domain error so that
-    // the line search backs off.
-    return PETSC_ERR_NOT_CONVERGED;
+    // A law refused a state mid-iteration: a domain error (the line search
+    // backs off, or Newton stops saying why), not a PETSc error.
+    self->domain_error_ = e.what();
+    return SNESSetFunctionDomainError(snes);
   }
   return 0;
 }

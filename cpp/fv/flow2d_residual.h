@@ -467,10 +467,25 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   };
 
   const double beta = problem_.pressure_stabilisation;
+  // A face between two fluid cells is computed once, by the cell west or
+  // south of it; the cell on its other side takes the fluxes with the
+  // opposite sign: the east face's from the previous cell of the row, the
+  // north face's from the row below (one slot per column).
+  struct FaceFlux
+  {
+    T u, v, m, e; // momentum x, y, volume and heat out of the cell
+  };
+  std::vector<FaceFlux> north_flux(static_cast<std::size_t>(xm_));
+  std::vector<char> north_known(static_cast<std::size_t>(xm_), 0);
+  FaceFlux east_flux;
   for (int j = ys_; j < ys_ + ym_; ++j)
+  {
+    bool east_known = false;
     for (int i = xs_; i < xs_ + xm_; ++i)
     {
       const CellGeometry& cP = geom(i, j);
+      const bool from_west = east_known, from_south = north_known[i - xs_] != 0;
+      east_known = false, north_known[i - xs_] = 0;
       if (masked(i, j))
       {
         // Solid: the unknowns are decoupled and held at zero.
@@ -488,6 +503,14 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       for (int s = 0; s < 4; ++s)
       {
         const Side side = static_cast<Side>(s);
+        if ((side == Side::west && from_west) || (side == Side::south && from_south))
+        {
+          const FaceFlux& F = side == Side::west ? east_flux : north_flux[i - xs_];
+          Ru -= F.u, Rv -= F.v, Rm -= F.m;
+          if (thermal)
+            Re -= F.e;
+          continue;
+        }
         const Face fc = g.face(i, j, side);
         if (fc.area == 0.0 && axi)
           continue; // a face on the axis carries nothing
@@ -542,8 +565,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
           const Stress st = stress(gu, gv, hoop, pf, factor, sf);
           const T tx = 2.0 * st.eta * (st.dxx * fc.normal.x + st.dxy * fc.normal.y);
           const T ty = 2.0 * st.eta * (st.dxy * fc.normal.x + st.dyy * fc.normal.y);
-          Ru += (pf * fc.normal.x - tx) * fc.area;
-          Rv += (pf * fc.normal.y - ty) * fc.area;
+          FaceFlux F{(pf * fc.normal.x - tx) * fc.area, (pf * fc.normal.y - ty) * fc.area, T(0.0), T(0.0)};
           // Rhie-Chow: the compact pressure difference against the one the
           // cell gradients predict.
           const double delta = norm(e1);
@@ -555,20 +577,27 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
           const T flux = (uf * fc.normal.x + vf * fc.normal.y -
                           df * ((pN - pP) / delta - predicted) * dot(ehat, fc.normal)) *
                          fc.area;
-          Rm += flux;
+          F.m = flux;
           if (rho_inertia > 0.0)
           {
             // Convected momentum rho v (v . n) A out of the cell.
-            Ru += rho_inertia * flux * uf;
-            Rv += rho_inertia * flux * vf;
+            F.u += rho_inertia * flux * uf;
+            F.v += rho_inertia * flux * vf;
           }
           if (thermal)
           {
             const T thN = exp(X(in, jn, 3));
             const V2<T> gth = detail::gradient_from_two_differences(e1, thN - thP, e2, Vb.theta - Va.theta);
             const T& upwind = value(flux) > 0.0 ? thP : thN;
-            Re += tm.heat_capacity * tm.rho * upwind * flux - conductivity * detail::dot(fc.normal, gth) * fc.area;
+            F.e = tm.heat_capacity * tm.rho * upwind * flux - conductivity * detail::dot(fc.normal, gth) * fc.area;
           }
+          Ru += F.u, Rv += F.v, Rm += F.m;
+          if (thermal)
+            Re += F.e;
+          if (side == Side::east)
+            east_flux = std::move(F), east_known = true;
+          else if (side == Side::north)
+            north_flux[i - xs_] = std::move(F), north_known[i - xs_] = 1;
         }
         else
         {
@@ -695,6 +724,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       if (thermal)
         emit(i, j, 3, Rtheta);
     }
+  }
 }
 
 } // namespace granular::fv

@@ -32,6 +32,7 @@ std::string linear_solver_name(SNES snes)
 FlowSolver2D::Attempt FlowSolver2D::newton()
 {
   Attempt a;
+  domain_error_.clear();
   const PetscErrorCode ierr = SNESSolve(snes_, nullptr, X_);
   SNESConvergedReason reason = SNES_DIVERGED_FUNCTION_DOMAIN;
   if (ierr == 0)
@@ -40,7 +41,9 @@ FlowSolver2D::Attempt FlowSolver2D::newton()
   SNESGetIterationNumber(snes_, &its);
   SNESGetLinearSolveIterations(snes_, &lits);
   a.its = its, a.lits = lits;
-  a.reason = ierr == 0 ? SNESConvergedReasons[reason] : "PETSc error in SNESSolve";
+  a.reason = ierr == 0 ? SNESConvergedReasons[reason] : "SNESSolve stopped: " + core::petsc_error_text(ierr);
+  if (!domain_error_.empty())
+    a.reason += " (last refused state: " + domain_error_ + ")";
   a.converged = ierr == 0 && reason > 0;
   if (!a.converged)
   {

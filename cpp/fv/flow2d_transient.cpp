@@ -24,10 +24,11 @@ PetscErrorCode FlowSolver2D::form_ifunction(TS ts, PetscReal, Vec X, Vec Xdot, V
   {
     ierr = e.code();
   }
-  catch (const std::exception&)
+  catch (const std::exception& e)
   {
     // A law refused a state mid-step: a domain error, so that Newton's
     // line search backs off (and the step fails cleanly if it cannot).
+    self->domain_error_ = e.what();
     SNES snes;
     if (TSGetSNES(ts, &snes) == 0)
       SNESSetFunctionDomainError(snes);
@@ -62,7 +63,7 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     // dF/dXdot), into a matrix of its own: with coloured differences the
     // colouring context is kept on the matrix, and one shared with the
     // steady solver would differentiate the wrong function.
-    GRANULAR_PETSC_CHECK(DMCreateMatrix(da_ts_, &Jts_));
+    Jts_ = create_newton_matrix(da_ts_);
     if (exact_jacobian_)
       GRANULAR_PETSC_CHECK(TSSetIJacobian(ts_, Jts_, Jts_, &FlowSolver2D::form_ijacobian, this));
     else
@@ -107,6 +108,7 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
   FlowSolveReport rep;
   const double t0 = MPI_Wtime();
   GRANULAR_PETSC_CHECK(VecCopy(X_, Xprev_));
+  domain_error_.clear();
   const PetscErrorCode ierr = TSSolve(ts_, X_);
   TSConvergedReason reason = TS_DIVERGED_NONLINEAR_SOLVE;
   if (ierr == 0)
@@ -120,7 +122,9 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
   TSGetTime(ts_, &t_end);
   rep.time_steps = static_cast<int>(steps), rep.rejected_steps = static_cast<int>(rejected);
   rep.newton_iterations = static_cast<int>(its), rep.linear_iterations = static_cast<int>(lits);
-  rep.reason = ierr == 0 ? TSConvergedReasons[reason] : "PETSc error in TSSolve";
+  rep.reason = ierr == 0 ? TSConvergedReasons[reason] : "TSSolve stopped: " + core::petsc_error_text(ierr);
+  if (!domain_error_.empty())
+    rep.reason += " (last refused state: " + domain_error_ + ")";
   PetscReal n = 0.0;
   if (ierr == 0)
     GRANULAR_PETSC_CHECK(VecNorm(X_, NORM_INFINITY, &n));

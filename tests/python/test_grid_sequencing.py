@@ -69,7 +69,7 @@ def test_silo_by_grid_sequencing():
 
 def test_a_failed_step_does_not_poison_the_next_solves():
     """A step far too large for Newton (the silo's velocities scaled by
-    1e4 at once) ends in a failed factorisation; the next solve, from the
+    1e5 at once) ends in a failed factorisation; the next solve, from the
     good state, must converge (it stopped at once with a PETSc error while
     the preconditioner kept its error state)."""
     from granular.errors import SolverError
@@ -82,7 +82,7 @@ def test_a_failed_step_does_not_poison_the_next_solves():
     silo.flow.solve()
     good = silo.flow.state()
     jump = good.copy()
-    jump[..., :2] *= 1e4
+    jump[..., :2] *= 1e5
     silo.flow.set_state(jump)
     silo.flow.set_boundary("south", Velocity(0.0, -V))
     with pytest.raises(SolverError) as failed:
