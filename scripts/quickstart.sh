@@ -48,8 +48,15 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 py="$VENV/bin/python"
 "$py" -m pip install -q --upgrade pip
-say "building and installing granular (pip install .)"
-"$py" -m pip install ".[test]"
+# The main job installs the package alone (a missing run-time dependency
+# shows there); the tests add their own extra.
+if [ "$mode" = run ]; then
+  say "building and installing granular (pip install .)"
+  "$py" -m pip install .
+else
+  say "building and installing granular with its test extra (pip install '.[test]')"
+  "$py" -m pip install ".[test]"
+fi
 
 if [ "$mode" = run ]; then
   say "main job: fully developed flow of glass beads in a vertical chute -> $OUT/"

@@ -12,7 +12,7 @@ import pytest
 
 import granular
 from granular import scaleup
-from test_examples import run_example, same_report, serial_only, serial_then_mpi
+from test_examples import same_report, serial_only, serial_run, serial_then_mpi
 
 G_STD = 9.81
 
@@ -301,16 +301,16 @@ def check_example_output(out, stdout):
 
 
 @serial_only
-def test_scaleup_example_serial(tmp_path):
-    r = run_example("scaleup.py", tmp_path)
+def test_scaleup_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("scaleup.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     check_example_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
-def test_scaleup_example_mpi(tmp_path):
-    s, serial, r, out = serial_then_mpi("scaleup.py", tmp_path)
+def test_scaleup_example_mpi(tmp_path, tmp_path_factory):
+    s, serial, r, out = serial_then_mpi("scaleup.py", tmp_path, tmp_path_factory)
     check_example_output(out, r.stdout)
     same_report(s, serial, r, out)
 

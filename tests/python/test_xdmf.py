@@ -1,15 +1,15 @@
 """Tests of granular.io.xdmf: XDMF descriptions of 2D results.
 
 The XML is parsed back and every DataItem resolved against the HDF5 file it
-names, as a reader would: dimensions, types and values must match the
-Result. Collective: under ``mpirun -n N python -m pytest`` every rank runs
+names, as a reader would: a plain HDF5 dataset of exactly the declared
+dimensions and type, whose values must match the Result (flattened in C
+order onto the quadrilateral mesh). meshio, VTK: tests/python/test_io_ecosystem.py. Collective: under ``mpirun -n N python -m pytest`` every rank runs
 every test, files live in a directory shared by all ranks, and only rank 0
 may write.
 """
 
 from __future__ import annotations
 
-import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -34,58 +34,10 @@ def _dims(item):
     return tuple(int(n) for n in item.get("Dimensions").split())
 
 
-def _interlace(a, b):
-    # XDMF's '#': per tuple, the share of a then the share of b (sizes k N and l N).
-    n = np.gcd(a.size, b.size)
-    return np.concatenate([a.reshape(n, -1), b.reshape(n, -1)], axis=1).ravel()
-
-
-def _function(expr, args):
-    """Evaluate an XDMF function of $k, numbers, '*', '#' and parentheses;
-    '*' binds tighter than '#', and equal operators group right to left as
-    in Xdmf3's XdmfFunction."""
-    tokens = re.findall(r"\$\d+|\d+\.?\d*|[#*()]", expr)
-    assert "".join(tokens) == expr.replace(" ", ""), f"unsupported function {expr!r}"
-    pos = 0
-
-    def atom():
-        nonlocal pos
-        tok = tokens[pos]
-        pos += 1
-        if tok == "(":
-            val = interlaced()
-            assert tokens[pos] == ")"
-            pos += 1
-            return val
-        return np.ravel(args[int(tok[1:])]) if tok.startswith("$") else np.array([float(tok)])
-
-    def product():
-        nonlocal pos
-        left = atom()
-        if pos < len(tokens) and tokens[pos] == "*":
-            pos += 1
-            return left * product()
-        return left
-
-    def interlaced():
-        nonlocal pos
-        left = product()
-        if pos < len(tokens) and tokens[pos] == "#":
-            pos += 1
-            return _interlace(left, interlaced())
-        return left
-
-    out = interlaced()
-    assert pos == len(tokens)
-    return out
-
-
 def resolve(item, xdmf_path):
     """The array a DataItem describes, read from the HDF5 file it names
     (relative to the XDMF file), checked against its Dimensions and type."""
-    if item.get("ItemType") == "Function":
-        args = [resolve(child, xdmf_path) for child in item.findall("DataItem")]
-        return _function(item.get("Function"), args).reshape(_dims(item))
+    assert item.get("ItemType") is None and not item.findall("DataItem")  # no functions
     assert item.get("Format") == "HDF"
     ref, dataset = item.text.strip().split(":")
     h5_path = xdmf_path.parent / ref
@@ -109,26 +61,33 @@ def attributes(grid):
 
 
 def check_grid(grid, result, xdmf_path):
-    """Every described array equals the Result's, on the right grid."""
+    """Every described array equals the Result's, on the right mesh."""
     vertices = result.grid["vertices"]
     ny, nx = vertices.shape[0] - 1, vertices.shape[1] - 1
     topo = grid.find("Topology")
-    assert topo.get("TopologyType") == "2DSMesh" and _dims(topo) == (ny + 1, nx + 1)
+    assert topo.get("TopologyType") == "Quadrilateral" and int(topo.get("NumberOfElements")) == nx * ny
+    cells = resolve(topo.find("DataItem"), xdmf_path)
     geom = grid.find("Geometry")
-    assert geom.get("GeometryType") == "XY"
+    assert geom.get("GeometryType") == "XYZ"
     points = resolve(geom.find("DataItem"), xdmf_path)
-    np.testing.assert_array_equal(points, vertices)
+    np.testing.assert_array_equal(points[:, :2], vertices.reshape(-1, 2))
+    assert not points[:, 2].any()
+    # Cell k = j nx + i has the corners (i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1).
+    corners = np.stack([vertices[:-1, :-1], vertices[:-1, 1:], vertices[1:, 1:], vertices[1:, :-1]], axis=2)
+    np.testing.assert_array_equal(points[cells][..., :2], corners.reshape(-1, 4, 2))
     attrs = attributes(grid)
     # A grid array named like a field is described as grid_<name>.
     items = list(result.fields.items()) + [(f"grid_{n}" if n in result.fields else n, a)
                                            for n, a in result.grid.items() if n != "vertices"]
     for label, arr in items:
-        if arr.dtype.kind == "b" or arr.shape[:2] not in ((ny, nx), (ny + 1, nx + 1)) or arr.ndim > 3:
+        if arr.shape[:2] not in ((ny, nx), (ny + 1, nx + 1)) or arr.ndim > 3:
             continue
         a = attrs[label]
         assert a.get("Center") == ("Cell" if arr.shape[:2] == (ny, nx) else "Node")
         assert a.get("AttributeType") == ("Scalar" if arr.ndim == 2 else "Vector")
-        np.testing.assert_array_equal(resolve(a.find("DataItem"), xdmf_path), arr)
+        rows = arr.shape[0] * arr.shape[1]
+        expected = arr.reshape(rows) if arr.ndim == 2 else arr.reshape(rows, 3)
+        np.testing.assert_array_equal(resolve(a.find("DataItem"), xdmf_path), expected)
     return attrs
 
 
@@ -171,17 +130,16 @@ def test_hand_made_result(shared_dir):
     assert attrs["small"].find("DataItem").get("Precision") == "4"
     assert attrs["label"].find("DataItem").get("NumberType") == "Int"
     # The grid array "y" is shadowed by the field "y" and described under another name.
-    np.testing.assert_array_equal(resolve(attrs["grid_y"].find("DataItem"), xdmf_path), result.grid["y"])
-    np.testing.assert_array_equal(resolve(attrs["y"].find("DataItem"), xdmf_path), result.fields["y"])
-    # Booleans and 1-D profiles are not described, but named in a comment.
-    assert "mask" not in attrs and "profile" not in attrs
-    text = xdmf_path.read_text()
-    assert "/fields/mask" in text and "/fields/profile" in text
-    # velocity = (u, v, 0) per cell, from the u and v datasets.
+    np.testing.assert_array_equal(resolve(attrs["grid_y"].find("DataItem"), xdmf_path), result.grid["y"].ravel())
+    np.testing.assert_array_equal(resolve(attrs["y"].find("DataItem"), xdmf_path), result.fields["y"].ravel())
+    # Booleans are described as Int 0/1; 1-D profiles are not described, but named in a comment.
+    assert attrs["mask"].find("DataItem").get("NumberType") == "Int"
+    assert "profile" not in attrs and "/fields/profile" in xdmf_path.read_text()
+    # velocity = (u, v, 0) per cell, stored.
     vel = attrs["velocity"]
     assert (vel.get("AttributeType"), vel.get("Center")) == ("Vector", "Cell")
     np.testing.assert_array_equal(resolve(vel.find("DataItem"), xdmf_path),
-                                  np.stack([result["u"], result["v"], np.zeros((2, 3))], axis=-1))
+                                  np.stack([result["u"], result["v"], np.zeros((2, 3))], axis=-1).reshape(6, 3))
     # The HDF5 file is the Result's own file.
     import granular
     loaded = granular.load(h5_path)
@@ -197,14 +155,16 @@ def test_stokes_solve_cells_line_up_with_the_geometry(shared_dir):
     assert set(result.fields) | {"x", "y", "volume", "velocity"} == set(attrs)
     # Cell (j, i) of the attributes is the quadrilateral of vertices
     # [j:j+2, i:i+2] of the geometry: its centre is the centroid x, y.
+    # Cell k of the attributes is the quadrilateral k of the topology: its
+    # centre is the centroid x, y.
     pts = resolve(grid.find("Geometry/DataItem"), xdmf_path)
-    centres = 0.25 * (pts[:-1, :-1] + pts[1:, :-1] + pts[:-1, 1:] + pts[1:, 1:])
-    np.testing.assert_allclose(resolve(attrs["x"].find("DataItem"), xdmf_path), centres[..., 0], atol=1e-14)
-    np.testing.assert_allclose(resolve(attrs["y"].find("DataItem"), xdmf_path), centres[..., 1], atol=1e-14)
+    centres = pts[resolve(grid.find("Topology/DataItem"), xdmf_path)].mean(axis=1)
+    np.testing.assert_allclose(resolve(attrs["x"].find("DataItem"), xdmf_path), centres[:, 0], atol=1e-14)
+    np.testing.assert_allclose(resolve(attrs["y"].find("DataItem"), xdmf_path), centres[:, 1], atol=1e-14)
     vel = resolve(attrs["velocity"].find("DataItem"), xdmf_path)
-    np.testing.assert_array_equal(vel[..., 0], result["u"])
-    np.testing.assert_array_equal(vel[..., 1], result["v"])
-    assert not vel[..., 2].any()
+    np.testing.assert_array_equal(vel[:, 0], result["u"].ravel())
+    np.testing.assert_array_equal(vel[:, 1], result["v"].ravel())
+    assert not vel[:, 2].any()
 
 
 def test_write_xdmf_beside_a_saved_file_and_relative_references(shared_dir):
@@ -215,7 +175,7 @@ def test_write_xdmf_beside_a_saved_file_and_relative_references(shared_dir):
     # An XDMF elsewhere refers to the file relatively, and the pair can move.
     other = write_xdmf(h5_path, shared_dir / "views" / "run-view.xdmf")
     item = parse(other).find("Domain/Grid/Geometry/DataItem")
-    assert item.text == "../data/run.h5:/grid/vertices"
+    assert item.text == "../data/run.h5:/xdmf/points"
     check_grid(parse(other).find("Domain/Grid"), result, other)
     moved = shared_dir / "moved"
     if COMM.rank == 0:

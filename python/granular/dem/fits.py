@@ -4,12 +4,13 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import optimize, stats
 
 from granular.result import Result
 
 
 def _ci(value: float, err: float, dof: int) -> tuple:
+    from scipy import stats  # here, not at module level: scipy takes ~1 s to import
+
     t = float(stats.t.ppf(0.975, max(dof, 1)))
     return (float(value - t * err), float(value + t * err))
 
@@ -27,6 +28,8 @@ def fit_wall_laws(result: Result) -> dict:
     "<name>_ci95" (95 % interval, Student t), plus "chi2_reduced_friction",
     "chi2_reduced_temperature" and "points".
     """
+    from scipy import optimize  # here, not at module level: scipy takes ~1 s to import
+
     T = np.asarray(result.grid["T_prime"], dtype=float)
     V = np.asarray(result.fields["V_mean"], dtype=float)
     Ve = np.asarray(result.fields["V_mean_err"], dtype=float)

@@ -9,8 +9,9 @@ the file, the section and the key. The schema of each scene is in
 :mod:`granular.io.catalog`.
 
 ``save_xdmf(result, path)`` writes a 2D result as HDF5 plus an XDMF file
-for ParaView (:mod:`granular.io.xdmf`; ``write_xdmf`` describes a saved
-result file, ``save_xdmf_series`` a time series).
+(a plain quadrilateral mesh) that ParaView, VisIt and meshio read
+(:mod:`granular.io.xdmf`; ``write_xdmf`` describes a saved result file,
+``save_xdmf_series`` a time series).
 """
 
 from granular.io.schema import SceneFileError

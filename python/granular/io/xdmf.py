@@ -1,37 +1,50 @@
-"""XDMF (version 3) descriptions of 2D results, for ParaView.
+"""XDMF (version 3) descriptions of 2D results, for ParaView, VisIt and meshio.
 
 An XDMF file is light XML that points into heavy data. Here the heavy data
-is the HDF5 file :meth:`granular.Result.save` writes, unchanged: the XML
-describes the structured grid of the 2D flow solver (granular.flow2d) and
-its fields by reference to ``/grid/vertices`` and ``/fields/<name>``, so
-there is one copy of the data and the result file still loads with
-:func:`granular.load`.
+is the HDF5 file :meth:`granular.Result.save` writes, with one more group,
+``/xdmf``, that holds the grid of the 2D flow solver (granular.flow2d) as an
+unstructured mesh of quadrilaterals and a copy of every field that can be
+attached to it, each in the flat layout readers take without reshaping. The
+file still loads with :func:`granular.load` (which ignores ``/xdmf``), and
+the XDMF file refers to it by a path relative to itself, so the pair can be
+moved together.
 
-- :func:`save_xdmf` ``(result, path)``: writes ``path.h5`` (Result.save)
-  and ``path.xdmf`` beside it.
+- :func:`save_xdmf` ``(result, path)``: writes ``path.h5`` (the Result with
+  its ``/xdmf`` group) and ``path.xdmf`` beside it.
 - :func:`write_xdmf` ``(h5_path, xdmf_path=None)``: describes a result file
-  already written.
+  already written (and adds, or renews, its ``/xdmf`` group: the file is
+  copied, completed and renamed, so that it is never left half-written).
 - :func:`save_xdmf_series` / :func:`write_xdmf_series`: a list of
   ``(time, result)`` (or ``(time, h5_path)``) as one temporal collection,
   one HDF5 file per step.
 
-What is described: the topology is a ``2DSMesh`` of (ny + 1) x (nx + 1)
-vertices, the geometry ``XY`` (interleaved x, y per vertex: the layout of
-``grid["vertices"]``, shape (ny + 1, nx + 1, 2)); every field and grid
+What is written, for a grid of nx x ny cells (M = nx ny cells, N = (nx + 1)
+(ny + 1) vertices; vertex (i, j) is number ``j (nx + 1) + i``, cell (i, j)
+number ``j nx + i``, the C order of ``grid["vertices"][j, i]`` and of the
+fields ``[j, i]``)::
+
+    /xdmf/points         (N, 3) float64  x, y and z = 0 of the vertices
+    /xdmf/connectivity   (M, 4) int32    the vertices of each cell, counter-clockwise
+    /xdmf/cell/<name>    (M,) or (M, 3)  cell-centred fields
+    /xdmf/node/<name>    (N,) or (N, 3)  node-centred fields
+
+and the XDMF grid is a ``Quadrilateral`` topology (NumberOfElements M) on an
+``XYZ`` geometry, with one ``Attribute`` per array: every field and grid
 array of shape (ny, nx) is a cell-centred scalar, of shape (ny + 1, nx + 1)
-a node-centred scalar, of shape (ny, nx, 3) or (ny + 1, nx + 1, 3) a vector.
-When the fields u and v both exist (same centring) a vector attribute
-``velocity`` (u, v, 0) is added: an XDMF function ``$0#$1#($0*0)`` of the u
-and v datasets (``#`` interlaces arrays, ``$0*0`` is the zero third
-component: ParaView's XDMF 3 reader takes an attribute as a vector only
-with three components), so it costs no storage. The geometry type is XY,
-not X_Y: X_Y would mean separate x and y arrays. Arrays of
-other shapes, and boolean ones (h5py stores them as an HDF5 enum, which
-XDMF cannot type), are listed in an XML comment and not described. A grid
-array named like a field is described as ``grid_<name>``.
+a node-centred one, of shape (ny, nx, 2) or (ny, nx, 3) (or the node
+shapes) a vector, stored with three components (a zero third one for two).
+When the fields u and v both exist (same centring) a vector ``velocity``
+(u, v, 0) is added. There are no XDMF functions, hyperslabs or structured
+topologies: every DataItem is a plain HDF5 dataset of exactly its declared
+Dimensions, which ParaView's XDMF readers (Xdmf3 and the legacy XDMF 2),
+VisIt and meshio all read. Booleans are stored as Int 0/1 and small
+integers as Int 4. Arrays of other shapes (1-D profiles, say) are listed in
+an XML comment and not described. A grid array named like a field is
+described as ``grid_<name>``. Every dataset of ``/xdmf`` with a known unit
+carries it as the attribute ``units`` (:func:`granular.result.unit_of`).
 
 Writing is collective over ``comm`` (default ``MPI.COMM_WORLD``), as for
-Result.save: rank 0 writes, every rank returns once the file exists, and if
+Result.save: rank 0 writes, every rank returns once the files exist, and if
 rank 0 fails every rank raises. Files are written to a temporary name and
 renamed.
 """
@@ -40,6 +53,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
@@ -47,18 +61,18 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import h5py
 import numpy as np
 
-from granular.result import FORMAT, Result, on_rank_zero
+from granular.result import FORMAT, Result, on_rank_zero, replace_durably, set_units
 
 PathLike = Union[str, "os.PathLike[str]"]
 XDMF_VERSION = "3.0"
-VELOCITY_FUNCTION = "$0#$1#($0*0)"
+#: The HDF5 group of the mesh and of the flat copies of the fields.
+VIEW_GROUP = "xdmf"
+#: Version of the layout of that group (an attribute of it).
+VIEW_LAYOUT = 1
 
-# numpy dtype -> (XDMF NumberType, Precision)
-_NUMBER_TYPES = {
-    ("f", 4): ("Float", 4), ("f", 8): ("Float", 8),
-    ("i", 1): ("Char", 1), ("i", 2): ("Short", 2), ("i", 4): ("Int", 4), ("i", 8): ("Int", 8),
-    ("u", 1): ("UChar", 1), ("u", 2): ("UShort", 2), ("u", 4): ("UInt", 4), ("u", 8): ("UInt", 8),
-}
+# numpy dtype of the stored copy -> (XDMF NumberType, Precision): the types
+# every reader knows.
+_NUMBER_TYPES = {"float32": ("Float", 4), "float64": ("Float", 8), "int32": ("Int", 4), "int64": ("Int", 8)}
 
 
 # -- collective plumbing --------------------------------------------------------------------
@@ -84,63 +98,137 @@ def _write_atomic(root: ET.Element, path: Path) -> None:
         raise
 
 
-# -- what a result file holds ----------------------------------------------------------------
-def _number_type(dtype: np.dtype) -> Optional[Tuple[str, int]]:
-    return _NUMBER_TYPES.get((dtype.kind, dtype.itemsize))
+# -- the mesh and the flat copies ---------------------------------------------------------
+def _stored_dtype(arr: np.ndarray) -> Optional[np.dtype]:
+    """The dtype of the copy of ``arr`` in /xdmf (one of _NUMBER_TYPES), or None."""
+    kind, size = arr.dtype.kind, arr.dtype.itemsize
+    if kind == "f":
+        return np.dtype(np.float32 if size == 4 else np.float64)
+    if kind == "b" or (kind == "i" and size <= 4) or (kind == "u" and size <= 2):
+        return np.dtype(np.int32)
+    if (kind == "i" and size == 8) or (kind == "u" and size == 4):
+        return np.dtype(np.int64)
+    if kind == "u" and size == 8 and (arr.size == 0 or arr.max() <= np.iinfo(np.int64).max):
+        return np.dtype(np.int64)
+    return None
 
 
-def _describe(h5_path: Path) -> Dict[str, Any]:
-    """Shapes and types of the datasets of a result file (rank 0 only)."""
+def _connectivity(ny: int, nx: int) -> np.ndarray:
+    """(ny nx, 4) vertex numbers of the cells, counter-clockwise: (i, j),
+    (i + 1, j), (i + 1, j + 1), (i, j + 1)."""
+    k = np.arange((ny + 1) * (nx + 1)).reshape(ny + 1, nx + 1)
+    cells = np.stack([k[:-1, :-1], k[:-1, 1:], k[1:, 1:], k[1:, :-1]], axis=-1).reshape(-1, 4)
+    return cells.astype(np.int32 if k.size <= np.iinfo(np.int32).max else np.int64)
+
+
+def _check_result_file(f: h5py.File, h5_path: Path) -> Tuple[int, int]:
+    """(ny, nx) of a result file with the grid of granular.flow2d, or an error."""
+    fmt = f.attrs.get("format")
+    if isinstance(fmt, bytes):
+        fmt = fmt.decode()
+    if fmt != FORMAT:
+        raise ValueError(f"{h5_path} is not a granular result (format attribute {fmt!r}, expected {FORMAT!r})")
+    if "grid/vertices" not in f:
+        raise ValueError(f"{h5_path} has no /grid/vertices: XDMF describes the structured 2D grids of "
+                         "granular.flow2d, whose results carry grid['vertices'] of shape (ny + 1, nx + 1, 2)")
+    vertices = f["grid/vertices"]
+    vshape = vertices.shape
+    if len(vshape) != 3 or vshape[2] != 2 or vshape[0] < 2 or vshape[1] < 2:
+        raise ValueError(f"{h5_path}: /grid/vertices has shape {vshape}; expected (ny + 1, nx + 1, 2) "
+                         "with nx, ny >= 1")
+    if vertices.dtype.kind != "f":
+        raise ValueError(f"{h5_path}: /grid/vertices has dtype {vertices.dtype}; expected floats")
+    return vshape[0] - 1, vshape[1] - 1
+
+
+def _add_view(f: h5py.File, h5_path: Path) -> Dict[str, Any]:
+    """Write the group /xdmf of the open result file ``f`` (replacing an
+    old one) from its /grid and /fields; return what the XML describes."""
+    ny, nx = _check_result_file(f, h5_path)
+    cell, node = (ny, nx), (ny + 1, nx + 1)
+    if VIEW_GROUP in f:
+        del f[VIEW_GROUP]
+    view = f.create_group(VIEW_GROUP, track_order=True)
+    view.attrs["layout_version"] = VIEW_LAYOUT
+    view.attrs["description"] = ("XDMF view of this result: a quadrilateral mesh and flat copies of the "
+                                 "fields (granular.io.xdmf); granular.load ignores it")
+    vertices = f["grid/vertices"][()].reshape(-1, 2)
+    points = np.zeros((vertices.shape[0], 3))
+    points[:, :2] = vertices
+    set_units(view.create_dataset("points", data=points), "vertices")
+    view.create_dataset("connectivity", data=_connectivity(ny, nx))
+
+    fields = list(f["fields"]) if "fields" in f else []
+    grid = [n for n in f["grid"] if n != "vertices"]
+    arrays: List[Dict[str, Any]] = []
+    skipped: List[str] = []
+    labels = set()
+    for group, names in (("fields", fields), ("grid", grid)):
+        for name in names:
+            ds = f[f"{group}/{name}"]
+            if not isinstance(ds, h5py.Dataset):
+                skipped.append(f"/{group}/{name} (a group)")
+                continue
+            shape = tuple(ds.shape)
+            center = {cell: "Cell", node: "Node"}.get(shape[:2])
+            kind = {2: "Scalar", 3: "Vector" if shape[2:] in ((2,), (3,)) else None}.get(len(shape))
+            label = f"grid_{name}" if group == "grid" and name in fields else name
+            arr = ds[()] if center and kind else None
+            dtype = None if arr is None else _stored_dtype(arr)
+            if dtype is None or ":" in label or label in labels:
+                # ':' would end the file name in the XDMF reference "file:dataset".
+                skipped.append(f"/{group}/{name} {shape} {ds.dtype}")
+                continue
+            labels.add(label)
+            arrays.append(_add_array(view, label, name, arr, center, kind, dtype))
+    by_label = {a["name"]: a for a in arrays}
+    u, v = by_label.get("u"), by_label.get("v")
+    if (u and v and u["kind"] == v["kind"] == "Scalar" and u["center"] == v["center"]
+            and u["type"][0] == v["type"][0] == "Float" and "velocity" not in labels):
+        uv = np.stack([f["fields/u"][()], f["fields/v"][()]], axis=-1)
+        arrays.append(_add_array(view, "velocity", "velocity", uv, u["center"], "Vector",
+                                 np.result_type(uv.dtype, np.float32)))
+    return {"ny": ny, "nx": nx, "arrays": arrays, "skipped": skipped}
+
+
+def _add_array(view: h5py.Group, label: str, name: str, arr: np.ndarray, center: str, kind: str,
+               dtype: np.dtype) -> Dict[str, Any]:
+    """Store the flat copy of one array in /xdmf/cell or /xdmf/node; return its description."""
+    rows = arr.shape[0] * arr.shape[1]
+    if kind == "Vector":
+        flat = np.zeros((rows, 3), dtype=dtype)
+        flat[:, :arr.shape[2]] = arr.reshape(rows, arr.shape[2])
+    else:
+        flat = arr.reshape(rows).astype(dtype)
+    dataset = f"/{VIEW_GROUP}/{center.lower()}/{label}"
+    set_units(view.create_dataset(dataset, data=flat), name)
+    return {"name": label, "dataset": dataset, "shape": flat.shape, "type": _NUMBER_TYPES[flat.dtype.name],
+            "center": center, "kind": kind}
+
+
+def _renew_view(h5_path: Path) -> Dict[str, Any]:
+    """Add (or renew) /xdmf in a result file already written, on a copy that
+    then replaces it (rank 0 only); return what the XML describes."""
     if not h5_path.is_file():
         raise FileNotFoundError(f"no granular result at {h5_path}")
     if not h5py.is_hdf5(h5_path):
         raise ValueError(f"{h5_path} is not a granular result (not an HDF5 file)")
-    with h5py.File(h5_path, "r") as f:
-        fmt = f.attrs.get("format")
-        if isinstance(fmt, bytes):
-            fmt = fmt.decode()
-        if fmt != FORMAT:
-            raise ValueError(f"{h5_path} is not a granular result (format attribute {fmt!r}, expected {FORMAT!r})")
-        if "grid/vertices" not in f:
-            raise ValueError(f"{h5_path} has no /grid/vertices: XDMF describes the structured 2D grids of "
-                             "granular.flow2d, whose results carry grid['vertices'] of shape (ny + 1, nx + 1, 2)")
-        vshape = f["grid/vertices"].shape
-        if len(vshape) != 3 or vshape[2] != 2 or vshape[0] < 2 or vshape[1] < 2:
-            raise ValueError(f"{h5_path}: /grid/vertices has shape {vshape}; expected (ny + 1, nx + 1, 2) "
-                             "with nx, ny >= 1")
-        vtype = _number_type(f["grid/vertices"].dtype)
-        if vtype is None or vtype[0] != "Float":
-            raise ValueError(f"{h5_path}: /grid/vertices has dtype {f['grid/vertices'].dtype}; expected floats")
-        ny, nx = vshape[0] - 1, vshape[1] - 1
-        cell, node = (ny, nx), (ny + 1, nx + 1)
-        fields = list(f["fields"]) if "fields" in f else []
-        grid = [n for n in f["grid"] if n != "vertices"]
-        arrays, skipped = [], []
-        for group, names in (("fields", fields), ("grid", grid)):
-            for name in names:
-                ds = f[f"{group}/{name}"]
-                if not isinstance(ds, h5py.Dataset):
-                    skipped.append(f"/{group}/{name} (a group)")
-                    continue
-                shape, ntype = tuple(ds.shape), _number_type(ds.dtype)
-                center = ("Cell" if shape[:2] == cell else "Node") if shape[:2] in (cell, node) else None
-                kind = {2: "Scalar", 3: "Vector" if shape[2:] == (3,) else None}.get(len(shape))
-                if ntype is None or center is None or kind is None:
-                    skipped.append(f"/{group}/{name} {shape} {ds.dtype}")
-                    continue
-                label = f"grid_{name}" if group == "grid" and name in fields else name
-                arrays.append({"name": label, "path": f"/{group}/{name}", "shape": shape, "type": ntype,
-                               "center": center, "kind": kind})
-    by_path = {a["path"]: a for a in arrays}
-    u, v = by_path.get("/fields/u"), by_path.get("/fields/v")
-    velocity = None
-    if (u and v and u["kind"] == v["kind"] == "Scalar" and u["center"] == v["center"]
-            and u["type"][0] == v["type"][0] == "Float" and "velocity" not in [a["name"] for a in arrays]):
-        velocity = (u, v)
-    return {"ny": ny, "nx": nx, "vertices_type": vtype, "arrays": arrays, "velocity": velocity,
-            "skipped": skipped}
+    with h5py.File(h5_path, "r") as f:  # check before copying
+        _check_result_file(f, h5_path)
+    tmp = h5_path.with_name(f"{h5_path.name}.tmp-{os.getpid()}")
+    try:
+        shutil.copyfile(h5_path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            spec = _add_view(f, h5_path)
+            f.flush()
+        replace_durably(tmp, h5_path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return spec
 
 
+# -- the XML ----------------------------------------------------------------------------------
 def _data_item(parent: ET.Element, ref: str, dataset: str, shape: Sequence[int], ntype: Tuple[str, int]) -> None:
     item = ET.SubElement(parent, "DataItem", {
         "Dimensions": " ".join(str(int(n)) for n in shape), "NumberType": ntype[0],
@@ -159,25 +247,19 @@ def _h5_reference(h5_path: Path, xdmf_path: Path) -> str:
 
 def _grid(parent: ET.Element, spec: Dict[str, Any], ref: str, name: str, time: Optional[float] = None) -> None:
     ny, nx = spec["ny"], spec["nx"]
+    cells, points = ny * nx, (ny + 1) * (nx + 1)
     grid = ET.SubElement(parent, "Grid", {"Name": name, "GridType": "Uniform"})
     if time is not None:
         ET.SubElement(grid, "Time", {"Value": repr(float(time))})
-    ET.SubElement(grid, "Topology", {"TopologyType": "2DSMesh", "Dimensions": f"{ny + 1} {nx + 1}"})
-    geometry = ET.SubElement(grid, "Geometry", {"GeometryType": "XY"})
-    _data_item(geometry, ref, "/grid/vertices", (ny + 1, nx + 1, 2), spec["vertices_type"])
+    topology = ET.SubElement(grid, "Topology", {"TopologyType": "Quadrilateral", "NumberOfElements": str(cells)})
+    itype = "int32" if points <= np.iinfo(np.int32).max else "int64"
+    _data_item(topology, ref, f"/{VIEW_GROUP}/connectivity", (cells, 4), _NUMBER_TYPES[itype])
+    geometry = ET.SubElement(grid, "Geometry", {"GeometryType": "XYZ"})
+    _data_item(geometry, ref, f"/{VIEW_GROUP}/points", (points, 3), _NUMBER_TYPES["float64"])
     for a in spec["arrays"]:
         attr = ET.SubElement(grid, "Attribute", {"Name": a["name"], "AttributeType": a["kind"],
                                                  "Center": a["center"]})
-        _data_item(attr, ref, a["path"], a["shape"], a["type"])
-    if spec["velocity"] is not None:
-        u, v = spec["velocity"]
-        attr = ET.SubElement(grid, "Attribute", {"Name": "velocity", "AttributeType": "Vector",
-                                                 "Center": u["center"]})
-        func = ET.SubElement(attr, "DataItem", {
-            "ItemType": "Function", "Function": VELOCITY_FUNCTION,
-            "Dimensions": " ".join(str(n) for n in u["shape"]) + " 3"})
-        for comp in (u, v):
-            _data_item(func, ref, comp["path"], comp["shape"], comp["type"])
+        _data_item(attr, ref, a["dataset"], a["shape"], a["type"])
     if spec["skipped"]:
         grid.append(ET.Comment(" not described (shape or type XDMF cannot attach to this grid): "
                                + "; ".join(spec["skipped"]) + " "))
@@ -231,9 +313,9 @@ def _check_times(times: Sequence[Any]) -> List[float]:
 # -- public API -------------------------------------------------------------------------------
 def write_xdmf(h5_path: PathLike, xdmf_path: Optional[PathLike] = None, comm: Any = None) -> Path:
     """Write an XDMF file describing the result file ``h5_path`` (written
-    by Result.save, with the grid of granular.flow2d); default
-    ``xdmf_path``: the same name with suffix ``.xdmf``. Returns its Path on
-    every rank of ``comm``."""
+    by Result.save, with the grid of granular.flow2d), adding (or renewing)
+    the file's ``/xdmf`` group; default ``xdmf_path``: the same name with
+    suffix ``.xdmf``. Returns its Path on every rank of ``comm``."""
     if isinstance(h5_path, Result):
         raise ValueError("write_xdmf describes a saved result file: save the Result first "
                          "(result.save(path)) or call save_xdmf(result, path)")
@@ -241,7 +323,7 @@ def write_xdmf(h5_path: PathLike, xdmf_path: Optional[PathLike] = None, comm: An
     xdmf_path = _xdmf_beside(h5_path) if xdmf_path is None else Path(xdmf_path)
 
     def action():
-        spec = _describe(h5_path)
+        spec = _renew_view(h5_path)
         root, domain = _root()
         _grid(domain, spec, _h5_reference(h5_path, xdmf_path), h5_path.stem)
         _write_atomic(root, xdmf_path)
@@ -250,32 +332,51 @@ def write_xdmf(h5_path: PathLike, xdmf_path: Optional[PathLike] = None, comm: An
     return xdmf_path
 
 
+def _save_with_view(result: Result, h5_path: Path) -> Dict[str, Any]:
+    """Result.save's file with the /xdmf group, in one write (rank 0)."""
+    specs: List[Dict[str, Any]] = []
+    result._write(h5_path, extra=lambda f: specs.append(_add_view(f, h5_path)))
+    return specs[0]
+
+
 def save_xdmf(result: Result, path: PathLike, comm: Any = None) -> Tuple[Path, Path]:
-    """Save ``result`` as ``path.h5`` (Result.save) and describe it in
-    ``path.xdmf`` (a suffix .h5 or .xdmf on ``path`` is dropped first).
-    Collective over ``comm``; returns (h5 path, xdmf path)."""
+    """Save ``result`` as ``path.h5`` (the file of Result.save, with the
+    group ``/xdmf``) and describe it in ``path.xdmf`` (a suffix .h5 or .xdmf
+    on ``path`` is dropped first). Collective over ``comm``; returns
+    (h5 path, xdmf path)."""
     _check_vertices(result, "result")
     h5_path, xdmf_path = _stem_paths(path)
-    result.save(h5_path, comm=comm)
-    write_xdmf(h5_path, xdmf_path, comm=comm)
+
+    def action():
+        spec = _save_with_view(result, h5_path)
+        root, domain = _root()
+        _grid(domain, spec, _h5_reference(h5_path, xdmf_path), h5_path.stem)
+        _write_atomic(root, xdmf_path)
+
+    _collective(action, xdmf_path, comm)
     return h5_path, xdmf_path
+
+
+def _series(xdmf_path: Path, steps: Sequence[Tuple[float, Path, Dict[str, Any]]]) -> None:
+    root, domain = _root()
+    series = ET.SubElement(domain, "Grid", {"Name": xdmf_path.stem, "GridType": "Collection",
+                                            "CollectionType": "Temporal"})
+    for t, h5, spec in steps:
+        _grid(series, spec, _h5_reference(h5, xdmf_path), h5.stem, time=t)
+    _write_atomic(root, xdmf_path)
 
 
 def write_xdmf_series(steps: Sequence[Tuple[float, PathLike]], xdmf_path: PathLike, comm: Any = None) -> Path:
     """Write one XDMF temporal collection over result files:
-    ``steps`` = [(time, h5_path), ...], times strictly increasing."""
+    ``steps`` = [(time, h5_path), ...], times strictly increasing (each
+    file gets its ``/xdmf`` group, as with write_xdmf)."""
     steps = list(steps)
     times = _check_times([t for t, _ in steps])
     files = [Path(p) for _, p in steps]
     xdmf_path = Path(xdmf_path)
 
     def action():
-        root, domain = _root()
-        series = ET.SubElement(domain, "Grid", {"Name": xdmf_path.stem, "GridType": "Collection",
-                                                "CollectionType": "Temporal"})
-        for t, h5 in zip(times, files):
-            _grid(series, _describe(h5), _h5_reference(h5, xdmf_path), h5.stem, time=t)
-        _write_atomic(root, xdmf_path)
+        _series(xdmf_path, [(t, h5, _renew_view(h5)) for t, h5 in zip(times, files)])
 
     _collective(action, xdmf_path, comm)
     return xdmf_path
@@ -287,16 +388,18 @@ def save_xdmf_series(steps: Sequence[Tuple[float, Result]], path: PathLike,
     ``path_<k>.h5`` and describe them all in ``path.xdmf`` as a temporal
     collection. Collective over ``comm``; returns (h5 paths, xdmf path)."""
     steps = list(steps)
-    _check_times([t for t, _ in steps])
+    times = _check_times([t for t, _ in steps])
     for k, (_, r) in enumerate(steps):
         _check_vertices(r, f"step {k}")
     h5_base, xdmf_path = _stem_paths(path)
     stem = h5_base.with_suffix("")
     width = max(4, len(str(len(steps) - 1)))
     files = [stem.with_name(f"{stem.name}_{k:0{width}d}.h5") for k in range(len(steps))]
-    for (_, r), f in zip(steps, files):
-        r.save(f, comm=comm)
-    write_xdmf_series([(t, f) for (t, _), f in zip(steps, files)], xdmf_path, comm=comm)
+
+    def action():
+        _series(xdmf_path, [(t, f, _save_with_view(r, f)) for t, (_, r), f in zip(times, steps, files)])
+
+    _collective(action, xdmf_path, comm)
     return files, xdmf_path
 
 

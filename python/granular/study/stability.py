@@ -56,7 +56,6 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
-import scipy.fft as _fft
 
 from granular.rheology.friction import FrictionLaw
 
@@ -223,6 +222,8 @@ class LinearisedShear:
         # Symbols of p -> div(momentum from p) (linear in m) and of div grad,
         # read off the responses to a unit impulse: exactly the operators the
         # time stepping applies.
+        import scipy.fft as _fft  # here, not at module level: scipy is slow to import
+
         delta = np.zeros((1, box.N, box.N))
         delta[0, 0, 0] = 1.0
         a0 = _fft.rfft2(self.divergence(*self._pressure_terms(delta, 0.0)))
@@ -254,6 +255,8 @@ class LinearisedShear:
 
     def _solve(self, f, symbol):
         """The periodic field q with (operator of `symbol`) q = f, mean 0."""
+        import scipy.fft as _fft  # here, not at module level: scipy is slow to import
+
         fh = _fft.rfft2(f)
         fh[..., 0, 0] = 0.0
         return _fft.irfft2(fh / symbol, s=f.shape[-2:])
