@@ -105,6 +105,36 @@ def test_janssen_recovers_integrated_profile(geometry):
     assert fit.stderr["wall_friction"] < 1e-6 and fit.stderr["stress_ratio"] < 1e-6
 
 
+@pytest.mark.parametrize("q0", [0.0, 3000.0])
+def test_janssen_with_the_stress_ratio_held(q0):
+    """K given: mu_w (and the surcharge) alone are fitted, to the profile
+    integrated with that K; a wrong K does not fit it."""
+    radius, mu_w, K = 0.4, 0.38, 1.0
+    z = np.linspace(0.0, 5.5, 80)
+    sigma = janssen_profile(6.0 - z, radius, mu_w, K, q0=q0)
+    fit = fit_janssen(z, sigma, radius, RHO, z_top=6.0, stress_ratio=K,
+                      surcharge="fit" if q0 else 0.0)
+    assert fit.stress_ratio_fixed and fit.stress_ratio == K and fit.stderr["stress_ratio"] == 0.0
+    assert fit.wall_friction == pytest.approx(mu_w, rel=1e-7)
+    if q0:
+        assert fit.surcharge == pytest.approx(q0, rel=1e-6)
+    assert fit.residual_rms < 1e-6 * sigma.max()
+    wrong = fit_janssen(z, sigma, radius, RHO, z_top=6.0, stress_ratio=0.5, surcharge="fit" if q0 else 0.0)
+    assert wrong.residual_rms > 1e-3 * sigma.max()
+    with pytest.raises(ValueError, match="stress_ratio"):
+        fit_janssen(z, sigma, radius, RHO, stress_ratio=-1.0)
+
+
+def test_janssen_of_a_profile_that_does_not_saturate():
+    """A wall stress growing faster than linearly with depth has no Janssen
+    asymptote: the fit goes to the hydrostatic limit mu_w -> 0 and returns
+    finite numbers instead of dividing by zero."""
+    z = np.linspace(0.0, 0.6, 40)
+    fit = fit_janssen(z, 1000 * 9.81 * (0.6 - z) ** 1.2, 0.1, 1000.0, z_top=0.6)
+    assert 0 <= fit.wall_friction < 1e-6
+    assert np.isfinite(fit(z)).all() and fit.residual_rms > 0
+
+
 def test_janssen_fits_a_surcharge_and_defaults_the_free_surface_to_the_top_point():
     radius, mu_w, K, q0 = 0.5, 0.3, 0.5, 4000.0
     z = np.linspace(0.0, 4.0, 50)

@@ -173,9 +173,9 @@ def internal_friction_from_walker(ratio: float, half_angle_deg: float, wall_fric
 class JanssenFit:
     """Janssen's wall stress fitted to a profile (see :func:`fit_janssen`).
 
-    Fitted: ``wall_friction`` mu_w, ``stress_ratio`` K and, if asked, the
-    ``surcharge`` q0 (mean vertical stress at the free surface).
-    ``stderr`` holds the standard error of every fitted parameter and of the
+    Fitted: ``wall_friction`` mu_w, ``stress_ratio`` K (unless it was given:
+    ``stress_ratio_fixed``) and, if asked, the ``surcharge`` q0 (mean
+    vertical stress at the free surface). ``stderr`` holds the standard error of every fitted parameter and of the
     derived ``asymptote``, ``wall_friction_angle_deg`` and
     ``internal_friction_angle_deg_<reading>`` for each reading.
     """
@@ -195,6 +195,7 @@ class JanssenFit:
     n_points: int
     iterations: int
     covariance: np.ndarray = field(repr=False)
+    stress_ratio_fixed: bool = False
 
     @property
     def hydraulic_radius(self) -> float:
@@ -251,13 +252,19 @@ class JanssenFit:
 
 
 def _janssen_model(h: np.ndarray, rho_g: float, rh: float, mu: float, K: float, q0: float) -> np.ndarray:
-    e = np.exp(-h * mu * K / rh)
-    return rho_g * rh / mu * (1 - e) + K * q0 * e
+    # rho g (A/P) / mu_w (1 - e) written as rho g K h (1 - e) / x with
+    # x = mu_w K h / (A/P): finite as mu_w -> 0 (the hydrostatic limit
+    # rho g K h), where a fit of a profile without saturation goes.
+    x = h * (mu * K / rh)
+    e = np.exp(-x)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(x < 1e-8, 1.0 - 0.5 * x, -np.expm1(-x) / np.where(x == 0, 1.0, x))
+    return rho_g * K * h * ratio + K * q0 * e
 
 
 def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: Optional[float] = None,
                 geometry: str = "cylinder", surcharge: Union[float, str] = 0.0,
-                reading: str = "active") -> JanssenFit:
+                reading: str = "active", stress_ratio: Optional[float] = None) -> JanssenFit:
     """Fit Janssen's wall normal stress to a profile sigma_n(z).
 
     With depth ``h = z_top - z`` below the free surface and the hydraulic
@@ -287,6 +294,10 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
         state of the flowing material in the cylinder of a discharging silo)
         or "jaky" (``K = 1 - sin phi``, at rest). Both readings are always in
         ``internal_friction_angles_deg``.
+    stress_ratio: K held at this value instead of fitted (e.g. K = 1 for a
+        continuum model without normal-stress differences, whose wall and
+        vertical stresses agree): mu_w alone (and q0 if asked) is fitted,
+        which keeps K and mu_w from trading off against each other.
 
     Returns a :class:`JanssenFit`; raises ValueError on invalid input and
     granular.SolverError if the least squares do not converge.
@@ -303,7 +314,10 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
     q0_known = 0.0 if fit_q0 else _finite("surcharge", surcharge, "Pa")
     if not fit_q0 and q0_known < 0:
         raise ValueError(f"surcharge = {surcharge!r} is outside its valid range [0, inf) Pa")
-    n_params = 3 if fit_q0 else 2
+    fix_K = stress_ratio is not None
+    if fix_K:
+        stress_ratio = _positive("stress_ratio", stress_ratio, "")
+    n_params = (3 if fit_q0 else 2) - (1 if fix_K else 0)
     z, s = _profile("z", z, sigma_n, n_params)
     if z_top is None:
         z_top = float(z.max())
@@ -323,20 +337,31 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
     best = None
     for lam in np.geomspace(h_span * 1e-3, h_span * 1e3, 121):
         e = np.exp(-h / lam)
-        if fit_q0:
+        if fix_K:
+            # For a given decay length mu_w = A/P / (lam K): the saturation
+            # part is fixed; only K q0 (if fitted) is free.
+            base = rho_g * lam * stress_ratio * (1 - e)
+            if fit_q0:
+                b = float(e @ (s - base)) / float(e @ e)
+                model = base + b * e
+            else:
+                b, model = 0.0, base + stress_ratio * q0_known * e
+            amp = rho_g * lam * stress_ratio
+        elif fit_q0:
             basis = np.column_stack([1 - e, e])
             coef, *_ = np.linalg.lstsq(basis, s, rcond=None)
             amp, b = coef
+            model = basis @ coef
         else:
             c = (1 - e) + q0_known / (rho_g * lam) * e
             amp = float(c @ s) / float(c @ c)
-            basis, coef = c[:, None], np.array([amp])
+            b, model = 0.0, amp * c
         if not amp > 0:
             continue
-        ssr = float(np.sum((basis @ coef - s) ** 2))
+        ssr = float(np.sum((model - s) ** 2))
         if best is None or ssr < best[0]:
             mu0 = rho_g * rh / amp
-            K0 = amp / (rho_g * lam)
+            K0 = stress_ratio if fix_K else amp / (rho_g * lam)
             q00 = b / K0 if fit_q0 else q0_known
             best = (ssr, mu0, K0, q00)
     if best is None:
@@ -344,40 +369,51 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
                          "asymptote fits it (is z the height, increasing upwards?)")
     _, mu0, K0, q00 = best
 
-    # The solver works on log mu_w, log K (both positive) and q0 / scale, with
-    # the residual scaled by the largest stress, so that its tolerances are
-    # relative; the covariance is computed in the natural parameters.
+    # The solver works on log mu_w, log K (both positive; K unless fixed)
+    # and q0 / scale, with the residual scaled by the largest stress, so
+    # that its tolerances are relative; the covariance is computed in the
+    # natural parameters. The logarithms are bounded so that exp stays a
+    # positive finite double.
     def natural(u):
-        mu, K = math.exp(u[0]), math.exp(u[1])
-        return mu, K, (u[2] * scale if fit_q0 else q0_known)
+        mu = math.exp(min(max(u[0], -700.0), 700.0))
+        K = stress_ratio if fix_K else math.exp(min(max(u[1], -700.0), 700.0))
+        return mu, K, (u[-1] * scale if fit_q0 else q0_known)
 
     def scaled_residual(u):
         mu, K, q0 = natural(u)
         return (_janssen_model(h, rho_g, rh, mu, K, q0) - s) / scale
 
-    u0 = [math.log(mu0), math.log(K0)] + ([q00 / scale] if fit_q0 else [])
+    u0 = [math.log(mu0)] + ([] if fix_K else [math.log(K0)]) + ([q00 / scale] if fit_q0 else [])
     u, iterations = levenberg_marquardt(scaled_residual, u0)
     mu, K, q0 = natural(u)
-    theta = np.array([mu, K, q0] if fit_q0 else [mu, K])
+    theta = np.array([mu] + ([] if fix_K else [K]) + ([q0] if fit_q0 else []))
+
+    def params(t):
+        """(mu_w, K, q0) from the fitted vector."""
+        return t[0], (stress_ratio if fix_K else t[1]), (t[-1] if fit_q0 else q0_known)
 
     def residual(t):
-        return _janssen_model(h, rho_g, rh, t[0], t[1], t[2] if fit_q0 else q0_known) - s
+        return _janssen_model(h, rho_g, rh, *params(t)) - s
 
     cov, rms = covariance(residual, theta)
-    names = ["wall_friction", "stress_ratio"] + (["surcharge"] if fit_q0 else [])
+    names = ["wall_friction"] + ([] if fix_K else ["stress_ratio"]) + (["surcharge"] if fit_q0 else [])
     stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan")
               for k, n in enumerate(names)}
+    if fix_K:
+        stderr["stress_ratio"] = 0.0
     derived: Dict[str, Callable[[np.ndarray], float]] = {
         "asymptote": lambda t: rho_g * rh / t[0],
         "wall_friction_angle_deg": lambda t: _deg(math.atan(t[0])),
     }
     for r in READINGS:
-        derived[f"internal_friction_angle_deg_{r}"] = (lambda rr: lambda t: internal_friction_from_k(t[1], rr))(r)
+        derived[f"internal_friction_angle_deg_{r}"] = (
+            lambda rr: lambda t: internal_friction_from_k(params(t)[1], rr))(r)
     for n, fn in derived.items():
         stderr[n] = delta_stderr(fn, theta, cov)
     return JanssenFit(geometry=geometry, radius=radius, rho=rho, g=g, z_top=z_top, wall_friction=mu,
                       stress_ratio=K, surcharge=q0, surcharge_fitted=fit_q0, reading=reading, stderr=stderr,
-                      residual_rms=rms, n_points=int(z.size), iterations=iterations, covariance=cov)
+                      residual_rms=rms, n_points=int(z.size), iterations=iterations, covariance=cov,
+                      stress_ratio_fixed=fix_K)
 
 
 # -- Walker -------------------------------------------------------------------------------

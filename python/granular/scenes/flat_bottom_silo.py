@@ -30,7 +30,8 @@ from granular.flow2d import GranularTemperatureModel, NoSlip, StokesFlow2D, Stre
     Symmetry, Velocity
 from granular.flow2d.grid import graded_points
 from granular.result import Result
-from granular.scenes.silo_results import continuation_result, janssen_diagnostics
+from granular.scenes.silo_results import boundary_stress_diagnostics, continuation_result, janssen_diagnostics, \
+    shear_band_profiles
 
 
 DEFAULT_RAMP = (1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -304,7 +305,9 @@ class FlatBottomSilo:
         diag.update(self._stagnant(r))
         diag.update(self._loads(w, b, rho))
         diag["wall_normal_stress_max"] = float(np.max(w["normal_stress"]))
-        diag.update(self._fits(z, w["normal_stress"], rho))
+        diag.update(self._fits(w, rho))
+        diag.update(boundary_stress_diagnostics(self.flow, ("south", "east", "north"), "flat-bottomed silo"))
+        fields.update(shear_band_profiles(r["speed"], self.grid.centroids[..., 0], w, self.model._params["d"]))
         return continuation_result(r, fields, diag, steps, elapsed, self.describe())
 
     def _stagnant(self, r: Result) -> dict:
@@ -356,12 +359,15 @@ class FlatBottomSilo:
                                                    / np.sum(bottom_area[solid])),
                 "hydrostatic_bottom_stress": rho * self.g * self.height}
 
-    def _fits(self, z: np.ndarray, sigma: np.ndarray, rho: float) -> dict:
+    def _fits(self, w: dict, rho: float) -> dict:
         """Janssen on the side wall, the lowest tenth (the stagnant corner)
-        and the top 2 % (the surface layer) of the height left out."""
+        and the top 2 % (the surface layer) of the height left out, on its
+        compressed points, with the wall's own mean |tau| / sigma_n."""
         H = self.height
+        z = w["y"]
         part = (z > 0.1 * H) & (z < 0.98 * H)
-        return janssen_diagnostics(z[part], sigma[part], self.radius, rho, self.g, H)[0]
+        return janssen_diagnostics(z[part], w["normal_stress"][part], self.radius, rho, self.g, H,
+                                   tau=w["shear_stress"][part])[0]
 
 
 __all__ = ["FlatBottomSilo"]

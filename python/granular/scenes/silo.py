@@ -30,7 +30,8 @@ from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, 
 from granular.flow2d.grid import hopper_mapping
 from granular.flow2d.sequence import hierarchy, prolong
 from granular.result import Result
-from granular.scenes.silo_results import continuation_result, janssen_diagnostics
+from granular.scenes.silo_results import FIT_ERRORS, boundary_stress_diagnostics, continuation_result, \
+    janssen_diagnostics, mean_wall_friction, shear_band_profiles
 
 
 class Silo:
@@ -332,22 +333,28 @@ class Silo:
         k = int(np.argmax(w["normal_stress"]))
         diag["peak_wall_normal_stress"] = float(w["normal_stress"][k])
         diag["peak_wall_normal_stress_height"] = float(z[k])
-        diag.update(self._fits(z, w["normal_stress"], rho))
+        diag.update(self._fits(w, rho))
+        diag.update(boundary_stress_diagnostics(self.flow, ("south", "east", "north"), "silo"))
+        fields.update(shear_band_profiles(r["speed"], self.grid.centroids[..., 0], w, self.model._params["d"]))
         return continuation_result(r, fields, diag, steps, elapsed, self.describe())
 
-    def _fits(self, z: np.ndarray, sigma: np.ndarray, rho: float) -> dict:
+    def _fits(self, w: dict, rho: float) -> dict:
         """Janssen on the cylinder wall away from the transition and the top
         (the first and last tenth of its height left out: the switch and the
-        surface), Walker on the hopper wall away from the outlet."""
+        surface), Walker on the hopper wall away from the outlet; both on
+        compressed wall points only, each with the wall's own mean
+        |tau| / sigma_n over its points."""
+        z, sigma, tau = w["y"], w["normal_stress"], w["shear_stress"]
         out = {}
         zt = self.hopper_height
         top = self.height
         cyl = (z > zt + 0.1 * self.cylinder_height) & (z < top - 0.02 * self.cylinder_height)
-        janssen, jf = janssen_diagnostics(z[cyl], sigma[cyl], self.radius, rho, self.g, top)
+        janssen, jf = janssen_diagnostics(z[cyl], sigma[cyl], self.radius, rho, self.g, top, tau=tau[cyl])
         out.update(janssen)
         # Hopper: distance from the (virtual) apex along the axis.
         apex = -self.outlet_radius / math.tan(math.radians(self.hopper_half_angle_deg))
-        hop = (z < zt) & (z > 0.25 * zt)
+        hop = (z < zt) & (z > 0.25 * zt) & (sigma > 0)
+        out["walker_wall_mean_friction"] = mean_wall_friction(sigma[hop], tau[hop])
         try:
             k_t = int(np.argmin(np.abs(z - zt)))
             # The mean vertical stress entering the hopper: Janssen's at the
@@ -358,7 +365,7 @@ class Silo:
                        walker_wall_friction_angle_deg=wf.wall_friction_angle_deg,
                        walker_internal_friction_angle_deg=wf.internal_friction_angle_deg,
                        walker_residual_rms=wf.residual_rms, walker_transition_wall_stress=float(sigma[k_t]))
-        except (ValueError, SolverError) as err:
+        except FIT_ERRORS as err:
             out["walker_error"] = str(err)
         return out
 

@@ -1,10 +1,13 @@
 """What the silo scenes (granular.Silo, granular.FlatBottomSilo) share in
-their results: the Janssen fit of a cylinder wall as diagnostics, and the
+their results: the Janssen fit of a cylinder wall, the boundaries' least
+normal stress, the wall's shear band along the height, and the
 continuation's solver statistics and metadata."""
 
 from __future__ import annotations
 
-from typing import List, Optional, Tuple
+import math
+import warnings
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -12,20 +15,91 @@ from granular.analysis import JanssenFit, fit_janssen
 from granular.errors import SolverError
 from granular.flow2d.flow import with_levels
 from granular.result import Result
+from granular.scenes.profiles import shear_band_width
+
+
+# What a failed fit raises: bad or unfittable data, a least-squares solve
+# that does not converge, or arithmetic on a degenerate profile. A fit that
+# fails is recorded in the diagnostics; it never loses a solved state.
+FIT_ERRORS = (ValueError, SolverError, ArithmeticError, np.linalg.LinAlgError)
+
+
+def mean_wall_friction(sigma: np.ndarray, tau: np.ndarray) -> float:
+    """The wall's own mean |tau| / sigma_n over compressed wall points (NaN
+    if there are none): what a fitted mu_w should be read against."""
+    loaded = sigma > 0
+    return float(np.mean(np.abs(tau[loaded]) / sigma[loaded])) if loaded.any() else math.nan
 
 
 def janssen_diagnostics(z: np.ndarray, sigma: np.ndarray, radius: float, rho: float, g: float,
-                        z_top: float) -> Tuple[dict, Optional[JanssenFit]]:
-    """fit_janssen on the wall points given, as janssen_* diagnostics (the
-    fit too, or None with janssen_error saying why it failed)."""
+                        z_top: float, tau: Optional[np.ndarray] = None) -> Tuple[dict, Optional[JanssenFit]]:
+    """fit_janssen on the compressed wall points given (a tensile top layer
+    is left out), as janssen_* diagnostics: K and mu_w fitted together, and
+    mu_w with K = 1 (janssen_k1_*: the continuum model has no normal-stress
+    difference, so its wall and vertical stresses agree, and K fixed keeps K
+    and mu_w from trading off); with the wall shear stresses tau,
+    janssen_wall_mean_friction, the wall's own mean |tau| / sigma_n over the
+    same points. Returns the free fit too (None, with janssen_error saying
+    why, when it failed)."""
+    loaded = sigma > 0
+    z, sigma = z[loaded], sigma[loaded]
+    out: dict = {"janssen_points": int(z.size)}
+    if tau is not None:
+        out["janssen_wall_mean_friction"] = mean_wall_friction(sigma, tau[loaded])
+    try:
+        k1 = fit_janssen(z, sigma, radius, rho, g, z_top=z_top, stress_ratio=1.0)
+        out.update(janssen_k1_wall_friction=k1.wall_friction, janssen_k1_residual_rms=k1.residual_rms)
+    except FIT_ERRORS as err:
+        out["janssen_k1_error"] = str(err)
     try:
         jf = fit_janssen(z, sigma, radius, rho, g, z_top=z_top)
-    except (ValueError, SolverError) as err:
-        return {"janssen_error": str(err)}, None
-    return {"janssen_wall_friction": jf.wall_friction, "janssen_stress_ratio": jf.stress_ratio,
-            "janssen_wall_friction_angle_deg": jf.wall_friction_angle_deg,
-            "janssen_internal_friction_angle_deg": jf.internal_friction_angle_deg,
-            "janssen_asymptote": jf.asymptote, "janssen_residual_rms": jf.residual_rms}, jf
+    except FIT_ERRORS as err:
+        out["janssen_error"] = str(err)
+        return out, None
+    out.update({"janssen_wall_friction": jf.wall_friction, "janssen_stress_ratio": jf.stress_ratio,
+                "janssen_wall_friction_angle_deg": jf.wall_friction_angle_deg,
+                "janssen_internal_friction_angle_deg": jf.internal_friction_angle_deg,
+                "janssen_asymptote": jf.asymptote, "janssen_residual_rms": jf.residual_rms})
+    return out, jf
+
+
+def boundary_stress_diagnostics(flow, sides: Sequence[str], scene: str) -> dict:
+    """min_boundary_normal_stress_<side> for each side (compressive
+    positive), and min_boundary_normal_stress / _side over them; a warning
+    when any is tensile: a granular material cannot pull on a boundary, the
+    incompressible pseudo-fluid can (an imposed outlet velocity draws
+    material out faster than it would fall)."""
+    out: dict = {}
+    worst, where = math.inf, ""
+    for side in sides:
+        sn = flow.wall_profile(side)["normal_stress"]
+        m = float(np.min(sn)) if sn.size else math.inf
+        out[f"min_boundary_normal_stress_{side}"] = m
+        if m < worst:
+            worst, where = m, side
+    out["min_boundary_normal_stress"] = worst
+    out["min_boundary_normal_stress_side"] = where
+    if worst < 0 and flow.comm.rank == 0:
+        warnings.warn(f"{scene}: tension on the {where} boundary (normal stress down to {worst:.4g} Pa): "
+                      "the material pulls there, which grains cannot", RuntimeWarning, stacklevel=3)
+    return out
+
+
+def shear_band_profiles(speed: np.ndarray, centres_x: np.ndarray, wall: dict, d: float) -> dict:
+    """Per cell row (along the height, at the wall face's z): the distance
+    from the east wall in grains d where the speed, from its value at the
+    wall (the slip) to its largest across the row, reaches 95 % and 99 %
+    (scenes.shear_band_width, as the 1D scenes report): arrays band_z,
+    shear_band_width_95, shear_band_width_99."""
+    ny = speed.shape[0]
+    w95, w99 = np.empty(ny), np.empty(ny)
+    for j in range(ny):
+        dist = np.concatenate([[0.0], wall["x"][j] - centres_x[j, ::-1]])
+        u = np.concatenate([[abs(wall["slip_velocity"][j])], speed[j, ::-1]])
+        w95[j] = shear_band_width(dist, u, 0.95) / d
+        w99[j] = shear_band_width(dist, u, 0.99) / d
+    return {"band_z": np.asarray(wall["y"], dtype=float).copy(), "shear_band_width_95": w95,
+            "shear_band_width_99": w99}
 
 
 def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], elapsed: float,
@@ -47,4 +121,5 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
     return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
 
 
-__all__ = ["janssen_diagnostics", "continuation_result"]
+__all__ = ["janssen_diagnostics", "continuation_result", "boundary_stress_diagnostics", "shear_band_profiles",
+           "mean_wall_friction", "FIT_ERRORS"]
