@@ -255,9 +255,18 @@ private:
   /// The exact Jacobian dF/dX (+ shift dF/dXdot while xdot_ is set) into P
   /// by forward-mode differentiation of residual_kernel, K = 25 dof
   /// columns compressed by the colouring of the box stencil (flow2d_jacobian.cpp).
-  void assemble_jacobian(Vec X, Mat P, double shift) const;
+  /// With pattern given, P is not touched: the entries nonzero at X are
+  /// marked in it (pattern_index) instead.
+  void assemble_jacobian(Vec X, Mat P, double shift, std::vector<char>* pattern = nullptr) const;
+  /// The (offset, equation, unknown) entries of the Jacobian's stencil that
+  /// the residual couples (see flow2d_jacobian.cpp).
+  std::vector<char> stencil_pattern() const;
+  std::size_t pattern_index(int di, int dj, int c, int m) const
+  {
+    return ((static_cast<std::size_t>(dj + 2) * 5 + (di + 2)) * dof_ + c) * dof_ + m;
+  }
   template <int K>
-  void assemble_jacobian_colours(Vec X, Mat P, double shift) const;
+  void assemble_jacobian_colours(Vec X, Mat P, double shift, std::vector<char>* pattern) const;
   /// Coloured finite differences of the residual into matrices like B
   /// (the comparison and the timing of the exact Jacobian).
   MatFDColoring make_fd_colouring(Mat B) const;

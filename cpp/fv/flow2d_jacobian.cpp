@@ -15,13 +15,14 @@ namespace granular::fv
 {
 
 template <int K>
-void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
+void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift, std::vector<char>* pattern) const
 {
   using T = core::Dual<K>;
   const MappedGrid2D& g = *problem_.grid;
   const int nx = g.nx(), ny = g.ny(), dof = dof_;
   const detail::KernelInputs in(da_, X, xdot_, !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
-  GRANULAR_PETSC_CHECK(MatZeroEntries(P));
+  if (!pattern)
+    GRANULAR_PETSC_CHECK(MatZeroEntries(P));
 
   // One equation at a time, against the unknowns of the cells within two
   // of its cell, of which only the nonzero derivatives are entered (and the
@@ -48,6 +49,15 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
         colours[ncells++] = colour;
       }
     }
+    if (pattern)
+    {
+      // Which (offset, equation, unknown) entries are nonzero anywhere.
+      for (int b = 0; b < ncells; ++b)
+        for (int m = 0; m < dof; ++m)
+          if (r.d[colours[b] * dof + m] != 0.0)
+            (*pattern)[pattern_index(cells[b].i - i, cells[b].j - j, c, m)] = 1;
+      return;
+    }
     int n = 0;
     for (int b = 0; b < ncells; ++b)
       for (int m = 0; m < dof; ++m)
@@ -65,16 +75,57 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift) const
     GRANULAR_PETSC_CHECK(MatSetValuesStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
   };
   residual_kernel<T>(in.x, in.xdot, shift, in.xprev, emit, nullptr, Side::west);
+  if (pattern)
+    return;
   GRANULAR_PETSC_CHECK(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   GRANULAR_PETSC_CHECK(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
 }
 
-void FlowSolver2D::assemble_jacobian(Vec X, Mat P, double shift) const
+void FlowSolver2D::assemble_jacobian(Vec X, Mat P, double shift, std::vector<char>* pattern) const
 {
   if (dof_ == 3)
-    assemble_jacobian_colours<75>(X, P, shift);
+    assemble_jacobian_colours<75>(X, P, shift, pattern);
   else
-    assemble_jacobian_colours<100>(X, P, shift);
+    assemble_jacobian_colours<100>(X, P, shift, pattern);
+}
+
+std::vector<char> FlowSolver2D::stencil_pattern() const
+{
+  // The Jacobian at two generic states (velocities of either sign, so that
+  // each face is upwinded both ways; positive pressures; theta around one),
+  // deterministic in the cell index so that every rank and run agree: an
+  // entry nonzero at any cell of either is kept for every cell, so that a
+  // branch of the residual (a cap, the stiffer cell of a face, upwinding)
+  // taken anywhere is in the structure everywhere.
+  std::vector<char> pattern(static_cast<std::size_t>(25) * dof_ * dof_, 0);
+  Vec G;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &G));
+  for (const double sign : {1.0, -1.0})
+  {
+    PetscScalar*** a;
+    GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOF(da_, G, &a));
+    for (int j = ys_; j < ys_ + ym_; ++j)
+      for (int i = xs_; i < xs_ + xm_; ++i)
+        for (int k = 0; k < dof_; ++k)
+        {
+          const double h = std::sin(12.9898 * i + 78.233 * j + 37.719 * k) * 43758.5453;
+          const double r = h - std::floor(h); // in [0, 1)
+          a[j][i][k] = k < 2 ? sign * (0.2 + 0.8 * r) : (k == 2 ? 1.0 + r : 2.0 * r - 1.0);
+        }
+    GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, G, &a));
+    try
+    {
+      assemble_jacobian(G, nullptr, 0.0, &pattern);
+    }
+    catch (...)
+    {
+      VecDestroy(&G);
+      throw;
+    }
+  }
+  VecDestroy(&G);
+  MPI_Allreduce(MPI_IN_PLACE, pattern.data(), static_cast<int>(pattern.size()), MPI_CHAR, MPI_MAX, comm_);
+  return pattern;
 }
 
 PetscErrorCode FlowSolver2D::jacobian_domain_error(SNES snes, Mat P, const std::exception& e) const
@@ -159,18 +210,60 @@ Mat FlowSolver2D::create_newton_matrix(DM da) const
     GRANULAR_PETSC_CHECK(DMCreateMatrix(da, &J));
     return J;
   }
-  // The exact Jacobian enters only the entries the residual depends on:
-  // room for the whole box stencil, but its structure is what has been
-  // assembled (the box's corner blocks and most pairs of unknowns within a
-  // block never are), which the factorisation and its fill then see. The
-  // structure may grow where a branch of the residual first becomes active
-  // (a wall starting to slip): the assembly then allocates (the unused room
-  // is given back at the first assembly) and the preconditioner sets up
-  // afresh.
+  // The exact Jacobian has the structure the residual's dependencies give
+  // (stencil_pattern: the box's corner blocks and most pairs of unknowns
+  // within a block are never coupled, a third of the box is), which the
+  // factorisation and its fill then see; only nonzero entries are entered.
+  // Should an entry outside it become nonzero (a branch the generic states
+  // did not take), the assembly allocates for it and the preconditioner
+  // sets up afresh.
+  std::vector<char> pattern;
+  try
+  {
+    pattern = stencil_pattern();
+  }
+  catch (const std::exception&)
+  {
+    // A law refused the generic states: the whole box stencil.
+    GRANULAR_PETSC_CHECK(DMCreateMatrix(da, &J));
+    return J;
+  }
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_TRUE));
   const PetscErrorCode ierr = DMCreateMatrix(da, &J);
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_FALSE));
   GRANULAR_PETSC_CHECK(ierr);
+  {
+    // The structure: the pattern's entries (and the diagonal) at every cell.
+    const MappedGrid2D& g = *problem_.grid;
+    std::vector<MatStencil> cols;
+    std::vector<PetscScalar> zeros(static_cast<std::size_t>(25) * dof_, 0.0);
+    for (int j = ys_; j < ys_ + ym_; ++j)
+      for (int i = xs_; i < xs_ + xm_; ++i)
+        for (int c = 0; c < dof_; ++c)
+        {
+          cols.clear();
+          for (int dj = -2; dj <= 2; ++dj)
+            for (int di = -2; di <= 2; ++di)
+            {
+              const int ci = i + di, cj = j + dj;
+              if (cj < 0 || cj >= g.ny() || (!g.periodic_i() && (ci < 0 || ci >= g.nx())))
+                continue;
+              for (int m = 0; m < dof_; ++m)
+                if (pattern[pattern_index(di, dj, c, m)] || (di == 0 && dj == 0 && m == c))
+                {
+                  MatStencil col{};
+                  col.i = ci, col.j = cj, col.c = m;
+                  cols.push_back(col);
+                }
+            }
+          MatStencil row{};
+          row.i = i, row.j = j, row.c = c;
+          GRANULAR_PETSC_CHECK(MatSetValuesStencil(J, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(),
+                                                   zeros.data(), ADD_VALUES));
+        }
+    GRANULAR_PETSC_CHECK(MatAssemblyBegin(J, MAT_FINAL_ASSEMBLY));
+    GRANULAR_PETSC_CHECK(MatAssemblyEnd(J, MAT_FINAL_ASSEMBLY));
+  }
   // Not the DMDA's promise that each row comes whole in one call: an
   // equation's entries come in one call, but added up (periodic wrap).
   GRANULAR_PETSC_CHECK(MatSetOption(J, MAT_SORTED_FULL, PETSC_FALSE));
