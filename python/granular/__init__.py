@@ -10,7 +10,7 @@ from granular import _runtime
 _runtime.initialize()
 
 from granular import dem, materials, rheology  # noqa: E402
-from granular.errors import GranularError, PETScError, SolverError, SUNDIALSError  # noqa: E402
+from granular.errors import CorruptFileError, GranularError, PETScError, SolverError, SUNDIALSError  # noqa: E402
 from granular.info import info  # noqa: E402
 from granular.options import clear_options, get_option, set_options  # noqa: E402
 from granular.result import Result, load  # noqa: E402
@@ -45,5 +45,5 @@ def __dir__():
 # "io" is left out of __all__: `from granular import *` would shadow the standard library's io.
 __all__ = [
     "VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "FlatBottomSilo", "VerticalChute2D", "flow2d", "advise", "rheology", "dem", "materials", "study", "scaleup", "analysis", "info", "Result", "load", "set_options", "get_option", "clear_options",
-    "GranularError", "PETScError", "SUNDIALSError", "SolverError", "__version__",
+    "GranularError", "PETScError", "SUNDIALSError", "SolverError", "CorruptFileError", "__version__",
 ]

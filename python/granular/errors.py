@@ -1,7 +1,8 @@
 """Exceptions raised by granular.
 
 Invalid input raises the built-in :class:`ValueError` (the message names the
-parameter and its valid range). Failures of the numerical libraries and of the
+parameter and its valid range); a damaged result file raises its subclass
+:class:`CorruptFileError`, naming the file. Failures of the numerical libraries and of the
 solvers raise a subclass of :class:`GranularError`, carrying the library's own
 message.
 """
@@ -32,4 +33,17 @@ class SolverError(GranularError):
         self.last_iterate = {}
 
 
-__all__ = ["GranularError", "PETScError", "SUNDIALSError", "SolverError"]
+class CorruptFileError(ValueError):
+    """A file granular wrote (a result of :meth:`granular.Result.save`) is
+    damaged: its structure cannot be read, a checksum does not match, or it
+    claims more than the file holds. ``path``: the file."""
+
+    def __init__(self, path, reason: str):
+        super().__init__(f"{path} is corrupted: {reason}")
+        self.path, self.reason = path, reason
+
+    def __reduce__(self):  # picklable (the default would call it with the message alone)
+        return type(self), (self.path, self.reason)
+
+
+__all__ = ["GranularError", "PETScError", "SUNDIALSError", "SolverError", "CorruptFileError"]

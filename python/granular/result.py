@@ -4,16 +4,20 @@ A :class:`Result` holds the computed fields, the grid they live on, scalar
 diagnostics, iteration histories and the provenance (``meta``) needed to
 reproduce the run. :meth:`Result.save` writes one HDF5 file::
 
-    /                  attrs: format="granular.result", format_version=1
+    /                  attrs: format="granular.result", format_version=1,
+                              checksum="sha256:<hex>" (of the contents: :func:`checksum`)
     /meta              attrs: one JSON string per provenance entry
     /grid/<name>       coordinates
     /fields/<name>     computed fields
     /diagnostics       scalars as attrs, arrays as datasets
     /history/<name>    1-D histories (e.g. residuals)
 
-and :func:`load` reads it back. Every dataset whose unit is known from its
-name (the table :data:`UNITS`, :func:`unit_of`) carries it as the string
-attribute ``units`` (``"m/s"``, ``"Pa"``, ``"1"`` for dimensionless, ...).
+Arrays are stored chunked with Fletcher-32 checksums (scalars plainly), and
+:func:`load` reads the file back within bounds set by its size, checking
+both checksums: a damaged file raises :class:`granular.errors.CorruptFileError`.
+Every dataset whose unit is known from its name (the table :data:`UNITS`,
+:func:`unit_of`) carries it as the string attribute ``units`` (``"m/s"``,
+``"Pa"``, ``"1"`` for dimensionless, ...).
 
 :meth:`Result.to_xarray` and :meth:`Result.to_dataframe` give the fields
 with their coordinates as an ``xarray.Dataset`` (xarray is optional) or a
@@ -31,6 +35,8 @@ from pathlib import Path
 from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
+
+from granular.errors import CorruptFileError
 
 # h5py loads on first save or load (inside the functions), not at `import granular`.
 
@@ -113,20 +119,38 @@ def _check_name(name: Any, what: str) -> str:
     return name
 
 
-def _array(value: Any, what: str, name: str, nan_check: bool) -> np.ndarray:
+def _non_finite(arr: np.ndarray, what: str, name: str, allow_nan: bool) -> None:
+    """Raise if the float array holds +-inf (or NaN, unless ``allow_nan``),
+    naming it, what it holds and where."""
+    if arr.dtype.kind != "f" or arr.size == 0:
+        return
+    bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
+    if not bad.any():
+        return
+    found = [label for label, test in (("NaN", np.isnan), ("+inf", np.isposinf), ("-inf", np.isneginf))
+             if not (allow_nan and label == "NaN") and test(arr).any()]
+    first = tuple(int(k) for k in np.unravel_index(int(np.flatnonzero(bad)[0]), arr.shape))
+    rule = ("diagnostic arrays must not be infinite (NaN may mark an undefined entry)" if allow_nan
+            else "its values must be finite")
+    raise ValueError(f"{what} {name!r} contains {' and '.join(found)} ({int(bad.sum())} of {arr.size} values, "
+                     f"the first at index {first}); {rule}")
+
+
+def _array(value: Any, what: str, name: str, finite: Optional[str]) -> np.ndarray:
+    """``finite``: "all" (no NaN, no +-inf), "no_inf" (NaN allowed) or None."""
     arr = np.asarray(value)
     if arr.dtype.kind not in _ARRAY_KINDS:
         raise ValueError(f"{what} {name!r} has dtype {arr.dtype}; expected a float, int or bool array")
-    if nan_check and arr.dtype.kind == "f" and np.isnan(arr).any():
-        raise ValueError(f"{what} {name!r} contains NaN")
+    if finite is not None:
+        _non_finite(arr, what, name, allow_nan=finite == "no_inf")
     return arr
 
 
-def _arrays(values: Optional[Mapping[str, Any]], what: str, nan_check: bool,
+def _arrays(values: Optional[Mapping[str, Any]], what: str, finite: Optional[str],
             one_d: bool = False) -> Dict[str, np.ndarray]:
     out = {}
     for name, value in (values or {}).items():
-        arr = _array(value, what, _check_name(name, what), nan_check)
+        arr = _array(value, what, _check_name(name, what), finite)
         if one_d and arr.ndim != 1:
             raise ValueError(f"{what} {name!r} must be 1-D, got shape {arr.shape}")
         out[name] = arr
@@ -138,10 +162,13 @@ def _diagnostics(values: Optional[Mapping[str, Any]]) -> Dict[str, Any]:
     for name, value in (values or {}).items():
         _check_name(name, "diagnostic")
         if isinstance(value, _SCALAR_TYPES):
-            # Plain Python values compare and print as users expect.
+            # Plain Python values compare and print as users expect. A scalar
+            # may be +-inf or NaN: a limit (the slip length of a plug that
+            # slides without shearing, a decay length without decay) or
+            # "undefined" is the right answer there, not an overflow.
             out[name] = value.item() if isinstance(value, np.generic) else value
         elif isinstance(value, (np.ndarray, list, tuple)):
-            out[name] = _array(value, "diagnostic", name, nan_check=False)
+            out[name] = _array(value, "diagnostic", name, finite="no_inf")
         else:
             raise ValueError(f"diagnostic {name!r} has type {type(value).__name__}; "
                              "expected float, int, str, bool or a NumPy array")
@@ -200,17 +227,21 @@ class Result:
     """Fields, grid, diagnostics, histories and provenance of one computation.
 
     ``result["u"]`` looks a name up in ``fields``, then in ``grid``. Float
-    fields and grid arrays must not contain NaN.
+    fields and grid arrays must be finite (no NaN, no +-inf); diagnostic
+    arrays must not hold +-inf (NaN may mark an undefined entry); scalar
+    diagnostics may be +-inf or NaN (a limit such as the slip length of a
+    plug that slides without shearing, or an undefined value); histories
+    are not checked (a diverging iteration may end in inf or NaN).
     """
 
     def __init__(self, fields: Mapping[str, Any], grid: Optional[Mapping[str, Any]] = None,
                  diagnostics: Optional[Mapping[str, Any]] = None,
                  history: Optional[Mapping[str, Any]] = None,
                  meta: Optional[Mapping[str, Any]] = None) -> None:
-        self.fields: Dict[str, np.ndarray] = _arrays(fields, "field", nan_check=True)
-        self.grid: Dict[str, np.ndarray] = _arrays(grid, "grid array", nan_check=True)
+        self.fields: Dict[str, np.ndarray] = _arrays(fields, "field", finite="all")
+        self.grid: Dict[str, np.ndarray] = _arrays(grid, "grid array", finite="all")
         self.diagnostics: Dict[str, Any] = _diagnostics(diagnostics)
-        self.history: Dict[str, np.ndarray] = _arrays(history, "history", nan_check=False, one_d=True)
+        self.history: Dict[str, np.ndarray] = _arrays(history, "history", finite=None, one_d=True)
         self.meta: Dict[str, Any] = _meta(meta)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -419,20 +450,70 @@ class Result:
                                       ("history", self.history)):
                     g = f.create_group(group, track_order=True)
                     for name, arr in arrays.items():
-                        set_units(g.create_dataset(name, data=arr), name)
+                        write_dataset(g, name, arr)
                 diag = f.create_group("diagnostics", track_order=True)
                 for name, value in self.diagnostics.items():
                     if isinstance(value, np.ndarray):
-                        set_units(diag.create_dataset(name, data=value), name)
+                        write_dataset(diag, name, value)
                     else:
                         diag.attrs[name] = value
                 if extra is not None:
                     extra(f)
+                f.attrs["checksum"] = checksum(self)
                 f.flush()
             replace_durably(tmp, path)
         except BaseException:
             tmp.unlink(missing_ok=True)
             raise
+
+
+def write_dataset(group: Any, name: str, arr: np.ndarray) -> Any:
+    """Store ``arr`` as the dataset ``name`` of the h5py group, with its
+    ``units``; arrays (not scalars, which HDF5 cannot chunk) are chunked with
+    a Fletcher-32 checksum per chunk, so that altered data fail to read."""
+    dataset = group.create_dataset(name, data=arr, fletcher32=np.ndim(arr) > 0)
+    set_units(dataset, name)
+    return dataset
+
+
+def checksum(result: "Result") -> str:
+    """SHA-256 of a canonical encoding of the Result's contents (every array's
+    name, dtype, shape and bytes, every diagnostic, the provenance), as
+    ``"sha256:<hex>"``: the root attribute ``checksum`` of its file, checked
+    by :func:`load`. It covers what HDF5's checksums do not: attributes
+    (provenance, scalar diagnostics) and the file's own structure."""
+    import hashlib
+
+    h = hashlib.sha256()
+
+    def put(data: bytes) -> None:
+        h.update(len(data).to_bytes(8, "little"))
+        h.update(data)
+
+    def put_array(arr: np.ndarray) -> None:
+        arr = np.ascontiguousarray(arr)
+        put(arr.dtype.str.encode())
+        put(repr(tuple(arr.shape)).encode())
+        put(arr.reshape(-1).view(np.uint8).data)
+
+    for part, arrays in (("fields", result.fields), ("grid", result.grid), ("history", result.history)):
+        put(f"{part}:{len(arrays)}".encode())
+        for name in sorted(arrays):
+            put(name.encode())
+            put_array(arrays[name])
+    put(f"diagnostics:{len(result.diagnostics)}".encode())
+    for name in sorted(result.diagnostics):
+        value = result.diagnostics[name]
+        put(name.encode())
+        if isinstance(value, np.ndarray):
+            put(b"array")
+            put_array(value)
+        elif isinstance(value, _SCALAR_TYPES):
+            put(f"{type(value).__name__}:{value!r}".encode("utf-8", "surrogatepass"))
+        else:
+            raise TypeError(f"diagnostic {name!r} of type {type(value).__name__} cannot be stored")
+    put(json.dumps(result.meta, sort_keys=True).encode())
+    return "sha256:" + h.hexdigest()
 
 
 def set_units(dataset: Any, name: str) -> None:
@@ -482,8 +563,191 @@ def _value(node: Any) -> Any:
     return node.item() if isinstance(node, np.generic) else node
 
 
+#: Bounds on what :func:`load` reads, whatever a damaged file claims: at most
+#: this many attributes per object and members per group (and never more
+#: than the file's size could hold), and no array larger than the file
+#: (times this factor if the dataset is compressed: deflate's limit).
+MAX_ATTRIBUTES = 100_000
+MAX_MEMBERS = 1_000_000
+_COMPRESSION_BOUND = 1100
+#: HDF5 filters that do not shrink the data (shuffle, Fletcher-32).
+_PLAIN_FILTERS = (2, 3)
+_GROUPS = ("grid", "fields", "history", "diagnostics")
+
+
+def _size_of_lengths(m: Any, size: int) -> Optional[int]:
+    """The "size of lengths" of the HDF5 file mapped as ``m`` (from its
+    superblock, at 0, 512, 1024, ...), or None if it cannot be read."""
+    at = 0
+    while at + 16 <= size:
+        if m[at:at + 8] == b"\x89HDF\r\n\x1a\n":
+            version = m[at + 8]
+            lengths = m[at + 14] if version in (0, 1) else m[at + 10] if version in (2, 3) else None
+            return lengths if lengths in (2, 4, 8, 16) else None
+        at = 512 if at == 0 else 2 * at
+    return None
+
+
+def _check_global_heaps(path: Path, size: int) -> None:
+    """Walk every global heap collection of the file (where HDF5 keeps
+    variable-length strings: the attributes of a result) as HDF5 does, and
+    refuse the file if one is inconsistent. HDF5 (2.0 included) loops
+    forever on a collection whose free-space object claims 0 bytes (one
+    changed byte in an object's size can leave the walk on zeros), and reads
+    past a collection whose objects overrun it; this check is bounded (a
+    collection has at most one object per 16 bytes)."""
+    import mmap
+
+    if size < 16:
+        return
+    with open(path, "rb") as fh, mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as m:
+        lengths = _size_of_lengths(m, size)
+        if lengths is None:
+            return  # HDF5 refuses such a file itself
+        header = objhdr = 8 + lengths  # "GCOL", version, 3 reserved, size | index, refs, 4 reserved, size
+        magic = b"GCOL\x01\x00\x00\x00"
+        at = m.find(magic)
+        while at >= 0:
+            if at + header <= size:
+                end = at + int.from_bytes(m[at + 8:at + header], "little")
+                p = at + header
+                while p < min(end, size) and p + objhdr <= end:
+                    index = int.from_bytes(m[p:p + 2], "little")
+                    if p + objhdr > size:
+                        break  # HDF5 fails to read past the end of the file
+                    nbytes = int.from_bytes(m[p + 8:p + objhdr], "little")
+                    need = objhdr + -(-nbytes // 8) * 8 if index > 0 else nbytes
+                    if need == 0:
+                        raise CorruptFileError(path, f"the global heap collection at byte {at} has a free-space "
+                                                     f"object of 0 bytes at byte {p} (HDF5 would loop forever "
+                                                     "reading it)")
+                    if p + need > end:
+                        raise CorruptFileError(path, f"the global heap collection at byte {at} (ending at byte "
+                                                     f"{end}) has an object of {nbytes} bytes at byte {p} that "
+                                                     "runs past its end")
+                    p += need
+            at = m.find(magic, at + 1)
+
+
+class _Refused(Exception):
+    """A readable file that load() refuses (raised as ValueError)."""
+
+
+class _Reader:
+    """Reads the parts of one result file within bounds (see MAX_ATTRIBUTES)."""
+
+    def __init__(self, f: Any, path: Path, size: int) -> None:
+        self.f, self.path, self.size = f, path, size
+        self.plain_bytes = 0  # of the uncompressed arrays read so far: all in the file
+
+    def corrupt(self, reason: str) -> CorruptFileError:
+        return CorruptFileError(self.path, reason)
+
+    def attrs(self, obj: Any, where: str) -> Dict[str, Any]:
+        """The attributes of ``obj``, each checked to fit in the file before it is read."""
+        count = len(obj.attrs)
+        if count > min(MAX_ATTRIBUTES, self.size // 8):
+            raise self.corrupt(f"{where} claims {count} attributes")
+        out: Dict[str, Any] = {}
+        for name in obj.attrs:
+            if len(out) >= count:
+                raise self.corrupt(f"{where} lists more attributes than the {count} it claims")
+            attr = obj.attrs.get_id(name)
+            items = int(np.prod(attr.shape, dtype=object)) if attr.shape else 1
+            if items * attr.dtype.itemsize > self.size or attr.get_storage_size() > self.size:
+                raise self.corrupt(f"the attribute {name!r} of {where} claims {items} values of "
+                                   f"{attr.dtype}, more than the file's {self.size} bytes hold")
+            out[name] = obj.attrs[name]
+        return out
+
+    def members(self, group: Any, where: str) -> List[Tuple[str, Any]]:
+        """(name, object) of the members of ``group``: hard links only (a
+        result file holds its data itself: no links into other files)."""
+        import h5py
+
+        count = len(group)
+        if count > min(MAX_MEMBERS, self.size // 8):
+            raise self.corrupt(f"{where} claims {count} members")
+        out = []
+        for name in group:
+            if len(out) >= count:
+                raise self.corrupt(f"{where} lists more members than the {count} it claims")
+            link = group.get(name, getlink=True)
+            if not isinstance(link, h5py.HardLink):
+                raise self.corrupt(f"{where}/{name} is a {type(link).__name__} ({getattr(link, 'filename', '')}"
+                                   f"{getattr(link, 'path', '')}): a granular result holds no links")
+            out.append((name, group[name]))
+        return out
+
+    def array(self, ds: Any, where: str) -> np.ndarray:
+        """A dataset, read once its claimed size is known to fit in the file."""
+        import h5py
+
+        if not isinstance(ds, h5py.Dataset):
+            raise self.corrupt(f"{where} is a {type(ds).__name__}, not a dataset")
+        if ds.dtype.kind not in _ARRAY_KINDS:
+            raise self.corrupt(f"{where} has dtype {ds.dtype}; a result stores float, int and bool arrays")
+        nbytes = int(np.prod(ds.shape, dtype=object)) * ds.dtype.itemsize if ds.shape else ds.dtype.itemsize
+        plist = ds.id.get_create_plist()
+        compressed = any(plist.get_filter(k)[0] not in _PLAIN_FILTERS for k in range(plist.get_nfilters()))
+        if not compressed:
+            self.plain_bytes += nbytes
+        if nbytes > self.size * (_COMPRESSION_BOUND if compressed else 1) or self.plain_bytes > self.size:
+            raise self.corrupt(f"{where} claims shape {ds.shape} of {ds.dtype} ({nbytes} bytes), more than the "
+                               f"file's {self.size} bytes hold")
+        return np.asarray(ds[()])
+
+    def group(self, name: str) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
+        """(arrays, attributes) of the group /name (empty if absent)."""
+        import h5py
+
+        if name not in self.f:
+            return {}, {}
+        link = self.f.get(name, getlink=True)
+        group = self.f[name]
+        if not isinstance(link, h5py.HardLink) or not isinstance(group, h5py.Group):
+            raise self.corrupt(f"/{name} is not a group of the file")
+        arrays = {n: self.array(d, f"/{name}/{n}") for n, d in self.members(group, f"/{name}")}
+        return arrays, self.attrs(group, f"/{name}")
+
+    def result(self, root: Mapping[str, Any]) -> Result:
+        parts = {name: self.group(name) for name in _GROUPS}
+        _, meta_attrs = self.group("meta")
+        meta = {}
+        for key, text in meta_attrs.items():
+            try:
+                meta[key] = json.loads(text)
+            except (TypeError, ValueError) as err:
+                raise self.corrupt(f"the provenance entry /meta {key!r} is not JSON: {err}") from None
+        diagnostics = {n: _value(v) for n, v in parts["diagnostics"][1].items()}
+        diagnostics.update(parts["diagnostics"][0])
+        stored = _value(root.get("checksum"))
+        try:
+            result = Result(parts["fields"][0], parts["grid"][0], diagnostics, parts["history"][0], meta)
+        except ValueError as err:
+            if stored is not None:  # it was a valid Result when it was saved
+                raise self.corrupt(f"its contents are not a valid Result: {err}") from None
+            # A file of an earlier granular, without a checksum: it may hold
+            # what Results refuse today (+-inf in a field, say).
+            raise _Refused(f"{self.path} does not hold a valid Result: {err}") from None
+        if stored is not None:
+            stored = stored.decode(errors="replace") if isinstance(stored, bytes) else stored
+            if not isinstance(stored, str) or stored != checksum(result):
+                raise self.corrupt("its contents do not match the checksum written with them (the file was "
+                                   "altered after it was saved)")
+        return result
+
+
 def load(path: PathLike) -> Result:
-    """Read a result written by :meth:`Result.save` (any rank may call it)."""
+    """Read a result written by :meth:`Result.save` (any rank may call it).
+
+    A damaged file raises :class:`granular.errors.CorruptFileError` (a
+    ValueError) naming it: what is read is bounded by the file's size
+    (attribute counts and sizes, array sizes), the arrays carry Fletcher-32
+    checksums and the whole contents the SHA-256 ``checksum`` of the root
+    (files written before it are read without that check). A file that is
+    not a granular result raises ValueError; a missing one FileNotFoundError.
+    """
     import h5py
 
     path = Path(path)
@@ -491,28 +755,31 @@ def load(path: PathLike) -> Result:
         raise FileNotFoundError(f"no granular result at {path}")
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path} is not a granular result (not an HDF5 file)")
-    with h5py.File(path, "r") as f:
-        fmt = f.attrs.get("format")
-        if isinstance(fmt, bytes):
-            fmt = fmt.decode()
-        if fmt != FORMAT:
-            raise ValueError(f"{path} is not a granular result (format attribute {fmt!r}, "
-                             f"expected {FORMAT!r})")
-        version = int(f.attrs.get("format_version", 0))
-        if version > FORMAT_VERSION:
-            raise ValueError(f"{path} has format version {version}; this granular reads "
-                             f"up to {FORMAT_VERSION}: upgrade granular")
+    size = path.stat().st_size
+    refusal = None
+    try:
+        _check_global_heaps(path, size)
+        with h5py.File(path, "r") as f:
+            reader = _Reader(f, path, size)
+            root = reader.attrs(f, "/")
+            fmt = _value(root.get("format"))
+            if isinstance(fmt, bytes):
+                fmt = fmt.decode(errors="replace")
+            version = int(_value(root.get("format_version", 0))) if fmt == FORMAT else 0
+            if fmt != FORMAT:
+                refusal = f"{path} is not a granular result (format attribute {fmt!r}, expected {FORMAT!r})"
+            elif version > FORMAT_VERSION:
+                refusal = (f"{path} has format version {version}; this granular reads up to {FORMAT_VERSION}: "
+                           "upgrade granular")
+            else:
+                return reader.result(root)
+    except CorruptFileError:
+        raise
+    except _Refused as err:
+        refusal = str(err)
+    except Exception as err:  # HDF5's own complaints, decoding errors, ...
+        raise CorruptFileError(path, f"{type(err).__name__}: {err}") from err
+    raise ValueError(refusal)
 
-        def arrays(group: str) -> Dict[str, np.ndarray]:
-            return {n: np.asarray(d[()]) for n, d in f[group].items()} if group in f else {}
 
-        diagnostics: Dict[str, Any] = {}
-        if "diagnostics" in f:
-            diag = f["diagnostics"]
-            diagnostics = {n: _value(v) for n, v in diag.attrs.items()}
-            diagnostics.update(arrays("diagnostics"))
-        meta = {k: json.loads(v) for k, v in f["meta"].attrs.items()} if "meta" in f else {}
-        return Result(arrays("fields"), arrays("grid"), diagnostics, arrays("history"), meta)
-
-
-__all__ = ["Result", "load", "FORMAT", "FORMAT_VERSION", "UNITS", "unit_of"]
+__all__ = ["Result", "load", "checksum", "FORMAT", "FORMAT_VERSION", "UNITS", "unit_of", "CorruptFileError"]

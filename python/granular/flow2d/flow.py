@@ -20,6 +20,7 @@ import numpy as np
 from mpi4py import MPI
 
 from granular import _cpp
+from granular._collective import require_all_same
 from granular.errors import SolverError
 from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, Velocity, side_arrays
 from granular.flow2d.grid import SIDES, StructuredGrid2D
@@ -170,6 +171,15 @@ class StokesFlow2D:
             mask_entry = (kinds, a, b, c) + ((np.zeros(1, np.int32), np.zeros(1)) if self.thermal else ())
         elif mask_boundary is not None:
             raise ValueError("mask_boundary: only with a mask")
+        # Every rank must build the same solver: differing grids hang in
+        # PETSc's collectives, differing data mix into one answer.
+        require_all_same(self.comm, {
+            "grid": (grid.nx, grid.ny, grid.axisymmetric, grid.periodic_x, grid.vertices),
+            "viscosity": viscosity.describe(), "boundary": tuple(sides), "mask_boundary": mask_entry,
+            "body_force": self.body_force, "viscosity_factor": factors, "pressure_reference": self.pressure_reference,
+            "pressure_stabilisation": self.pressure_stabilisation, "pin_pressure": self.pin_pressure,
+            "initial_theta": initial_theta, "initial_pressure": initial_pressure, "mask": self.mask,
+            "density": density, "inertia": inertia, "options_prefix": options_prefix})
         newtonian = _cpp.fv.GeneralizedNewtonian("newtonian", viscosity=1.0)
         self._solver = _cpp.fv.FlowSolver2D(
             self.comm.py2f(), grid._cpp, newtonian if self.thermal else viscosity._cpp, self.body_force.ravel(),
@@ -210,7 +220,9 @@ class StokesFlow2D:
             raise ValueError(f"side = {side!r} is not a boundary of this grid ({sorted(self._side_data)})")
         mid, normal, area = self.grid.side_geometry(side)
         kinds, a, b, c, _ = side_arrays(spec, mid, normal, side)
-        self._solver.set_boundary(side, self._side_entry(side, kinds, a, b, c))
+        entry = self._side_entry(side, kinds, a, b, c)
+        require_all_same(self.comm, {"side": side, "boundary": entry})  # e.g. one outlet velocity on all ranks
+        self._solver.set_boundary(side, entry)
         self._side_data[side].update(kinds=kinds, a=a, b=b)
         self.boundary_spec[side] = spec
 

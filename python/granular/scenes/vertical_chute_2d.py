@@ -21,6 +21,7 @@ from typing import Optional, Sequence, Tuple, Union
 import numpy as np
 
 from granular import materials as _materials
+from granular._collective import require_all_same
 from granular.errors import SolverError
 from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, StructuredGrid2D, Traction, Velocity
 from granular.flow2d.flow import with_levels
@@ -57,6 +58,12 @@ class VerticalChute2D:
         nx, ny = cells
         if int(nx) != nx or int(ny) != ny or nx < 4 or ny < 4:
             raise ValueError(f"cells = {cells!r}: (across >= 4, along >= 4) integers are needed")
+        # Collective: ranks given different parameters would build different
+        # grids and wait for each other forever, or mix their inputs.
+        require_all_same(comm, {"material": m.as_dict(), "half_width": half_width, "height": height,
+                                "slip_length_factor": slip_length_factor, "wall_temperature": wall_temperature,
+                                "viscosity_max": viscosity_max, "cells": (nx, ny), "grading": grading, "g": g,
+                                "options_prefix": options_prefix})
         self.material, self.half_width, self.height = m, float(half_width), float(height)
         self.wall_temperature, self.g = float(wall_temperature), float(g)
         self.slip_length = float(slip_length_factor) * m.d
@@ -110,6 +117,7 @@ class VerticalChute2D:
         fractions = list(ramp) if ramp is not None else [1e-3, 1e-2, 0.1, 0.3, 1.0]
         if not fractions or fractions[-1] != 1.0 or any(not (0 < f <= 1) for f in fractions):
             raise ValueError(f"ramp = {ramp!r}: fractions in (0, 1] ending at 1 are needed")
+        require_all_same(self.flow.comm, {"pressure": pressure, "ramp": fractions})
         t0 = time.perf_counter()
         ref = self.reference.solve(pressure=pressure)
         Q = float(ref.diagnostics["flow_rate"])

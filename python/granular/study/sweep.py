@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Sequence, 
 import h5py
 import numpy as np
 
+from granular._collective import require_all_same
 from granular.result import PathLike, Result, _value
 
 if TYPE_CHECKING:  # pandas and tqdm load on first use, not at `import granular`
@@ -249,12 +250,17 @@ class Sweep:
     def run(self) -> "pd.DataFrame":
         """Run the cases not yet in the file; the table of all cases (every rank).
 
-        Collective over ``comm``: in mode "cases" the cases go round-robin to
-        the ranks; after each round of ``comm.size`` cases rank 0 gathers them
-        and appends them to the file, so a sweep killed half-way loses at most
-        the running round. In mode "collective" every case runs on all ranks
+        Collective over ``comm``; every rank must be given the same cases
+        (ValueError on every rank otherwise). In mode "cases" the cases go
+        round-robin to the ranks; after each round of ``comm.size`` cases
+        rank 0 gathers them and appends them to the file, so a sweep killed
+        half-way loses at most the running round. In mode "collective" every case runs on all ranks
         and is appended when it finishes.
         """
+        # Ranks given different cases would deal them out differently and
+        # wait in different rounds: refuse on every rank.
+        require_all_same(self.comm, {"the sweep's cases": self.keys, "mode": self.mode,
+                                     "retry_failed": self.retry_failed})
         # Every rank must have closed the file (e.g. after reading a table)
         # before rank 0 opens it to write: HDF5 locks it.
         self.comm.Barrier()
