@@ -63,6 +63,10 @@ def test_stagnant_corner(solved):
     assert silo.orifice_radius < d["stagnant_bottom_inner_radius"] < silo.radius
     assert 40 < d["stagnant_corner_angle_deg"] < 75
     assert 0 < d["stagnant_volume_fraction"] < 0.05
+    # 5 grains from the wall the zone is lower than at the wall, where it
+    # follows the no-slip wall's slow boundary layer (on this coarse grid it
+    # does not reach that far in; see test_grid_sequencing).
+    assert 0 <= d["stagnant_height_off_wall"] <= d["stagnant_corner_height"]
     # The zone's cells are slow; the cell above the orifice moves at about V.
     assert r["speed"][0, -1] < 0.01 * d["mean_descent_velocity"]
     assert r["speed"][0, 0] > 0.5 * silo.orifice_velocity
@@ -133,3 +137,23 @@ def test_bad_input():
         silo.solve(ramp=[0.5])
     with pytest.raises(ValueError, match="ramp"):
         silo.solve(ramp=[0.5, 0.1, 1.0])
+
+
+def test_grid_sequencing():
+    """With even cell counts the continuation runs on the nested coarser grid
+    and Newton finishes on the fine one from its prolongation, in a few
+    iterations; the fine state solves the fine grid's equations and
+    balances the forces."""
+    silo = FlatBottomSilo(cells=(4, 12, 80))
+    assert silo._levels("auto") == [(2, 6, 40), (4, 12, 80)] and silo._levels(1) == [(4, 12, 80)]
+    r = silo.solve()
+    levels = r.meta["solver_statistics"]["levels"]
+    assert [lv["cells"] for lv in levels] == [[8, 40], [16, 80]]
+    assert levels[0]["ramp"] and not levels[1]["ramp"]
+    assert levels[1]["newton_iterations"] <= 12
+    d = r.diagnostics
+    assert d["wall_load_fraction"] + d["bottom_load_fraction"] == pytest.approx(1.0, abs=1e-6)
+    assert np.linalg.norm(silo.flow._solver.residual()) < 1e-6
+    assert 0 < d["stagnant_height_off_wall"] < d["stagnant_corner_height"]
+    with pytest.raises(ValueError, match="levels"):
+        silo.solve(levels=0)

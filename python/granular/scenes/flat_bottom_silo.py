@@ -17,6 +17,7 @@ state with its velocity scaled to the new orifice velocity.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from typing import List, Optional, Sequence, Tuple, Union
@@ -29,6 +30,7 @@ from granular.options import get_option, set_options
 from granular.flow2d import GranularTemperatureModel, NoSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
     Symmetry, Velocity
 from granular.flow2d.grid import graded_points
+from granular.flow2d.sequence import prolong
 from granular.result import Result
 from granular.scenes.silo_results import boundary_stress_diagnostics, continuation_result, janssen_diagnostics, \
     shear_band_profiles
@@ -146,9 +148,44 @@ class FlatBottomSilo:
         # that every later solve of this solver repeats.
         if get_option("mat_mumps_icntl_24", prefix=options_prefix) is None:
             set_options({"mat_mumps_icntl_24": 1}, prefix=options_prefix)
-        self.flow = StokesFlow2D(self.grid, self.model, self._boundary(self.orifice_velocity),
-                                 body_force=(0.0, -t["rho"] * self.g), theta_boundary={"north": self.inflow_theta},
-                                 initial_theta=self.inflow_theta, comm=comm, options_prefix=options_prefix)
+        self.flow = self._make_flow(self.grid, comm, options_prefix)
+
+    def _make_flow(self, grid: StructuredGrid2D, comm, options_prefix: str) -> StokesFlow2D:
+        return StokesFlow2D(grid, self.model, self._boundary(self.orifice_velocity),
+                            body_force=(0.0, -self.model._params["rho"] * self.g),
+                            theta_boundary={"north": self.inflow_theta}, initial_theta=self.inflow_theta, comm=comm,
+                            options_prefix=options_prefix)
+
+    #: Where the stagnant zone's height is also read: this many grains from
+    #: the wall (stagnant_height_off_wall).
+    OFF_WALL = 5
+
+    #: The coarsest grid a sequence starts from: (orifice, outer radial,
+    #: vertical) cells at least.
+    COARSEST = (2, 6, 40)
+
+    def _levels(self, levels: Union[int, str]) -> List[Tuple[int, int, int]]:
+        """The cell counts of the grid sequence, coarsest first: halved while
+        all three stay even (the orifice edge stays a vertex) and at least
+        COARSEST; at most ``levels`` ("auto": as many as that allows)."""
+        if levels == "auto":
+            levels = 64
+        elif isinstance(levels, str) or int(levels) != levels or levels < 1:
+            raise ValueError(f"levels = {levels!r} is outside its valid range: \"auto\" or an integer >= 1")
+        counts = [self.cells]
+        while len(counts) < levels and all(n % 2 == 0 and n // 2 >= m for n, m in zip(counts[0], self.COARSEST)):
+            counts.insert(0, tuple(n // 2 for n in counts[0]))
+        return counts
+
+    def _on_grid(self, cells: Tuple[int, int, int]) -> "FlatBottomSilo":
+        """The same silo on the nested grid of ``cells`` (every 2^k-th vertex
+        of this one): a level of the grid sequence."""
+        level = copy.copy(self)
+        k = self.cells[0] // cells[0]
+        level.grid = StructuredGrid2D(self.grid.vertices[::k, ::k], axisymmetric=True)
+        level.cells = tuple(cells)
+        level.flow = self._make_flow(level.grid, self.flow.comm, self.flow.options_prefix)
+        return level
 
     def _bottom(self, V: float) -> list:
         Ro = self.orifice_radius
@@ -191,8 +228,16 @@ class FlatBottomSilo:
                 lowered = True
         return plan
 
-    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False) -> Result:
+    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False,
+              levels: Union[int, str] = "auto") -> Result:
         """The steady discharge, by continuation in the orifice velocity.
+
+        ``levels``: grid sequencing. The continuation runs on the coarsest
+        of the nested grids (cell counts halved while all three stay even
+        and at least COARSEST), then Newton on each finer grid from the
+        prolongated state (the continuation there too if it fails); 1: the
+        continuation on this grid only. The default cells (5, 15, 100) have
+        one level.
 
         ``ramp``: the increasing fractions of orifice_velocity solved in
         turn, ending at 1 (default 1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, then
@@ -238,7 +283,14 @@ class FlatBottomSilo:
           (stagnant_bottom_inner_radius: the inner face of its innermost
           cell in the bottom row) and stagnant_corner_angle_deg, the slope
           from the horizontal of the line joining the two; zero height and
-          angle (inner radius R) when the corner cell moves faster.
+          angle (inner radius R) when the corner cell moves faster. The
+          height at the wall and the inner edge on the bottom move under
+          refinement (the cells next to the no-slip walls get slower as
+          they get thinner, and the zone follows the walls' boundary
+          layers; 16, 24, 39 d at 16 x 80, 32 x 160, 64 x 320 cells):
+          stagnant_height_off_wall, its height OFF_WALL = 5 grains from
+          the wall (6.2, 6.2, 5.4 d), and the volume fraction (within 5 %)
+          are the measures that settle.
         - orifice_speed, orifice_theta (the bottom cell on the axis) and
           corner_speed, corner_theta (the bottom cell at the wall).
         - The vertical force balance: weight [N] of the fill,
@@ -255,11 +307,49 @@ class FlatBottomSilo:
           janssen_error.
         - Solver statistics: continuation_steps, newton_iterations and
           linear_iterations over all steps, solve_time; per step in
-          meta["solver_statistics"]["ramp"].
+          meta["solver_statistics"]["ramp"], per grid in ["levels"].
         """
         plan = self.continuation_plan(ramp)
         t0 = time.perf_counter()
-        steps = []
+        steps: list = []
+        levels_done: list = []
+        state = None
+        counts = self._levels(levels)
+        for cells in counts:
+            silo = self if cells == self.cells else self._on_grid(cells)
+            t_level, first = time.perf_counter(), len(steps)
+            ramped = state is None
+            if state is not None:
+                silo.flow.set_state(prolong(state))
+                try:
+                    r = silo.flow.solve(pseudo_transient_steps=8)
+                    steps.append({"orifice_velocity": self.orifice_velocity, "viscosity_max": self.viscosity_max,
+                                  "cells": list(cells),
+                                  **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")}})
+                except SolverError:
+                    ramped = True  # the continuation on this grid instead, from rest
+                    start = np.zeros((silo.grid.ny, silo.grid.nx, 4))
+                    start[..., 3] = math.log(self.inflow_theta)
+                    silo.flow.set_state(start)
+            if ramped:
+                r = silo._continuation(plan, steps, progress)
+            mine = steps[first:]
+            levels_done.append({"cells": [silo.grid.nx, silo.grid.ny], "ramp": ramped,
+                                "time_s": time.perf_counter() - t_level,
+                                "newton_iterations": int(sum(st["newton_iterations"] for st in mine)),
+                                "linear_iterations": int(sum(st["linear_iterations"] for st in mine))})
+            if progress and self.flow.comm.rank == 0 and len(counts) > 1:
+                print(f"  flat-bottomed silo: grid {silo.grid.nx} x {silo.grid.ny}: "
+                      f"{levels_done[-1]['newton_iterations']} Newton iterations{' (ramp)' if ramped else ''}",
+                      flush=True)
+            state = silo.flow.state()
+        out = self._result(r, steps, time.perf_counter() - t0)
+        out.meta["solver_statistics"]["levels"] = levels_done
+        return out
+
+    def _continuation(self, plan: List[Tuple[float, float]], steps: list, progress: bool) -> Result:
+        """The continuation of ``plan`` (continuation_plan) on this silo's
+        grid, from its current state."""
         V_last = None
         for f, cap in plan:
             V = f * self.orifice_velocity
@@ -289,7 +379,7 @@ class FlatBottomSilo:
                 print(f"  flat-bottomed silo: orifice velocity {V:.3g} m/s, cap {cap:.3g} Pa s, "
                       f"{r.diagnostics['newton_iterations']} Newton iterations, theta "
                       f"{r['theta'].min():.3g}..{r['theta'].max():.3g}", flush=True)
-        return self._result(r, steps, time.perf_counter() - t0)
+        return r
 
     def _result(self, r: Result, steps, elapsed) -> Result:
         w = self.flow.wall_profile("east")
@@ -340,6 +430,17 @@ class FlatBottomSilo:
         inner = float(V[0, bottom_cols.min(), 0]) if bottom_cols.size else self.radius
         out.update(stagnant_corner_height=h, stagnant_bottom_inner_radius=inner,
                    stagnant_corner_angle_deg=math.degrees(math.atan2(h, self.radius - inner)) if h > 0 else 0.0)
+        # The height at the wall is the top of the zone in the column next
+        # to the no-slip wall, whose cells get slower as they get thinner: it
+        # climbs the wall's boundary layer under refinement (and the inner
+        # edge creeps along the no-slip bottom likewise). Its height
+        # OFF_WALL grains from the wall, where the speed is resolved, does
+        # not; nor does the zone's volume.
+        r_off = self.radius - self.OFF_WALL * self.material.d
+        k = int(np.clip(np.searchsorted(V[0, :, 0], r_off) - 1, 0, zone.shape[1] - 1))
+        rows = np.nonzero(zone[:, k])[0]
+        h_off = float(V[rows.max() + 1, k, 1]) if rows.size else 0.0
+        out["stagnant_height_off_wall"] = h_off
         out.update(orifice_speed=float(speed[0, 0]), corner_speed=float(speed[0, -1]),
                    orifice_theta=float(r["theta"][0, 0]), corner_theta=float(r["theta"][0, -1]))
         return out
