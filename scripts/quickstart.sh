@@ -19,8 +19,12 @@ OUT="${OUT:-results}"
 say() { printf '\n== %s\n' "$*"; }
 
 # -- system packages (Debian names) -------------------------------------------
+# libopenblas0-serial: an optimised BLAS for MUMPS's dense fronts in place
+# of the reference one (the 2D direct solves at 64 x 320 cells are 2x
+# faster; single-threaded, so MPI ranks do not oversubscribe the cores).
 packages=(petsc-dev libsundials-dev libeigen3-dev libopenmpi-dev openmpi-bin
-          pkg-config cmake ninja-build g++ catch2 python3-dev python3-venv)
+          pkg-config cmake ninja-build g++ catch2 python3-dev python3-venv
+          libopenblas0-serial)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -36,6 +35,7 @@ import granular
 from granular._collective import canonical_hash, require_all_same, require_same_on_all_ranks
 from granular.errors import CorruptFileError
 from granular.result import Result, checksum, load
+from test_examples import clean_env as examples_clean_env
 
 COMM = MPI.COMM_WORLD
 serial_only = pytest.mark.skipif(COMM.Get_size() > 1, reason="launches its own processes")
@@ -45,14 +45,9 @@ HANG_DETECTOR_S = 900
 
 
 def clean_env() -> dict:
-    """The environment for a child that must not join this process's MPI job."""
-    env = dict(os.environ)
-    for k in list(env):
-        if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte", "OMPI_MCA_ess", "OMPI_FILE")):
-            env.pop(k)
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
-    env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-    env["OMPI_MCA_rmaps_base_oversubscribe"] = "1"
+    """The environment for a child that must not join this process's MPI job
+    (test_examples.clean_env), with one OpenMP thread."""
+    env = examples_clean_env()
     env["OMP_NUM_THREADS"] = "1"
     return env
 
