@@ -174,9 +174,22 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
   require(blocks >= 2, "blocks", blocks, "[2, inf)");
   require(std::isfinite(burn_in) && burn_in >= 0.0, "burn_in", burn_in,
           "[0, inf)");
-  const long per_block = std::max<long>(
-      1, static_cast<long>(std::ceil(duration / (k_ * blocks))));
-  const long n_burn = static_cast<long>(std::ceil(burn_in / k_));
+  // Every count below is a product of user inputs: computed in floating
+  // point first and refused beyond what can be stored or run, so that no
+  // integer overflows and no out-of-range double is cast (both undefined).
+  const double samples = double(grains) * double(blocks);
+  require(samples <= double(max_samples), "grains * blocks", samples, [] {
+    return "[2, " + std::to_string(max_samples) + "] block samples (3 doubles each in memory)";
+  });
+  const double per_block_real = std::max(1.0, std::ceil(duration / (k_ * blocks)));
+  const double burn_real = std::ceil(burn_in / k_);
+  const double segments_real = (burn_real + per_block_real * blocks) * grains;
+  require(segments_real <= max_segments, "duration", duration, [] {
+    return "a run of at most " + core::fmt(max_segments)
+           + " force segments in all: grains x (burn_in + duration) / node_spacing";
+  });
+  const long long per_block = static_cast<long long>(per_block_real);
+  const long long n_burn = static_cast<long long>(burn_real);
 
   Random rng(seed, stream);
   const Eigen::Index G = grains;
@@ -189,7 +202,7 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
 
   RunStatistics st;
   st.T = T;
-  st.samples = grains * blocks;
+  st.samples = static_cast<Eigen::Index>(samples);
   st.block_V.resize(st.samples);
   st.block_V2.resize(st.samples);
   st.block_stuck.resize(st.samples);
@@ -204,24 +217,24 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
   };
   {
     std::vector<Integrals> discard(G);
-    for (long j = 0; j < n_burn; ++j)
+    for (long long j = 0; j < n_burn; ++j)
       step_all(discard);
   }
   for (int b = 0; b < blocks; ++b)
   {
     std::fill(acc.begin(), acc.end(), Integrals{});
-    for (long j = 0; j < per_block; ++j)
+    for (long long j = 0; j < per_block; ++j)
       step_all(acc);
     for (Eigen::Index g = 0; g < G; ++g)
     {
-      const Eigen::Index i = g * blocks + b;
+      const Eigen::Index i = g * Eigen::Index(blocks) + b;
       st.block_V[i] = acc[g].V / acc[g].time;
       st.block_V2[i] = acc[g].V2 / acc[g].time;
       st.block_stuck[i] = acc[g].stuck / acc[g].time;
       total.add(acc[g]);
     }
   }
-  st.segments = (n_burn + per_block * blocks) * grains;
+  st.segments = static_cast<long long>(segments_real);
   st.events = total.events;
 
   const double n = st.samples;
@@ -240,11 +253,11 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
 
   // Convergence in simulated time: the first and second halves of the
   // blocks must agree within three standard errors.
-  Eigen::ArrayXd first(grains * (blocks / 2)), second(grains * (blocks - blocks / 2));
+  Eigen::ArrayXd first(G * (blocks / 2)), second(G * (blocks - blocks / 2));
   Eigen::Index i1 = 0, i2 = 0;
   for (int g = 0; g < grains; ++g)
     for (int b = 0; b < blocks; ++b)
-      (b < blocks / 2 ? first[i1++] : second[i2++]) = st.block_V[g * blocks + b];
+      (b < blocks / 2 ? first[i1++] : second[i2++]) = st.block_V[g * Eigen::Index(blocks) + b];
   st.V_mean_first_half = mean(first);
   st.V_mean_second_half = mean(second);
   const double se = std::sqrt(sample_var(first) / first.size()

@@ -28,7 +28,7 @@ struct Integrals
   double V2 = 0.0;         ///< int V^2 dt
   double stuck = 0.0;      ///< time spent stuck
   double impulse = 0.0;    ///< int (T - P) dt over the sliding time
-  long events = 0;         ///< stick and slip transitions
+  long long events = 0;    ///< stick and slip transitions
   void add(const Integrals& o)
   {
     time += o.time;
@@ -58,9 +58,9 @@ struct RunStatistics
   double stick_fraction = 0.0, stick_fraction_err = 0.0;
   double V_mean_first_half = 0.0, V_mean_second_half = 0.0;
   bool converged = false;   ///< halves agree within 3 standard errors
-  long segments = 0;        ///< force intervals integrated (all grains)
-  long events = 0;          ///< stick/slip transitions (all grains)
-  int samples = 0;          ///< independent block samples (grains x blocks)
+  long long segments = 0;   ///< force intervals integrated (all grains)
+  long long events = 0;     ///< stick/slip transitions (all grains)
+  long long samples = 0;    ///< independent block samples (grains x blocks)
   Eigen::ArrayXd block_V, block_V2, block_stuck; ///< per block sample
 };
 
@@ -84,9 +84,15 @@ public:
   /// An ensemble of `grains` independent grains over `duration` (simulated
   /// time after a burn-in of `burn_in`), statistics from `blocks` blocks per
   /// grain. Reproducible from (seed, stream).
+  /// Inputs whose counts exceed max_samples block samples or
+  /// max_segments force segments in all are refused (std::invalid_argument
+  /// naming the parameter) before anything is allocated or run.
   RunStatistics run(double T, double duration, int grains, int blocks,
                     double burn_in, std::uint64_t seed,
                     std::uint64_t stream) const;
+
+  static constexpr long long max_samples = 50'000'000;  ///< 1.2 GB of block statistics
+  static constexpr double max_segments = 1e12;          ///< hours of integration
 
   const ForceDistribution& distribution() const { return *dist_; }
   double static_ratio() const { return r_; }

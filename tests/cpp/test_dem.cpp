@@ -159,3 +159,17 @@ TEST_CASE("Ensemble runs: reproducible, monotone in T', vanishing as T' -> 0", "
   CHECK_THROWS_WITH(w.run(1.0, 10.0, 1, 2, 0.0, 0, 0), Catch::Contains("T_prime"));
   CHECK_THROWS_WITH(w.run(0.5, 10.0, 0, 2, 0.0, 0, 0), Catch::Contains("grains"));
 }
+
+TEST_CASE("Ensemble runs refuse counts that cannot be stored or run", "[dem]")
+{
+  // grains x blocks beyond 2^31 overflowed an int and allocated a negative
+  // size; a duration of 1e30 was cast to an integer out of range.
+  const StochasticWallModel w(std::make_shared<ExponentialDistribution>());
+  CHECK_THROWS_WITH(w.run(0.5, 100.0, 8, 268435457, 0.0, 1, 0),
+                    Catch::Contains("grains * blocks = 2147483656"));
+  CHECK_THROWS_WITH(w.run(0.5, 1e30, 8, 16, 0.0, 1, 0), Catch::Contains("duration = 1e+30"));
+  CHECK_THROWS_WITH(w.run(0.5, 10.0, 8, 16, 1e300, 1, 0), Catch::Contains("force segments"));
+  const RunStatistics st = w.run(0.5, 64.0, 4, 16, 0.0, 1, 0);
+  CHECK(st.samples == 64);
+  CHECK(st.segments == 4 * 16 * 4);
+}

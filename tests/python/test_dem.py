@@ -161,3 +161,11 @@ def test_result_saves(curve, tmp_path_factory):
     back = granular.load(path)
     np.testing.assert_array_equal(back["V_mean"], curve["V_mean"])
     assert back.meta["scene"]["distribution"]["distribution"] == "mueth"
+
+
+@pytest.mark.parametrize("kw, name", [(dict(grains=8, blocks=268435457), "grains \\* blocks"),
+                                      (dict(duration=1e30), "duration")])
+def test_run_refuses_counts_beyond_memory_or_time(kw, name):
+    # Overflowed an int (segfault) or cast 1e30 to an integer before.
+    with pytest.raises(ValueError, match=name):
+        dem.StochasticWall().run([0.5], **{"duration": 100.0, "grains": 8, **kw})
