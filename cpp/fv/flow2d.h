@@ -223,6 +223,10 @@ public:
   /// state: the largest difference of an entry, relative to the largest
   /// entry of its row (of the finite-difference Jacobian); collective.
   double jacobian_discrepancy();
+  /// Directional derivatives the exact Jacobian carries per pass (the
+  /// colours of its compressed columns): 25 dof before the structure is
+  /// known, fewer after (compress_colouring).
+  int jacobian_directions() const { return seed_.empty() ? 25 * dof_ : directions_; }
   /// Whether the Newton Jacobian is the exact one (else coloured differences).
   bool exact_jacobian() const { return exact_jacobian_; }
 
@@ -267,13 +271,29 @@ private:
   }
   template <int K>
   void assemble_jacobian_colours(Vec X, Mat P, double shift, std::vector<char>* pattern) const;
+  /// Merges the 25 dof seed directions of the box colouring that no
+  /// equation couples together (given pattern_) into fewer: seed_,
+  /// directions_ and row_entries_.
+  void compress_colouring();
+  /// The seed direction of unknown k of cell (i, j).
+  int seed_direction(int i, int j, int k) const
+  {
+    if (seed_.empty())
+      return box_colour(i, j) * dof_ + k;
+    const int pi = period_[k][0], pj = period_[k][1];
+    return seed_[class_base_[k] + ((i % pi) + pi) % pi + pi * (((j % pj) + pj) % pj)];
+  }
+  /// The colour of cell (i, j) in the box colouring: cells closer than
+  /// five in both directions differ in colour, so that the residual of a
+  /// cell, which reaches two cells, sees each colour at most once.
+  static int box_colour(int i, int j) { return ((i % 5) + 5) % 5 + 5 * (((j % 5) + 5) % 5); }
   /// Coloured finite differences of the residual into matrices like B
   /// (the comparison and the timing of the exact Jacobian).
   MatFDColoring make_fd_colouring(Mat B) const;
   /// The matrix of Newton's Jacobian on da (the steady or the transient
   /// DM): sparse as the residual for the exact Jacobian, the box stencil
   /// for coloured differences.
-  Mat create_newton_matrix(DM da) const;
+  Mat create_newton_matrix(DM da);
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
   /// PETSc's convergence test, and convergence at the residual's floor
   /// (below 1e-6 of the first residual and no longer falling by a tenth a step).
@@ -341,6 +361,24 @@ private:
   bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;
+  /// The Jacobian's structure: (offset, equation, unknown) entries the
+  /// residual couples (stencil_pattern), found once; empty: not yet, or
+  /// the whole box (a law refused the generic states).
+  std::vector<char> pattern_;
+  bool pattern_known_ = false;
+  /// Seed direction of each class (unknown k, cell position modulo the
+  /// period of k: class_base_[k] + (i mod pi) + pi (j mod pj)); empty: the
+  /// box colouring itself (25 dof directions); directions_ in all.
+  std::vector<int> seed_;
+  std::array<std::array<int, 2>, 4> period_{};
+  std::array<int, 4> class_base_{};
+  int directions_ = 0;
+  struct Entry
+  {
+    int di, dj, m;
+  };
+  /// Per equation: the (offset, unknown) entries of a row to read back.
+  std::array<std::vector<Entry>, 4> row_entries_;
 };
 
 } // namespace granular::fv

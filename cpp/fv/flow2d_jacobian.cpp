@@ -4,12 +4,19 @@
 // box stencil of a residual share one; the derivative of a cell's residual
 // in a direction then belongs to the one cell of that colour within two
 // cells of it. One pass of the kernel gives the whole matrix.
+//
+// Once the structure is known (stencil_pattern: about a third of the box
+// is coupled), directions that no equation sees together are merged
+// (compress_colouring): the pass then carries fewer derivatives per value
+// (Dual<32>, <48> or <64> instead of <75> or <100>), and each equation
+// reads its entries back from the merged directions.
 #include "fv/flow2d_residual.h"
 
 #include "core/error.h"
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 namespace granular::fv
 {
@@ -33,41 +40,47 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift, std::ve
   std::vector<int> colours(25);
   int ncells = 0;
   auto emit = [&](int i, int j, int c, const T& r) {
-    if (c == 0)
-    {
-      ncells = 0;
-      for (int colour = 0; colour < 25; ++colour)
-      {
-        // The cell of this colour within two cells of (i, j).
-        int di = ((colour % 5 - i) % 5 + 5) % 5, dj = ((colour / 5 - j) % 5 + 5) % 5;
-        di -= di > 2 ? 5 : 0, dj -= dj > 2 ? 5 : 0;
-        const int ci = i + di, cj = j + dj;
-        if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
-          continue;
-        cells[ncells] = MatStencil{};
-        cells[ncells].i = ci, cells[ncells].j = cj;
-        colours[ncells++] = colour;
-      }
-    }
     if (pattern)
     {
-      // Which (offset, equation, unknown) entries are nonzero anywhere.
+      // Which (offset, equation, unknown) entries are nonzero anywhere:
+      // the box colouring (one direction per colour and unknown).
+      if (c == 0)
+      {
+        ncells = 0;
+        for (int colour = 0; colour < 25; ++colour)
+        {
+          // The cell of this colour within two cells of (i, j).
+          int di = ((colour % 5 - i) % 5 + 5) % 5, dj = ((colour / 5 - j) % 5 + 5) % 5;
+          di -= di > 2 ? 5 : 0, dj -= dj > 2 ? 5 : 0;
+          const int ci = i + di, cj = j + dj;
+          if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
+            continue;
+          cells[ncells] = MatStencil{};
+          cells[ncells].i = ci, cells[ncells].j = cj;
+          colours[ncells++] = colour;
+        }
+      }
       for (int b = 0; b < ncells; ++b)
         for (int m = 0; m < dof; ++m)
           if (r.d[colours[b] * dof + m] != 0.0)
             (*pattern)[pattern_index(cells[b].i - i, cells[b].j - j, c, m)] = 1;
       return;
     }
+    // The entries the structure holds for this equation, each read from
+    // its unknown's direction (no two of a row share one).
     int n = 0;
-    for (int b = 0; b < ncells; ++b)
-      for (int m = 0; m < dof; ++m)
-      {
-        const double v = r.d[colours[b] * dof + m];
-        const bool diagonal = m == c && cells[b].i == i && cells[b].j == j;
-        if (v == 0.0 && !diagonal)
-          continue;
-        cols[n] = cells[b], cols[n].c = m, vals[n++] = v;
-      }
+    for (const Entry& e : row_entries_[c])
+    {
+      const int ci = i + e.di, cj = j + e.dj;
+      if (cj < 0 || cj >= ny || (!g.periodic_i() && (ci < 0 || ci >= nx)))
+        continue;
+      const double v = r.d[seed_direction(ci, cj, e.m)];
+      const bool diagonal = e.m == c && e.di == 0 && e.dj == 0;
+      if (v == 0.0 && !diagonal)
+        continue;
+      cols[n] = MatStencil{};
+      cols[n].i = ci, cols[n].j = cj, cols[n].c = e.m, vals[n++] = v;
+    }
     MatStencil row{};
     row.i = i, row.j = j, row.c = c;
     // Added, not inserted: on a periodic grid narrower than the stencil a
@@ -83,10 +96,120 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift, std::ve
 
 void FlowSolver2D::assemble_jacobian(Vec X, Mat P, double shift, std::vector<char>* pattern) const
 {
-  if (dof_ == 3)
+  // The box colouring finds the structure; the merged directions fill it.
+  const int n = pattern ? 25 * dof_ : jacobian_directions();
+  if (!pattern && row_entries_[0].empty())
+    throw core::InvalidArgument("FlowSolver2D: the Jacobian's structure is not set up");
+  if (n <= 32)
+    assemble_jacobian_colours<32>(X, P, shift, pattern);
+  else if (n <= 48)
+    assemble_jacobian_colours<48>(X, P, shift, pattern);
+  else if (n <= 64)
+    assemble_jacobian_colours<64>(X, P, shift, pattern);
+  else if (n <= 75)
     assemble_jacobian_colours<75>(X, P, shift, pattern);
   else
     assemble_jacobian_colours<100>(X, P, shift, pattern);
+}
+
+void FlowSolver2D::compress_colouring()
+{
+  // The rows' entries (the pattern's, and the whole box without one).
+  const int nd = 25 * dof_;
+  for (int c = 0; c < dof_; ++c)
+  {
+    row_entries_[c].clear();
+    for (int dj = -2; dj <= 2; ++dj)
+      for (int di = -2; di <= 2; ++di)
+        for (int m = 0; m < dof_; ++m)
+          if (!pattern_known_ || pattern_[pattern_index(di, dj, c, m)] || (di == 0 && dj == 0 && m == c))
+            row_entries_[c].push_back({di, dj, m});
+  }
+  seed_.clear();
+  directions_ = nd;
+  PetscBool merge = PETSC_TRUE;
+  GRANULAR_PETSC_CHECK(PetscOptionsGetBool(nullptr, prefix_.c_str(), "-jacobian_merge_directions", &merge, nullptr));
+  if (!pattern_known_ || !merge)
+    return; // the box colouring as it is (the whole box, or as asked)
+
+  // Unknown m is seeded periodically with the smallest period (pi, pj),
+  // 3 to 5 each way, under which the cells it couples into any one
+  // equation fall in distinct classes (u, v and theta couple a 3 x 3
+  // block: 9 classes; the pressure, which the Rhie-Chow flux reaches two
+  // cells out, 25).
+  int classes = 0;
+  for (int m = 0; m < dof_; ++m)
+  {
+    std::array<int, 2> best{5, 5};
+    for (int pi = 3; pi <= 5; ++pi)
+      for (int pj = 3; pj <= 5; ++pj)
+      {
+        if (pi * pj >= best[0] * best[1])
+          continue;
+        bool distinct = true;
+        for (int c = 0; c < dof_ && distinct; ++c)
+          for (const Entry& a : row_entries_[c])
+            for (const Entry& b : row_entries_[c])
+              if (a.m == m && b.m == m && (a.di != b.di || a.dj != b.dj) && (a.di - b.di) % pi == 0 &&
+                  (a.dj - b.dj) % pj == 0)
+                distinct = false;
+        if (distinct)
+          best = {pi, pj};
+      }
+    period_[m] = best;
+    class_base_[m] = classes;
+    classes += best[0] * best[1];
+  }
+  // Classes are the vertices of a graph whose edges join two that some
+  // equation couples together: over one common period of all unknowns,
+  // each equation of each cell position joins the classes of its entries.
+  // A greedy colouring of that graph (most constrained first) merges the
+  // rest. The pattern is the same on every rank, and so is the result.
+  auto lcm = [](int a, int b) { return a / std::gcd(a, b) * b; };
+  int li = 1, lj = 1;
+  for (int m = 0; m < dof_; ++m)
+    li = lcm(li, period_[m][0]), lj = lcm(lj, period_[m][1]);
+  auto wrap = [](int a, int p) { return ((a % p) + p) % p; };
+  auto class_of = [&](int i, int j, int m) {
+    const int pi = period_[m][0], pj = period_[m][1];
+    return class_base_[m] + wrap(i, pi) + pi * wrap(j, pj);
+  };
+  std::vector<std::vector<char>> conflict(classes, std::vector<char>(classes, 0));
+  for (int c = 0; c < dof_; ++c)
+    for (int j = 0; j < lj; ++j)
+      for (int i = 0; i < li; ++i)
+      {
+        const auto& row = row_entries_[c];
+        for (std::size_t a = 0; a < row.size(); ++a)
+          for (std::size_t b = a + 1; b < row.size(); ++b)
+          {
+            const int u = class_of(i + row[a].di, j + row[a].dj, row[a].m);
+            const int v = class_of(i + row[b].di, j + row[b].dj, row[b].m);
+            conflict[u][v] = conflict[v][u] = 1;
+          }
+      }
+  std::vector<int> order(classes), degree(classes, 0);
+  for (int u = 0; u < classes; ++u)
+  {
+    order[u] = u;
+    for (int v = 0; v < classes; ++v)
+      degree[u] += conflict[u][v];
+  }
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return degree[a] > degree[b]; });
+  seed_.assign(classes, -1);
+  directions_ = 0;
+  for (const int u : order)
+  {
+    std::vector<char> taken(classes + 1, 0);
+    for (int v = 0; v < classes; ++v)
+      if (conflict[u][v] && seed_[v] >= 0)
+        taken[seed_[v]] = 1;
+    int colour = 0;
+    while (taken[colour])
+      ++colour;
+    seed_[u] = colour;
+    directions_ = std::max(directions_, colour + 1);
+  }
 }
 
 std::vector<char> FlowSolver2D::stencil_pattern() const
@@ -200,9 +323,24 @@ void FlowSolver2D::set_jacobian(SNES snes, Mat J)
     GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, J, J, SNESComputeJacobianDefaultColor, nullptr));
 }
 
-Mat FlowSolver2D::create_newton_matrix(DM da) const
+Mat FlowSolver2D::create_newton_matrix(DM da)
 {
   Mat J;
+  if (row_entries_[0].empty())
+  {
+    // The structure, found once (the steady and the transient matrices
+    // share it; the comparison with coloured differences needs it too).
+    try
+    {
+      pattern_ = stencil_pattern();
+      pattern_known_ = true;
+    }
+    catch (const std::exception&)
+    {
+      pattern_known_ = false; // a law refused the generic states: the whole box
+    }
+    compress_colouring();
+  }
   if (!exact_jacobian_)
   {
     // Coloured differences take their columns from the matrix's structure:
@@ -213,21 +351,17 @@ Mat FlowSolver2D::create_newton_matrix(DM da) const
   // The exact Jacobian has the structure the residual's dependencies give
   // (stencil_pattern: the box's corner blocks and most pairs of unknowns
   // within a block are never coupled, a third of the box is), which the
-  // factorisation and its fill then see; only nonzero entries are entered.
-  // Should an entry outside it become nonzero (a branch the generic states
-  // did not take), the assembly allocates for it and the preconditioner
-  // sets up afresh.
-  std::vector<char> pattern;
-  try
+  // factorisation and its fill then see; only its entries are computed
+  // (in merged directions) and only the nonzero ones entered. The generic
+  // states take every branch that couples more unknowns (both upwind
+  // directions, loaded walls, viscosities below their caps); the branches
+  // they miss (rest, caps, unloaded walls) couple fewer.
+  if (!pattern_known_)
   {
-    pattern = stencil_pattern();
-  }
-  catch (const std::exception&)
-  {
-    // A law refused the generic states: the whole box stencil.
     GRANULAR_PETSC_CHECK(DMCreateMatrix(da, &J));
     return J;
   }
+  const std::vector<char>& pattern = pattern_;
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_TRUE));
   const PetscErrorCode ierr = DMCreateMatrix(da, &J);
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_FALSE));

@@ -76,10 +76,6 @@ inline int precedence(BoundaryKind k)
 
 inline double factor_or_one(const std::vector<double>& f, std::size_t k) { return f.empty() ? 1.0 : f[k]; }
 
-/// The colour of cell (i, j) in the compressed Jacobian: cells closer than
-/// five in both directions differ in colour, and the residual of a cell
-/// reaches two cells each way (the DMDA's box stencil of width 2).
-inline int jacobian_colour(int i, int j) { return ((i % 5) + 5) % 5 + 5 * (((j % 5) + 5) % 5); }
 
 /// A root x of f found in the values (by bisection, say) becomes, for dual
 /// scalars, a function of the inputs by the implicit-function theorem:
@@ -163,7 +159,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   auto pidx = [&](int i, int j) { return static_cast<std::size_t>(j - gys_) * gxm_ + (i - gxs_); };
 
   // The unknowns: read as they are, or as independent variables seeded by
-  // the colour of their cell (patch-wide, so that each is made once).
+  // their cell's colour (patch-wide, so that each is made once).
   std::vector<std::array<T, 4>> seeded;
   if constexpr (dual)
   {
@@ -173,9 +169,8 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       {
         if (!g.has_cell(i, j))
           continue;
-        const int colour = detail::jacobian_colour(i, j);
         for (int k = 0; k < dof_; ++k)
-          seeded[pidx(i, j)][k] = T::variable(x[j][i][k], colour * dof_ + k);
+          seeded[pidx(i, j)][k] = T::variable(x[j][i][k], seed_direction(i, j, k));
       }
   }
   auto X = [&](int i, int j, int k) -> const T& {
@@ -188,7 +183,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   // the method times the seed (dXdot/dX = shift).
   auto Xdot = [&](int i, int j, int k) -> T {
     if constexpr (dual)
-      return T::variable(xdot[j][i][k], detail::jacobian_colour(i, j) * dof_ + k, shift);
+      return T::variable(xdot[j][i][k], seed_direction(i, j, k), shift);
     else
       return xdot[j][i][k];
   };

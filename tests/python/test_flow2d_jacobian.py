@@ -134,3 +134,41 @@ def test_exact_jacobian_with_inertia(thermal):
         flow = smooth_state(box_flow(Newtonian(0.05), NoSlip(), density=2.0, inertia=True,
                                      options_prefix="jac_inertia_"))
     assert flow.check_jacobian() < TOL
+
+
+def test_merged_directions_fewer_than_the_box_colouring():
+    # Directions no equation couples together are merged (fewer derivatives
+    # per pass); the comparisons above then check the merged assembly. How
+    # many merge depends on the farthest reach of any row (traction sides,
+    # which extrapolate with cell gradients, reach further): never more
+    # than the box colouring's 25 per unknown, and for the silo (walls,
+    # axis, inflow and outlet) two thirds of them.
+    import granular
+
+    flow = box_flow(Bingham(1.0, 0.3, 0.1), NoSlip(), options_prefix="jac_merged_")
+    assert flow.jacobian_directions <= 75
+    # The same matrix as the box colouring's: the same Newton path.
+    granular.set_options({"jacobian_merge_directions": 0}, prefix="jac_unmerged_silo_")
+    runs = []
+    for prefix in ("jac_merged_silo_", "jac_unmerged_silo_"):
+        silo = granular.Silo(cells=(6, 30), options_prefix=prefix)
+        runs.append((silo.flow.jacobian_directions, silo.solve()))
+    (merged, a), (unmerged, b) = runs
+    assert merged <= 70 and unmerged == 100
+    assert [lv["newton_iterations"] for lv in a.meta["solver_statistics"]["levels"]] == \
+        [lv["newton_iterations"] for lv in b.meta["solver_statistics"]["levels"]]
+    for name in ("u", "v", "p"):
+        scale = np.abs(b[name]).max()
+        np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-9 * scale)
+
+
+@pytest.mark.parametrize("nx", [2, 3, 7])
+def test_exact_jacobian_periodic_grid_narrower_or_off_the_periods(nx):
+    # The seeds repeat with periods of 3 to 5 cells; a periodic direction of
+    # nx cells that none divides, or narrower than the stencil (cells
+    # reached both ways round), must still give every entry.
+    g = StructuredGrid2D.rectangle(0.5 * nx, 1.0, nx, 6, periodic_x=True)
+    flow = StokesFlow2D(g, Bingham(1.0, 0.2, 0.1), {"south": NoSlip(), "north": FrictionWall(0.3)},
+                        body_force=(1.0, -0.5), pressure_reference=20.0, options_prefix=f"jac_periodic_{nx}_")
+    smooth_state(flow, p0=20.0)
+    assert flow.check_jacobian() < TOL

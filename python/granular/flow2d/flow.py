@@ -357,6 +357,14 @@ class StokesFlow2D:
         assembly, or coloured finite differences (``exact=False``)."""
         return self._solver.time_jacobian(int(repeats), bool(exact))
 
+    @property
+    def jacobian_directions(self) -> int:
+        """Directional derivatives the exact Jacobian carries per pass: the
+        colours of its compressed columns (25 per unknown in the box
+        colouring, fewer once directions that no equation couples are
+        merged)."""
+        return int(self._solver.jacobian_directions)
+
     def check_jacobian(self) -> float:
         """The exact Jacobian (forward-mode differentiation of the residual,
         what Newton uses unless ``-<prefix>jacobian fd``) against coloured

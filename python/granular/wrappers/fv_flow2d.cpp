@@ -338,6 +338,8 @@ void declare_fv_flow2d(py::module_& m)
           py::arg("side"), py::arg("faces"))
       .def("time_residual", &FlowSolver2D::time_residual, py::arg("repeats"))
       .def("time_jacobian", &FlowSolver2D::time_jacobian, py::arg("repeats"), py::arg("exact") = true)
+      .def_property_readonly("jacobian_directions", &FlowSolver2D::jacobian_directions,
+                             "Directional derivatives per pass of the exact Jacobian (its merged colours)")
       .def("jacobian_discrepancy", &FlowSolver2D::jacobian_discrepancy)
       .def_property_readonly("exact_jacobian", &FlowSolver2D::exact_jacobian)
       .def("ownership", &FlowSolver2D::ownership);
