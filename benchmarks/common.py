@@ -47,8 +47,14 @@ def write(name: str, payload: dict, directory: Optional[Path] = None) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     import granular
 
-    record = {"benchmark": name, "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-              "commit": commit(), "machine": machine(), "granular": granular.info(), **payload}
+    record = {
+        "benchmark": name,
+        "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "commit": commit(),
+        "machine": machine(),
+        "granular": granular.info(),
+        **payload,
+    }
     path = directory / f"{name}.json"
     path.write_text(json.dumps(record, indent=2) + "\n")
     return path

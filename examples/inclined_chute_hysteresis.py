@@ -44,8 +44,9 @@ BOUNDARIES = {
 
 
 def case(depth_d, boundary, cells, tolerance):
-    chute = granular.InclinedChute(MATERIAL, depth=depth_d * D, angle=25.0, z0=Z0, model="yield_stress",
-                                   cells=cells, **BOUNDARIES[boundary])
+    chute = granular.InclinedChute(
+        MATERIAL, depth=depth_d * D, angle=25.0, z0=Z0, model="yield_stress", cells=cells, **BOUNDARIES[boundary]
+    )
     r = flow_thresholds(chute, tolerance=tolerance)
     r["depth_d"] = depth_d
     r["boundary"] = boundary
@@ -55,7 +56,12 @@ def case(depth_d, boundary, cells, tolerance):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/hysteresis")
-    ap.add_argument("--quick", action="store_true", help="3 depths, 40 cells, 0.05 deg")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="3 depths, 40 cells, 0.05 deg (about 10 s; the full run, 7 depths, 100 cells, "
+        "0.01 deg, about 2 minutes on one core)",
+    )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     depths = [10, 20, 40] if args.quick else [5, 10, 15, 20, 30, 40, 60]
@@ -68,23 +74,40 @@ def main():
         return
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    keys = ("boundary", "depth_d", "theta_stop", "theta_start", "start_angle", "stop_angle",
-            "acceleration_angle", "hysteresis", "hysteresis_width", "branch_low_end", "branch_high_end", "runs")
+    keys = (
+        "boundary",
+        "depth_d",
+        "theta_stop",
+        "theta_start",
+        "start_angle",
+        "stop_angle",
+        "acceleration_angle",
+        "hysteresis",
+        "hysteresis_width",
+        "branch_low_end",
+        "branch_high_end",
+        "runs",
+    )
     with open(out / "hysteresis.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(keys)
         for r in results:
             w.writerow([r[k] for k in keys])
     plain = [{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in r.items()} for r in results]
-    (out / "hysteresis.json").write_text(json.dumps({"cells": cells, "tolerance": tolerance, "z0_d": Z0 / D,
-                                                     "cases": plain}, indent=1))
-    print(f"{'boundary':13s} {'H/d':>5s} {'th_stop':>8s} {'th_start':>8s} {'start':>8s} {'stop':>8s} "
-          f"{'accel':>8s}  hysteresis")
+    (out / "hysteresis.json").write_text(
+        json.dumps({"cells": cells, "tolerance": tolerance, "z0_d": Z0 / D, "cases": plain}, indent=1)
+    )
+    print(
+        f"{'boundary':13s} {'H/d':>5s} {'th_stop':>8s} {'th_start':>8s} {'start':>8s} {'stop':>8s} "
+        f"{'accel':>8s}  hysteresis"
+    )
     for r in results:
         acc = "-" if r["acceleration_angle"] is None else f"{r['acceleration_angle']:.3f}"
-        print(f"{r['boundary']:13s} {r['depth_d']:5.0f} {r['theta_stop']:8.3f} {r['theta_start']:8.3f} "
-              f"{r['start_angle']:8.3f} {r['stop_angle']:8.3f} {acc:>8s}  "
-              f"{'yes' if r['hysteresis'] else 'no'} ({r['hysteresis_width']:+.3f} deg)")
+        print(
+            f"{r['boundary']:13s} {r['depth_d']:5.0f} {r['theta_stop']:8.3f} {r['theta_start']:8.3f} "
+            f"{r['start_angle']:8.3f} {r['stop_angle']:8.3f} {acc:>8s}  "
+            f"{'yes' if r['hysteresis'] else 'no'} ({r['hysteresis_width']:+.3f} deg)"
+        )
     plot(results, depths, out / "hysteresis.png")
     print(f"wrote {out / 'hysteresis.png'}, {out / 'hysteresis.json'}, {out / 'hysteresis.csv'}")
 
@@ -105,14 +128,22 @@ def plot(results, depths, path):
         rs = [r for r in results if r["boundary"] == boundary]
         h = [r["depth_d"] for r in rs]
         color = f"C{k}"
-        a.plot(h, [r["start_angle"] for r in rs], m, color=color, mfc="none", ms=9, label=f"start from rest, {boundary}")
+        a.plot(
+            h, [r["start_angle"] for r in rs], m, color=color, mfc="none", ms=9, label=f"start from rest, {boundary}"
+        )
         a.plot(h, [r["stop_angle"] for r in rs], m, color=color, ms=4, label=f"stop from flow, {boundary}")
         acc = [(r["depth_d"], r["acceleration_angle"]) for r in rs if r["acceleration_angle"] is not None]
         if acc:
             a.plot(*zip(*acc), "x", color=color, label=f"runaway, {boundary}")
         mid = rs[len(rs) // 2]
-        b.semilogy(mid["branch_angles"], mid["branch_surface_velocity"], "-" + m, color=color, ms=3,
-                   label=f"{boundary}, H = {mid['depth_d']:.0f} d")
+        b.semilogy(
+            mid["branch_angles"],
+            mid["branch_surface_velocity"],
+            "-" + m,
+            color=color,
+            ms=3,
+            label=f"{boundary}, H = {mid['depth_d']:.0f} d",
+        )
     a.set_xlabel("H / d")
     a.set_ylabel("angle [deg]")
     a.set_title("start, stop and runaway angles")

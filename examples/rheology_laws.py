@@ -1,5 +1,5 @@
-"""Main job until a solver lands: evaluate the constitutive laws of a named
-material, save them to HDF5 and plot them.
+"""Evaluate the constitutive laws of a named material, save them to HDF5 and
+plot them (a few seconds; also `granular laws`).
 
     python examples/rheology_laws.py [--material glass_beads] [--out results]
 

@@ -41,7 +41,7 @@ CASES = {"a1": 1.0, "a5": 5.0}  # case name: dilatancy constant a
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/scaleup")
-    ap.add_argument("--quick", action="store_true", help="100 cells instead of 400 (seconds either way)")
+    ap.add_argument("--quick", action="store_true", help="100 cells instead of 400 (about 3 s either way)")
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     cells = 100 if args.quick else 400
@@ -56,9 +56,11 @@ def main():
     if comm.rank != 0:
         return
     full = next(iter(reports.values())).full
-    print(f"scale-up worked example (MODELS 6, Table 6.1): DP/L = {full.pressure_gradient:g} Pa/m "
-          f"against fluidisation (rho_s - rho_g)(1 - eps_min) g = {full.fluidisation_gradient(full.eps_min):.5g} "
-          f"Pa/m in the plug")
+    print(
+        f"scale-up worked example (MODELS 6, Table 6.1): DP/L = {full.pressure_gradient:g} Pa/m "
+        f"against fluidisation (rho_s - rho_g)(1 - eps_min) g = {full.fluidisation_gradient(full.eps_min):.5g} "
+        f"Pa/m in the plug"
+    )
     for rep in reports.values():
         print()
         print(rep)
@@ -69,13 +71,19 @@ def main():
 
 
 #: The ratios the chart shows: (label, table quantity).
-CHART = [("v_s", "solids velocity v_s (mass mean)"), ("DP/L", "gas pressure gradient DP/L"),
-         ("chi", "chi = DP/(L (rho_s-rho_g) g (1-eps)) (T6.14)"),
-         ("I band", "band inertial number I (solve, uniform equivalent)"),
-         ("band/d", "shear band width (solve) / d"), ("eps band", "porosity band mean (solve)"),
-         ("U plug", "gas U rel. solids, plug (Ergun)"), ("Re_p max", "Re_p max (solve)"),
-         ("gas mean", "gas superficial velocity, section mean (lab)"), ("bypass", "bypass fraction (solve)"),
-         ("t wall/centre", "gas residence time ratio wall/centre (solve)")]
+CHART = [
+    ("v_s", "solids velocity v_s (mass mean)"),
+    ("DP/L", "gas pressure gradient DP/L"),
+    ("chi", "chi = DP/(L (rho_s-rho_g) g (1-eps)) (T6.14)"),
+    ("I band", "band inertial number I (solve, uniform equivalent)"),
+    ("band/d", "shear band width (solve) / d"),
+    ("eps band", "porosity band mean (solve)"),
+    ("U plug", "gas U rel. solids, plug (Ergun)"),
+    ("Re_p max", "Re_p max (solve)"),
+    ("gas mean", "gas superficial velocity, section mean (lab)"),
+    ("bypass", "bypass fraction (solve)"),
+    ("t wall/centre", "gas residence time ratio wall/centre (solve)"),
+]
 
 
 def plot(reports, path):
@@ -93,11 +101,18 @@ def plot(reports, path):
         ax.bar(x + (k - (len(reports) - 1) / 2) * width, [rows[q].ratio for _, q in CHART], width, label=rep.name)
     rep = next(iter(reports.values()))
     scale = rep.model.D / rep.full.D
-    for value, text, style in ((1.0, "1 (kept)", "-"), (scale**0.5, "sqrt(D_m/D_f) (Froude)", "--"),
-                               (scale**2, "(d_m/d_f)^2 (Darcy)", ":")):
+    for value, text, style in (
+        (1.0, "1 (kept)", "-"),
+        (scale**0.5, "sqrt(D_m/D_f) (Froude)", "--"),
+        (scale**2, "(d_m/d_f)^2 (Darcy)", ":"),
+    ):
         ax.axhline(value, color="k", lw=0.8, ls=style, label=text)
-    ax.set(yscale="log", xticks=x, ylabel="model / full scale",
-           title="Scale-up of the worked example (MODELS 6): model-scale over full-scale values")
+    ax.set(
+        yscale="log",
+        xticks=x,
+        ylabel="model / full scale",
+        title="Scale-up of the worked example (MODELS 6): model-scale over full-scale values",
+    )
     ax.set_xticklabels([label for label, _ in CHART], rotation=30, ha="right")
     ax.legend(fontsize=8)
     fig.tight_layout()

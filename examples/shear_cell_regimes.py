@@ -53,20 +53,30 @@ D = BEADS.d
 W, H, V = 10 * D, 45 * D, 0.1
 SIDEWALL = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
 TEMPERATURE = {"rho": BEADS.rho_p * 0.6, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}  # assumed
-REGIMES = {"A": ("sidewall friction, 500 Pa", 500.0, SIDEWALL),
-           "B": ("frictionless sidewalls, 50 Pa", 50.0, None),
-           "C": ("frictionless sidewalls, 1e5 Pa", 1e5, None)}
+REGIMES = {
+    "A": ("sidewall friction, 500 Pa", 500.0, SIDEWALL),
+    "B": ("frictionless sidewalls, 50 Pa", 50.0, None),
+    "C": ("frictionless sidewalls, 1e5 Pa", 1e5, None),
+}
 
 
 def cell(pressure, sidewall, cells):
-    return granular.ShearCellProfile(BEADS, height=H, gap=W, velocity=V, pressure=pressure, sidewall=sidewall,
-                                     cells=cells).solve()
+    return granular.ShearCellProfile(
+        BEADS, height=H, gap=W, velocity=V, pressure=pressure, sidewall=sidewall, cells=cells
+    ).solve()
 
 
 def temperature_cell(pressure, cells):
-    return granular.ShearCellProfile(BEADS.replace(temperature=TEMPERATURE), height=H, gap=W, velocity=V,
-                                     pressure=pressure, sidewall=SIDEWALL, model="granular_temperature",
-                                     cells=cells).solve()
+    return granular.ShearCellProfile(
+        BEADS.replace(temperature=TEMPERATURE),
+        height=H,
+        gap=W,
+        velocity=V,
+        pressure=pressure,
+        sidewall=SIDEWALL,
+        model="granular_temperature",
+        cells=cells,
+    ).solve()
 
 
 def sweep(pressures, cells, comm):
@@ -75,12 +85,22 @@ def sweep(pressures, cells, comm):
     # wall 0: frictionless, 1: sidewall friction, 2: sidewall friction with
     # the granular-temperature model (on its own, coarser grid).
     tasks = [(k, wall) for wall in (0, 1, 2) for k in range(len(pressures))]
-    mine = {(k, wall): (temperature_cell(pressures[k], cells // 8) if wall == 2 else
-                        cell(pressures[k], SIDEWALL if wall else None, cells)).diagnostics
-            for k, wall in tasks[comm.Get_rank()::comm.Get_size()]}
+    mine = {
+        (k, wall): (
+            temperature_cell(pressures[k], cells // 8)
+            if wall == 2
+            else cell(pressures[k], SIDEWALL if wall else None, cells)
+        ).diagnostics
+        for k, wall in tasks[comm.Get_rank() :: comm.Get_size()]
+    }
     found = {key: g for part in comm.allgather(mine) for key, g in part.items()}
-    return {wall: (np.array([found[k, wall]["decay_length"] / D for k in range(len(pressures))]),
-                   [found[k, wall]["regime"] for k in range(len(pressures))]) for wall in (0, 1, 2)}
+    return {
+        wall: (
+            np.array([found[k, wall]["decay_length"] / D for k in range(len(pressures))]),
+            [found[k, wall]["regime"] for k in range(len(pressures))],
+        )
+        for wall in (0, 1, 2)
+    }
 
 
 def plot(runs, warm, pressures, lengths, path):
@@ -99,28 +119,45 @@ def plot(runs, warm, pressures, lengths, path):
     zt, ut = warm["z"] / D, warm["u"] / V
     a.plot(zt, ut, "k--", label="A, granular temperature")
     b.semilogy(zt[ut > 0], ut[ut > 0], "k--", label="A, granular temperature (creep)")
-    a.set(xlim=(0, H / D), ylim=(0, 1.02), xlabel="height z/d", ylabel="u/V",
-          title="(a) velocity profiles (bottom wall moving)")
-    b.set(xlim=(0, H / D), ylim=(1e-6, 1.5), xlabel="height z/d", ylabel="u/V",
-          title="(b) the same, logarithmic")
+    a.set(
+        xlim=(0, H / D),
+        ylim=(0, 1.02),
+        xlabel="height z/d",
+        ylabel="u/V",
+        title="(a) velocity profiles (bottom wall moving)",
+    )
+    b.set(xlim=(0, H / D), ylim=(1e-6, 1.5), xlabel="height z/d", ylabel="u/V", title="(b) the same, logarithmic")
     for mu, text in ((BEADS.mu_s, "mu_s"), (BEADS.mu_2, "mu_2")):
         c.axhline(mu, color="grey", lw=0.8, ls=":")
         c.text(25.0, mu, f" {text}", color="grey", fontsize=8, va="bottom")
-    c.set(xlim=(0, H / D), ylim=(0, 0.8), xlabel="height z/d", ylabel="sigma_zx / sigma_zz",
-          title="(c) stress ratio: falls (A), rises (B), nearly uniform (C)")
-    for wall, label, style in ((0, "frictionless sidewalls", "o-"), (1, "sidewall friction", "s--"),
-                               (2, "sidewall friction, granular temperature", "k^:")):
+    c.set(
+        xlim=(0, H / D),
+        ylim=(0, 0.8),
+        xlabel="height z/d",
+        ylabel="sigma_zx / sigma_zz",
+        title="(c) stress ratio: falls (A), rises (B), nearly uniform (C)",
+    )
+    for wall, label, style in (
+        (0, "frictionless sidewalls", "o-"),
+        (1, "sidewall friction", "s--"),
+        (2, "sidewall friction, granular temperature", "k^:"),
+    ):
         ell, regime = lengths[wall]
         e.loglog(pressures, np.where(np.isfinite(ell), ell, np.nan), style, ms=4, label=label)
         for P, l, g in zip(pressures, ell, regime):
             if np.isfinite(l) and wall < 2:
                 e.annotate(g, (P, l), textcoords="offset points", xytext=(3, 4), fontsize=7)
-    e.set(xlabel="top pressure P [Pa]", ylabel="decay length / d",
-          title="(d) decay length against the load (letters: regime)")
+    e.set(
+        xlabel="top pressure P [Pa]",
+        ylabel="decay length / d",
+        title="(d) decay length against the load (letters: regime)",
+    )
     for ax, where in ((a, "center left"), (b, "lower left"), (c, "upper left"), (e, "upper left")):
         ax.legend(fontsize=8, loc=where)
-    fig.suptitle(f"Confined shear cell, {BEADS.name} (mu(I) constants assumed), W = {W / D:g} d, "
-                 f"H = {H / D:g} d, V = {V:g} m/s", fontsize=11)
+    fig.suptitle(
+        f"Confined shear cell, {BEADS.name} (mu(I) constants assumed), W = {W / D:g} d, H = {H / D:g} d, V = {V:g} m/s",
+        fontsize=11,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -129,7 +166,11 @@ def plot(runs, warm, pressures, lengths, path):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="results/shear_cell")
-    parser.add_argument("--quick", action="store_true", help="coarser grid, short sweep (seconds), for the tests")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="coarser grid, short sweep, for the tests (about 5 s; the full run about 15 s)",
+    )
     args, _ = parser.parse_known_args()
     comm, out = MPI.COMM_WORLD, Path(args.out)
     cells = 1600 if args.quick else 12800
@@ -143,21 +184,25 @@ def main():
         return
     plot(runs, warm, pressures, lengths, out / "shear_cell_regimes.png")
     print(f"shear cell: {BEADS.name}, W = {W / D:g} d, H = {H / D:g} d, V = {V:g} m/s, {cells} cells")
-    print(f"  {'regime':36s} {'diagnosed':>9s} {'slope [1/d]':>12s} {'shear peak [d]':>15s} "
-          f"{'decay length [d]':>17s}")
+    print(f"  {'regime':36s} {'diagnosed':>9s} {'slope [1/d]':>12s} {'shear peak [d]':>15s} {'decay length [d]':>17s}")
     for key, r in runs.items():
         g = r.diagnostics
-        print(f"  {key + ': ' + REGIMES[key][0]:36s} {g['regime']:>9s} {g['stress_ratio_slope'] * D:+12.2e} "
-              f"{g['shear_peak_height'] / D:15.3g} {g['decay_length'] / D:17.3g}")
+        print(
+            f"  {key + ': ' + REGIMES[key][0]:36s} {g['regime']:>9s} {g['stress_ratio_slope'] * D:+12.2e} "
+            f"{g['shear_peak_height'] / D:15.3g} {g['decay_length'] / D:17.3g}"
+        )
     for wall, label in ((0, "frictionless sidewalls"), (1, "sidewall friction")):
         ell = lengths[wall][0]
-        print(f"  decay length, {label}: {ell[0]:.3g} d at {pressures[0]:g} Pa to {ell[-1]:.3g} d at "
-              f"{pressures[-1]:g} Pa")
+        print(
+            f"  decay length, {label}: {ell[0]:.3g} d at {pressures[0]:g} Pa to {ell[-1]:.3g} d at {pressures[-1]:g} Pa"
+        )
     ell = lengths[2][0]
     g = warm.diagnostics
-    print(f"  granular temperature, sidewall friction, {cells // 8} cells: e-folding {g['decay_length'] / D:.3g} d "
-          f"at 500 Pa, creep at mid-height {g['creep_velocity'] / V:.2e} V; from {ell[0]:.3g} d at "
-          f"{pressures[0]:g} Pa to {ell[-1]:.3g} d at {pressures[-1]:g} Pa")
+    print(
+        f"  granular temperature, sidewall friction, {cells // 8} cells: e-folding {g['decay_length'] / D:.3g} d "
+        f"at 500 Pa, creep at mid-height {g['creep_velocity'] / V:.2e} V; from {ell[0]:.3g} d at "
+        f"{pressures[0]:g} Pa to {ell[-1]:.3g} d at {pressures[-1]:g} Pa"
+    )
     print(f"  -> {', '.join(f.name for f in files)}, shear_cell_regimes.png in {out}")
 
 

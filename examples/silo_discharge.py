@@ -42,15 +42,25 @@ from granular.scenes.silo import Silo
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/silo_discharge")
-    ap.add_argument("--quick", action="store_true", help="a coarse grid (seconds)")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="8 x 40 cells, 12 onset steps (about 20 s; the full run, "
+        "16 x 80 cells and 60 steps, about 70 s on one core)",
+    )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
     cells = (8, 40) if args.quick else (16, 80)
     silo = Silo(cells=cells)
     # The onset of discharge first (it starts from rest), then the steady
     # discharge by continuation.
-    onset = silo.discharge_onset(ramp_time=20.0, duration=30.0, steps=12 if args.quick else 60,
-                                 snapshots=4 if args.quick else 7, progress=not args.quick)
+    onset = silo.discharge_onset(
+        ramp_time=20.0,
+        duration=30.0,
+        steps=12 if args.quick else 60,
+        snapshots=4 if args.quick else 7,
+        progress=not args.quick,
+    )
     r = silo.solve(progress=not args.quick)
     out = Path(args.out)
     if comm.rank == 0:
@@ -59,14 +69,22 @@ def main():
     save_xdmf(r, out / "silo", comm=comm)
     d = r.diagnostics
     keys = sorted(k for k in d if k.startswith(("janssen", "walker", "peak", "discharge", "transition")))
-    report = {"cells": list(cells), "diagnostics": {k: d[k] for k in keys + ["newton_iterations", "solve_time"]},
-              "wall": {k: r[k].tolist() for k in ("wall_z", "wall_r", "wall_normal_stress", "wall_shear_stress",
-                                                  "wall_slip_velocity", "wall_theta")},
-              "ramp": r.meta["solver_statistics"]["ramp"],
-              "onset": {"times": onset["onset_times"].tolist(), "wall_z": onset["wall_z"].tolist(),
-                        "wall_normal_stress": onset["onset_wall_normal_stress"].tolist(),
-                        "peak_height_history": onset.diagnostics["peak_height_history"].tolist(),
-                        "least_wall_normal_stress": onset.diagnostics["least_wall_normal_stress"]}}
+    report = {
+        "cells": list(cells),
+        "diagnostics": {k: d[k] for k in keys + ["newton_iterations", "solve_time"]},
+        "wall": {
+            k: r[k].tolist()
+            for k in ("wall_z", "wall_r", "wall_normal_stress", "wall_shear_stress", "wall_slip_velocity", "wall_theta")
+        },
+        "ramp": r.meta["solver_statistics"]["ramp"],
+        "onset": {
+            "times": onset["onset_times"].tolist(),
+            "wall_z": onset["wall_z"].tolist(),
+            "wall_normal_stress": onset["onset_wall_normal_stress"].tolist(),
+            "peak_height_history": onset.diagnostics["peak_height_history"].tolist(),
+            "least_wall_normal_stress": onset.diagnostics["least_wall_normal_stress"],
+        },
+    }
     if comm.rank != 0:
         return
     (out / "silo.json").write_text(json.dumps(report, indent=1, default=float))
@@ -74,25 +92,34 @@ def main():
     # Iteration counts go to silo.json only: round-off may cost one more
     # Newton step on another number of ranks, the state is the same.
     print(f"silo: {cells[0]} x {cells[1]} cells, discharge {d['discharge_rate']:.4g} kg/s")
-    print(f"  wall normal stress: peak {d['peak_wall_normal_stress']:.4g} Pa at z = "
-          f"{d['peak_wall_normal_stress_height']:.3g} m (transition at {d['transition_height']:.3g} m)")
+    print(
+        f"  wall normal stress: peak {d['peak_wall_normal_stress']:.4g} Pa at z = "
+        f"{d['peak_wall_normal_stress_height']:.3g} m (transition at {d['transition_height']:.3g} m)"
+    )
     if "janssen_wall_friction" in d:
-        print(f"  Janssen (cylinder): mu_w {d['janssen_wall_friction']:.3g} "
-              f"({d['janssen_wall_friction_angle_deg']:.3g} deg), K {d['janssen_stress_ratio']:.3g} "
-              f"(internal friction {d['janssen_internal_friction_angle_deg']:.3g} deg), asymptote "
-              f"{d['janssen_asymptote']:.4g} Pa")
+        print(
+            f"  Janssen (cylinder): mu_w {d['janssen_wall_friction']:.3g} "
+            f"({d['janssen_wall_friction_angle_deg']:.3g} deg), K {d['janssen_stress_ratio']:.3g} "
+            f"(internal friction {d['janssen_internal_friction_angle_deg']:.3g} deg), asymptote "
+            f"{d['janssen_asymptote']:.4g} Pa"
+        )
     else:
         print(f"  Janssen fit failed: {d.get('janssen_error')}")
     if "walker_wall_friction" in d:
-        print(f"  Walker (hopper): mu_w {d['walker_wall_friction']:.3g} ({d['walker_wall_friction_angle_deg']:.3g} "
-              f"deg), D {d['walker_stress_ratio']:.3g} (internal friction "
-              f"{d['walker_internal_friction_angle_deg']:.3g} deg)")
+        print(
+            f"  Walker (hopper): mu_w {d['walker_wall_friction']:.3g} ({d['walker_wall_friction_angle_deg']:.3g} "
+            f"deg), D {d['walker_stress_ratio']:.3g} (internal friction "
+            f"{d['walker_internal_friction_angle_deg']:.3g} deg)"
+        )
     else:
         print(f"  Walker fit failed: {d.get('walker_error')}")
     od = onset.diagnostics
-    print(f"  onset (outlet ramped over 20 s): wall stress peak from z = {od['peak_height_start']:.3g} m at rest "
-          f"(hydrostatic) to {od['peak_height_end']:.3g} m; least wall normal stress {od['least_wall_normal_stress']:.4g} "
-          "Pa (negative: the pseudo-fluid pulls while the cold material is set moving)")
+    print(
+        f"  onset (outlet ramped over 20 s): wall stress peak from z = {od['peak_height_start']:.3g} m at rest "
+        f"(hydrostatic) to {od['peak_height_end']:.3g} m; "
+        f"least wall normal stress {od['least_wall_normal_stress']:.4g} "
+        "Pa (negative: the pseudo-fluid pulls while the cold material is set moving)"
+    )
     print(f"  wrote {out / 'silo_discharge.png'}, {out / 'silo.xdmf'}, {out / 'silo.json'}")
 
 
@@ -122,10 +149,20 @@ def plot(silo, r, onset, path):
         from granular.analysis import fit_janssen
 
         cyl = z > silo.hopper_height
-        jf = fit_janssen(z[(z > silo.hopper_height + 0.1 * silo.cylinder_height) & (z < 0.98 * silo.height)],
-                         s[(z > silo.hopper_height + 0.1 * silo.cylinder_height) & (z < 0.98 * silo.height)],
-                         silo.radius, silo.model._params["rho"], silo.g, z_top=silo.height)
-        e.plot(jf.wall_stress(z[cyl]), z[cyl], "r--", label=f"Janssen fit, phi_w {d['janssen_wall_friction_angle_deg']:.3g} deg")
+        jf = fit_janssen(
+            z[(z > silo.hopper_height + 0.1 * silo.cylinder_height) & (z < 0.98 * silo.height)],
+            s[(z > silo.hopper_height + 0.1 * silo.cylinder_height) & (z < 0.98 * silo.height)],
+            silo.radius,
+            silo.model._params["rho"],
+            silo.g,
+            z_top=silo.height,
+        )
+        e.plot(
+            jf.wall_stress(z[cyl]),
+            z[cyl],
+            "r--",
+            label=f"Janssen fit, phi_w {d['janssen_wall_friction_angle_deg']:.3g} deg",
+        )
     e.axhline(silo.hopper_height, color="grey", lw=0.8, ls=":")
     e.set(xlabel="stress [Pa]", ylabel="z [m]", title="wall stresses (transition dotted)")
     e.legend(fontsize=8)

@@ -33,25 +33,35 @@ TITLES = {"mu_i": "mu(I), glass beads", "partially_regularised": "partially regu
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="results/stability")
-    parser.add_argument("--quick", action="store_true", help="small sizes (seconds), for the tests")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="N up to 64, 3 values of I0 per decade, for the tests "
+        "(about 25 s; the full run, N to 128, about 15 minutes on one core)",
+    )
     args, _ = parser.parse_known_args()
     if MPI.COMM_WORLD.Get_rank() != 0:
         return
     per_decade, grids = (3, (16, 32, 64)) if args.quick else (6, (16, 32, 64, 128))
-    I = 10.0 ** (-3 + np.arange(3.5 * per_decade) / per_decade)   # 1e-3 .. ~3
+    I = 10.0 ** (-3 + np.arange(3.5 * per_decade) / per_decade)  # 1e-3 .. ~3
     jop = granular.materials.get("glass_beads").mu_i()
     laws = {"mu_i": jop, "partially_regularised": rheology.PartiallyRegularizedMuI(jop.mu_s, jop.mu_2, jop.I_0)}
     maps = {key: stability.stability_map(law, I, grids) for key, law in laws.items()}
 
     out = Path(args.out)
     json_path = stability.save_json(maps, out / "stability_map.json")
-    png = stability.plot_maps(maps, out / "stability_map.png", titles=TITLES,
-                              representative=[("mu_i", 1e-3), ("mu_i", 0.1), ("mu_i", 2.0),
-                                              ("partially_regularised", 1e-3)])
+    png = stability.plot_maps(
+        maps,
+        out / "stability_map.png",
+        titles=TITLES,
+        representative=[("mu_i", 1e-3), ("mu_i", 0.1), ("mu_i", 2.0), ("partially_regularised", 1e-3)],
+    )
     print(f"stability map: glass beads, I0 = {I[0]:.3g} .. {I[-1]:.3g} ({I.size} values), grids N = {grids}")
     for key, smap in maps.items():
-        print(f"  {TITLES[key]}: theory (Q = 0) at I0 = {[round(e, 4) for e in smap.theory_edges()]}; "
-              f"runs: growth rises with N across {[tuple(round(x, 4) for x in b) for b in smap.numeric_edges()]}")
+        print(
+            f"  {TITLES[key]}: theory (Q = 0) at I0 = {[round(e, 4) for e in smap.theory_edges()]}; "
+            f"runs: growth rises with N across {[tuple(round(x, 4) for x in b) for b in smap.numeric_edges()]}"
+        )
         for c in smap.comparison():
             print(f"    edge {c['theory']:.4g}: runs {c['numeric']:.4g}, {c['steps']:.2f} I-grid steps away")
         for I0 in (1e-3, 0.1, 2.0):

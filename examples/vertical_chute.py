@@ -41,8 +41,7 @@ MATERIAL, B, ANGLE, FACTOR = "glass_beads", 0.02, 28.0, 2.0
 
 def chute(half_width=B, angle=ANGLE, **kw):
     mu_w = math.tan(math.radians(angle))
-    return granular.VerticalChute(MATERIAL, half_width=half_width, wall_friction=mu_w,
-                                  **{"wall": "coulomb", **kw})
+    return granular.VerticalChute(MATERIAL, half_width=half_width, wall_friction=mu_w, **{"wall": "coulomb", **kw})
 
 
 def min_flow_rate(c):
@@ -65,17 +64,23 @@ def widths(r, d):
 
 def table(runs, d, **columns):
     w = np.array([widths(r, d) for r in runs]).reshape(-1, 2)
-    return {**{k: list(map(float, v)) for k, v in columns.items()},
-            "width_99_d": w[:, 0].tolist(), "width_95_d": w[:, 1].tolist()}
+    return {
+        **{k: list(map(float, v)) for k, v in columns.items()},
+        "width_99_d": w[:, 0].tolist(),
+        "width_95_d": w[:, 1].tolist(),
+    }
 
 
 def sweeps(quick, d, q_min):
     n = 4 if quick else 25
     factors = np.geomspace(1.05, 20.0, n)
     c = chute()
-    flow = {"coulomb": table([c.solve(flow_rate=f * q_min) for f in factors], d, flow_rate=factors * q_min,
-                             flow_rate_over_min=factors),
-            "min_flow_rate": q_min}
+    flow = {
+        "coulomb": table(
+            [c.solve(flow_rate=f * q_min) for f in factors], d, flow_rate=factors * q_min, flow_rate_over_min=factors
+        ),
+        "min_flow_rate": q_min,
+    }
     Q = np.geomspace(0.02, 20.0, n) * q_min
     for wall in ("no_slip", "navier"):
         w = chute(wall=wall)
@@ -85,15 +90,17 @@ def sweeps(quick, d, q_min):
     for b in bd * d:
         c = chute(half_width=b)
         runs.append(c.solve(flow_rate=FACTOR * min_flow_rate(c)))
-    width = table(runs, d, b_over_d=bd, plug_edge_from_wall_d=[(b - r.diagnostics["plug_edge"]) / d
-                                                              for b, r in zip(bd * d, runs)])
+    width = table(
+        runs, d, b_over_d=bd, plug_edge_from_wall_d=[(b - r.diagnostics["plug_edge"]) / d for b, r in zip(bd * d, runs)]
+    )
     deg = np.linspace(22, 32, 4 if quick else 21)
     runs = []
     for a in deg:
         c = chute(angle=a)
         runs.append(c.solve(flow_rate=FACTOR * min_flow_rate(c)))
-    friction = table(runs, d, wall_friction_deg=deg,
-                     plug_edge_from_wall_d=[(B - r.diagnostics["plug_edge"]) / d for r in runs])
+    friction = table(
+        runs, d, wall_friction_deg=deg, plug_edge_from_wall_d=[(B - r.diagnostics["plug_edge"]) / d for r in runs]
+    )
     return {"flow_rate": flow, "half_width": width, "wall_friction": friction}
 
 
@@ -108,25 +115,44 @@ def plot(profiles, tables, material, path):
     for label, r, style in profiles:
         x, u = r["y"] / d, r["u"]
         a.plot(np.r_[-x[::-1], x], np.r_[u[::-1], u], style, label=label)
-    a.set(xlim=(-b_d, b_d), ylim=(0, None), xlabel="y/d (slot) or r/d (pipe)", ylabel="u [m/s]",
-          title=f"(a) profiles at one mean velocity (Q = {FACTOR:g} Q_min), b = {b_d:.0f} d")
+    a.set(
+        xlim=(-b_d, b_d),
+        ylim=(0, None),
+        xlabel="y/d (slot) or r/d (pipe)",
+        ylabel="u [m/s]",
+        title=f"(a) profiles at one mean velocity (Q = {FACTOR:g} Q_min), b = {b_d:.0f} d",
+    )
     a.legend(fontsize=8, loc="lower center")
     flow = tables["flow_rate"]
-    for key, label, color in (("coulomb", f"Coulomb {ANGLE:g} deg", "C0"), ("no_slip", "no slip", "C1"),
-                              ("navier", "Navier, lambda = d", "C2")):
+    for key, label, color in (
+        ("coulomb", f"Coulomb {ANGLE:g} deg", "C0"),
+        ("no_slip", "no slip", "C1"),
+        ("navier", "Navier, lambda = d", "C2"),
+    ):
         t = flow[key]
         bq.plot(t["flow_rate"], t["width_99_d"], "o-", color=color, ms=3, label=f"{label}, 0.99")
         bq.plot(t["flow_rate"], t["width_95_d"], "s--", color=color, ms=3, label=f"{label}, 0.95")
     bq.axvline(flow["min_flow_rate"], color="C0", ls=":", lw=0.8)
     bq.text(flow["min_flow_rate"], 0.5, " Q_min (Coulomb)", color="C0", fontsize=8, rotation=90)
     top = max(max(flow[k]["width_99_d"]) for k in ("coulomb", "no_slip", "navier"))
-    bq.set(xscale="log", ylim=(0, 1.3 * top), xlabel="flow rate Q [kg/(m s)]", ylabel="shear-band width / d",
-           title=f"(b) against the flow rate, b = {b_d:.0f} d")
+    bq.set(
+        xscale="log",
+        ylim=(0, 1.3 * top),
+        xlabel="flow rate Q [kg/(m s)]",
+        ylabel="shear-band width / d",
+        title=f"(b) against the flow rate, b = {b_d:.0f} d",
+    )
     bq.legend(fontsize=7, ncol=2, loc="upper left")
     for ax, key, x, xlabel, title in (
-            (bb, "half_width", "b_over_d", "slot half-width b/d", f"(c) against the width, {ANGLE:g} deg wall"),
-            (bf, "wall_friction", "wall_friction_deg", "wall friction angle [deg]",
-             f"(d) against the wall friction, b = {b_d:.0f} d")):
+        (bb, "half_width", "b_over_d", "slot half-width b/d", f"(c) against the width, {ANGLE:g} deg wall"),
+        (
+            bf,
+            "wall_friction",
+            "wall_friction_deg",
+            "wall friction angle [deg]",
+            f"(d) against the wall friction, b = {b_d:.0f} d",
+        ),
+    ):
         t = tables[key]
         ax.plot(t[x], t["width_99_d"], "o-", ms=3, label="width, level 0.99")
         ax.plot(t[x], t["width_95_d"], "s--", ms=3, label="width, level 0.95")
@@ -146,7 +172,9 @@ def plot(profiles, tables, material, path):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="results/vertical_chute")
-    parser.add_argument("--quick", action="store_true", help="small sweeps (seconds), for the tests")
+    parser.add_argument(
+        "--quick", action="store_true", help="small sweeps, for the tests (about 3 s; the full run takes about as long)"
+    )
     args, _ = parser.parse_known_args()
     comm, out = MPI.COMM_WORLD, Path(args.out)
     material = granular.materials.get(MATERIAL)
@@ -155,15 +183,18 @@ def main():
     q_min = min_flow_rate(c)
     Q = FACTOR * q_min
     r = c.solve(flow_rate=Q)
-    result = granular.Result(**{**r.to_dict(), "diagnostics": {
-        **r.diagnostics, "min_flow_rate": q_min, "flow_rate_over_min": FACTOR}})
+    result = granular.Result(
+        **{**r.to_dict(), "diagnostics": {**r.diagnostics, "min_flow_rate": q_min, "flow_rate_over_min": FACTOR}}
+    )
     h5 = result.save(out / "vertical_chute.h5", comm=comm)
     mean_u = Q / (2 * rho * B)
     pipe = chute(geometry="pipe").solve(flow_rate=rho * math.pi * B**2 * mean_u)
-    profiles = [(f"slot, Coulomb {ANGLE:g} deg", r, "C0-"),
-                ("slot, no slip", chute(wall="no_slip").solve(flow_rate=Q), "C1-"),
-                ("slot, Navier, lambda = d", chute(wall="navier").solve(flow_rate=Q), "C2-"),
-                (f"pipe, Coulomb {ANGLE:g} deg", pipe, "C3--")]
+    profiles = [
+        (f"slot, Coulomb {ANGLE:g} deg", r, "C0-"),
+        ("slot, no slip", chute(wall="no_slip").solve(flow_rate=Q), "C1-"),
+        ("slot, Navier, lambda = d", chute(wall="navier").solve(flow_rate=Q), "C2-"),
+        (f"pipe, Coulomb {ANGLE:g} deg", pipe, "C3--"),
+    ]
     tables = sweeps(args.quick, d, q_min)
 
     if comm.Get_rank() == 0:
@@ -174,20 +205,28 @@ def main():
         plot(profiles, tables, material, out / "vertical_chute.png")
         g = r.diagnostics
         w99, w95 = widths(r, d)
-        print(f"vertical chute: {MATERIAL}, slot b = {B / d:.0f} d, Coulomb wall {ANGLE:g} deg, "
-              f"Q = {Q:.4g} kg/(m s) = {FACTOR:g} Q_min")
-        print(f"  shear band {w99:.3f} d (0.99) / {w95:.3f} d (0.95), plug edge {(B - g['plug_edge']) / d:.3f} d "
-              f"from the wall; slip velocity {g['slip_velocity']:.4g} m/s, plug {g['plug_velocity']:.4g} m/s, "
-              f"p = {g['pressure']:.4g} Pa")
+        print(
+            f"vertical chute: {MATERIAL}, slot b = {B / d:.0f} d, Coulomb wall {ANGLE:g} deg, "
+            f"Q = {Q:.4g} kg/(m s) = {FACTOR:g} Q_min"
+        )
+        print(
+            f"  shear band {w99:.3f} d (0.99) / {w95:.3f} d (0.95), plug edge {(B - g['plug_edge']) / d:.3f} d "
+            f"from the wall; slip velocity {g['slip_velocity']:.4g} m/s, plug {g['plug_velocity']:.4g} m/s, "
+            f"p = {g['pressure']:.4g} Pa"
+        )
         for label, s, _ in profiles[1:]:
             w = widths(s, d)
-            print(f"  {label}: shear band {w[0]:.3f} d / {w[1]:.3f} d, slip velocity "
-                  f"{s.diagnostics['slip_velocity']:.4g} m/s, p = {s.diagnostics['pressure']:.4g} Pa")
+            print(
+                f"  {label}: shear band {w[0]:.3f} d / {w[1]:.3f} d, slip velocity "
+                f"{s.diagnostics['slip_velocity']:.4g} m/s, p = {s.diagnostics['pressure']:.4g} Pa"
+            )
         t, f = tables["half_width"], tables["wall_friction"]
-        print(f"  width (0.99): {t['width_99_d'][0]:.3g} d at b = {t['b_over_d'][0]:g} d to "
-              f"{t['width_99_d'][-1]:.3g} d at b = {t['b_over_d'][-1]:g} d; {f['width_99_d'][0]:.3g} d at "
-              f"{f['wall_friction_deg'][0]:g} deg to {f['width_99_d'][-1]:.3g} d at "
-              f"{f['wall_friction_deg'][-1]:g} deg; -> {h5}, sweeps.json, vertical_chute.png in {out}")
+        print(
+            f"  width (0.99): {t['width_99_d'][0]:.3g} d at b = {t['b_over_d'][0]:g} d to "
+            f"{t['width_99_d'][-1]:.3g} d at b = {t['b_over_d'][-1]:g} d; {f['width_99_d'][0]:.3g} d at "
+            f"{f['wall_friction_deg'][0]:g} deg to {f['width_99_d'][-1]:.3g} d at "
+            f"{f['wall_friction_deg'][-1]:g} deg; -> {h5}, sweeps.json, vertical_chute.png in {out}"
+        )
 
 
 if __name__ == "__main__":

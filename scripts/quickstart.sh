@@ -69,6 +69,10 @@ if [ "$mode" = run ]; then
 fi
 
 # -- tests --------------------------------------------------------------------
+say "lint and format (ruff, configured in pyproject.toml)"
+"$VENV/bin/ruff" check python tests examples benchmarks
+"$VENV/bin/ruff" format --check python tests examples benchmarks
+
 say "C++ unit tests (ctest: serial and mpirun -n 2)"
 cmake -S . -B build/cpp-tests -G Ninja -DGRANULAR_BUILD_PYTHON=OFF -DGRANULAR_BUILD_TESTS=ON
 cmake --build build/cpp-tests

@@ -89,8 +89,15 @@ def reference_bed(geometry: str, cells: int) -> ref.Bed:
 def as_fields(r) -> dict:
     """A granular Result in the reference's names."""
     d = r.diagnostics
-    return {"x": r["x"], "u": r["solids_velocity"], "eps": r["porosity"], "q": r["gas_superficial_velocity"],
-            "p": d["pressure"], "slip": d["slip_velocity"], "bypass": d["bypass_fraction"]}
+    return {
+        "x": r["x"],
+        "u": r["solids_velocity"],
+        "eps": r["porosity"],
+        "q": r["gas_superficial_velocity"],
+        "p": d["pressure"],
+        "slip": d["slip_velocity"],
+        "bypass": d["bypass_fraction"],
+    }
 
 
 def errors(a: dict, b: dict) -> dict:
@@ -100,9 +107,14 @@ def errors(a: dict, b: dict) -> dict:
     def field(k):
         return float(np.max(np.abs(a[k] - b[k])) / np.max(np.abs(b[k])))
 
-    e = {"u": field("u"), "eps": field("eps"), "q": field("q"), "p": abs(a["p"] / b["p"] - 1.0),
-         "slip": abs(a["slip"] - b["slip"]) / umax,
-         "bypass": abs(a["bypass"] / b["bypass"] - 1.0) if b["bypass"] > 0 else abs(a["bypass"])}
+    e = {
+        "u": field("u"),
+        "eps": field("eps"),
+        "q": field("q"),
+        "p": abs(a["p"] / b["p"] - 1.0),
+        "slip": abs(a["slip"] - b["slip"]) / umax,
+        "bypass": abs(a["bypass"] / b["bypass"] - 1.0) if b["bypass"] > 0 else abs(a["bypass"]),
+    }
     e["max"] = max(e.values())
     return e
 
@@ -137,17 +149,30 @@ def solve_rates(geometry: str, cells: int, repeat: int) -> dict:
     # SciPy's time hardly depends on its tolerance (DOP853 takes few steps on
     # this smooth stress): its tightest, for the record.
     t_tight = timed(lambda: ref.solve(bed, FROUDE, GRADIENT, method="ivp", rtol=TOLS[-1]), repeat)
-    return {"geometry": geometry, "cells": cells, "froude": FROUDE, "pressure_gradient": GRADIENT,
-            "granular_solves_per_s": 1.0 / t_pkg, "scipy_solves_per_s": 1.0 / t_sp,
-            "numpy_closed_form_solves_per_s": 1.0 / t_ex,
-            "ratio_scipy_time_over_granular": t_sp / t_pkg, "ratio_closed_form_time_over_granular": t_ex / t_pkg,
-            "granular_error": err_pkg, "scipy_error": {k: v for k, v in pick.items() if k != "tol"},
-            "scipy_tolerance": tol, "accuracy_matched": matched,
-            "scipy_solves_per_s_at_tightest_tolerance": {"tol": TOLS[-1], "solves_per_s": 1.0 / t_tight,
-                                                         "error": ladder[-1]["max"]},
-            "disagreement_granular_scipy": errors(pkg, scipy_sol),
-            "scipy_tolerance_ladder": ladder,
-            "band_width_over_b": exact["band"] / B_HALF, "bypass_fraction": exact["bypass"]}
+    return {
+        "geometry": geometry,
+        "cells": cells,
+        "froude": FROUDE,
+        "pressure_gradient": GRADIENT,
+        "granular_solves_per_s": 1.0 / t_pkg,
+        "scipy_solves_per_s": 1.0 / t_sp,
+        "numpy_closed_form_solves_per_s": 1.0 / t_ex,
+        "ratio_scipy_time_over_granular": t_sp / t_pkg,
+        "ratio_closed_form_time_over_granular": t_ex / t_pkg,
+        "granular_error": err_pkg,
+        "scipy_error": {k: v for k, v in pick.items() if k != "tol"},
+        "scipy_tolerance": tol,
+        "accuracy_matched": matched,
+        "scipy_solves_per_s_at_tightest_tolerance": {
+            "tol": TOLS[-1],
+            "solves_per_s": 1.0 / t_tight,
+            "error": ladder[-1]["max"],
+        },
+        "disagreement_granular_scipy": errors(pkg, scipy_sol),
+        "scipy_tolerance_ladder": ladder,
+        "band_width_over_b": exact["band"] / B_HALF,
+        "bypass_fraction": exact["bypass"],
+    }
 
 
 def _granular_kind(err: Exception) -> str:
@@ -181,8 +206,14 @@ def granular_point(mb):
         except (granular.SolverError, ValueError) as err:
             return {"fail": _granular_kind(err)}
         d = r.diagnostics
-        return {"bypass": d["bypass_fraction"], "p": d["pressure"], "slip": d["slip_velocity"],
-                "umax": float(np.max(r["solids_velocity"])), "reverses": d["gas_reverses_at_centre"]}
+        return {
+            "bypass": d["bypass_fraction"],
+            "p": d["pressure"],
+            "slip": d["slip_velocity"],
+            "umax": float(np.max(r["solids_velocity"])),
+            "reverses": d["gas_reverses_at_centre"],
+        }
+
     return point
 
 
@@ -192,8 +223,15 @@ def reference_point(bed, method, tol):
             r = ref.solve(bed, f, G, method=method, rtol=tol)
         except ref.NoSolution as err:
             return {"fail": err.kind}
-        return {"bypass": r["bypass"], "p": r["p"], "slip": r["slip"], "umax": float(np.max(r["u"])),
-                "reverses": r["gas_reverses_at_centre"], "margin": r["margin"]}
+        return {
+            "bypass": r["bypass"],
+            "p": r["p"],
+            "slip": r["slip"],
+            "umax": float(np.max(r["u"])),
+            "reverses": r["gas_reverses_at_centre"],
+            "margin": r["margin"],
+        }
+
     return point
 
 
@@ -220,20 +258,24 @@ def compare_maps(a: dict, b: dict) -> dict:
         return max((fn(k) for k in keys), default=0.0)
 
     only_first = [k for k in a if "fail" in a[k] and "fail" not in b[k]]
-    return {"solved_by_both": len(both), "gas_rises_at_centre_in_both": len(rising),
-            "time_on_points_both_solve_s": [sum(a[k]["t"] for k in both), sum(b[k]["t"] for k in both)],
-            "smallest_fluidisation_margin_of_the_second_where_only_the_first_fails": min(
-                (b[k].get("margin", math.nan) for k in only_first), default=None),
-            "reversal_flag_differs": sum(a[k]["reverses"] != b[k]["reverses"] for k in both),
-            "max_bypass_difference": worst(rising, lambda k: abs(a[k]["bypass"] - b[k]["bypass"])),
-            "max_bypass_relative_difference": worst(rising, lambda k: abs(a[k]["bypass"] / b[k]["bypass"] - 1)),
-            "max_bypass_relative_difference_gas_reversing": worst(
-                [k for k in both if k not in rising], lambda k: abs(a[k]["bypass"] / b[k]["bypass"] - 1)),
-            "max_pressure_relative_difference": worst(both, lambda k: abs(a[k]["p"] / b[k]["p"] - 1)),
-            "max_slip_difference_over_max_velocity": worst(both, lambda k: abs(a[k]["slip"] - b[k]["slip"])
-                                                          / b[k]["umax"]),
-            "failed_only_in_first": sorted([list(k) for k in only_first]),
-            "failed_only_in_second": sorted([list(k) for k in a if "fail" not in a[k] and "fail" in b[k]])}
+    return {
+        "solved_by_both": len(both),
+        "gas_rises_at_centre_in_both": len(rising),
+        "time_on_points_both_solve_s": [sum(a[k]["t"] for k in both), sum(b[k]["t"] for k in both)],
+        "smallest_fluidisation_margin_of_the_second_where_only_the_first_fails": min(
+            (b[k].get("margin", math.nan) for k in only_first), default=None
+        ),
+        "reversal_flag_differs": sum(a[k]["reverses"] != b[k]["reverses"] for k in both),
+        "max_bypass_difference": worst(rising, lambda k: abs(a[k]["bypass"] - b[k]["bypass"])),
+        "max_bypass_relative_difference": worst(rising, lambda k: abs(a[k]["bypass"] / b[k]["bypass"] - 1)),
+        "max_bypass_relative_difference_gas_reversing": worst(
+            [k for k in both if k not in rising], lambda k: abs(a[k]["bypass"] / b[k]["bypass"] - 1)
+        ),
+        "max_pressure_relative_difference": worst(both, lambda k: abs(a[k]["p"] / b[k]["p"] - 1)),
+        "max_slip_difference_over_max_velocity": worst(both, lambda k: abs(a[k]["slip"] - b[k]["slip"]) / b[k]["umax"]),
+        "failed_only_in_first": sorted([list(k) for k in only_first]),
+        "failed_only_in_second": sorted([list(k) for k in a if "fail" not in a[k] and "fail" in b[k]]),
+    }
 
 
 def failures(outcome: dict) -> dict:
@@ -265,20 +307,25 @@ def main():
     # the map and at the end say how disturbed the run was.
     load = {"start": os.getloadavg()[0]}
     rows = {}
-    print(f"moving bed, b = {B_HALF / D:g} d, mu_w = {MU_W}, Fr_s = {FROUDE}, DP/L = {GRADIENT:g} Pa/m; "
-          f"best of {repeat}")
-    print(f"{'case':18s} {'granular [1/s]':>14s} {'error':>8s} {'SciPy [1/s]':>12s} {'error':>8s} {'tol':>6s} "
-          f"{'ratio':>6s} {'closed form [1/s]':>18s} {'ratio':>6s} {'|granular - SciPy|':>18s}")
+    print(
+        f"moving bed, b = {B_HALF / D:g} d, mu_w = {MU_W}, Fr_s = {FROUDE}, DP/L = {GRADIENT:g} Pa/m; best of {repeat}"
+    )
+    print(
+        f"{'case':18s} {'granular [1/s]':>14s} {'error':>8s} {'SciPy [1/s]':>12s} {'error':>8s} {'tol':>6s} "
+        f"{'ratio':>6s} {'closed form [1/s]':>18s} {'ratio':>6s} {'|granular - SciPy|':>18s}"
+    )
     for geometry in ("slot", "pipe"):
         for cells in cells_list:
             r = solve_rates(geometry, cells, repeat)
             rows[f"{geometry}, {cells} cells"] = r
             flag = "" if r["accuracy_matched"] else "  (SciPy less accurate: its best)"
-            print(f"{geometry + ', ' + str(cells) + ' cells':18s} {r['granular_solves_per_s']:14.0f} "
-                  f"{r['granular_error']['max']:8.1e} {r['scipy_solves_per_s']:12.0f} {r['scipy_error']['max']:8.1e} "
-                  f"{r['scipy_tolerance']:6.0e} {r['ratio_scipy_time_over_granular']:6.2f} "
-                  f"{r['numpy_closed_form_solves_per_s']:18.0f} {r['ratio_closed_form_time_over_granular']:6.2f} "
-                  f"{r['disagreement_granular_scipy']['max']:18.1e}{flag}")
+            print(
+                f"{geometry + ', ' + str(cells) + ' cells':18s} {r['granular_solves_per_s']:14.0f} "
+                f"{r['granular_error']['max']:8.1e} {r['scipy_solves_per_s']:12.0f} {r['scipy_error']['max']:8.1e} "
+                f"{r['scipy_tolerance']:6.0e} {r['ratio_scipy_time_over_granular']:6.2f} "
+                f"{r['numpy_closed_form_solves_per_s']:18.0f} {r['ratio_closed_form_time_over_granular']:6.2f} "
+                f"{r['disagreement_granular_scipy']['max']:18.1e}{flag}"
+            )
 
     load["before_map"] = os.getloadavg()[0]
     map_tol = rows[f"slot, {cells_list[-1]} cells"]["scipy_tolerance"]
@@ -289,63 +336,99 @@ def main():
     cmp_gs, cmp_ge, cmp_se = compare_maps(out_g, out_s), compare_maps(out_g, out_e), compare_maps(out_s, out_e)
     # Points granular refuses and the equations solve: at which DP/L.
     only_g = sorted({float(gradients[j]) for i, j in cmp_gs["failed_only_in_first"]})
-    bmap = {"shape": [n_map, n_map], "points": n_map * n_map, "cells": map_cells, "geometry": "slot",
-            "half_width_d": B_HALF / D, "wall_friction": MU_W,
-            "froude": froudes.tolist(), "pressure_gradient": gradients.tolist(),
-            "scipy_tolerance": map_tol, "repeat": map_repeat, "extrapolated_from": None,
-            "granular": {"time_s": t_g, "times_s": times_g, **failures(out_g)},
-            "scipy": {"time_s": t_s, "times_s": times_s, **failures(out_s)},
-            "numpy_closed_form": {"time_s": t_e, "times_s": times_e, **failures(out_e)},
-            "ratio_scipy_time_over_granular": t_s / t_g, "ratio_closed_form_time_over_granular": t_e / t_g,
-            "granular_vs_scipy": cmp_gs, "granular_vs_closed_form": cmp_ge, "scipy_vs_closed_form": cmp_se,
-            "ratio_scipy_time_over_granular_on_points_both_solve":
-                cmp_gs["time_on_points_both_solve_s"][1] / cmp_gs["time_on_points_both_solve_s"][0],
-            "pressure_gradients_refused_only_by_granular": only_g}
-    print(f"bypass map {n_map} x {n_map} (slot, {map_cells} cells, best of {map_repeat}): granular {t_g:.2f} s "
-          f"({bmap['granular']['failed']} without solution {bmap['granular']['failed_by_kind']}), SciPy "
-          f"(tol {map_tol:.0e}) {t_s:.2f} s ({bmap['scipy']['failed']} {bmap['scipy']['failed_by_kind']}), ratio "
-          f"{t_s / t_g:.2f}; closed form {t_e:.2f} s, ratio {t_e / t_g:.2f}")
+    bmap = {
+        "shape": [n_map, n_map],
+        "points": n_map * n_map,
+        "cells": map_cells,
+        "geometry": "slot",
+        "half_width_d": B_HALF / D,
+        "wall_friction": MU_W,
+        "froude": froudes.tolist(),
+        "pressure_gradient": gradients.tolist(),
+        "scipy_tolerance": map_tol,
+        "repeat": map_repeat,
+        "extrapolated_from": None,
+        "granular": {"time_s": t_g, "times_s": times_g, **failures(out_g)},
+        "scipy": {"time_s": t_s, "times_s": times_s, **failures(out_s)},
+        "numpy_closed_form": {"time_s": t_e, "times_s": times_e, **failures(out_e)},
+        "ratio_scipy_time_over_granular": t_s / t_g,
+        "ratio_closed_form_time_over_granular": t_e / t_g,
+        "granular_vs_scipy": cmp_gs,
+        "granular_vs_closed_form": cmp_ge,
+        "scipy_vs_closed_form": cmp_se,
+        "ratio_scipy_time_over_granular_on_points_both_solve": cmp_gs["time_on_points_both_solve_s"][1]
+        / cmp_gs["time_on_points_both_solve_s"][0],
+        "pressure_gradients_refused_only_by_granular": only_g,
+    }
+    print(
+        f"bypass map {n_map} x {n_map} (slot, {map_cells} cells, best of {map_repeat}): granular {t_g:.2f} s "
+        f"({bmap['granular']['failed']} without solution {bmap['granular']['failed_by_kind']}), SciPy "
+        f"(tol {map_tol:.0e}) {t_s:.2f} s ({bmap['scipy']['failed']} {bmap['scipy']['failed_by_kind']}), ratio "
+        f"{t_s / t_g:.2f}; closed form {t_e:.2f} s, ratio {t_e / t_g:.2f}"
+    )
     tg, ts = cmp_gs["time_on_points_both_solve_s"]
-    print(f"  on the {cmp_gs['solved_by_both']} points both solve: granular {tg:.2f} s, SciPy {ts:.2f} s, "
-          f"ratio {ts / tg:.2f}")
-    print(f"  where both solve ({cmp_gs['solved_by_both']}): bypass differs by at most "
-          f"{cmp_gs['max_bypass_difference']:.1e} ({cmp_gs['max_bypass_relative_difference']:.1e} relative; "
-          f"gas rising at the centre), p by {cmp_gs['max_pressure_relative_difference']:.1e}")
+    print(
+        f"  on the {cmp_gs['solved_by_both']} points both solve: granular {tg:.2f} s, SciPy {ts:.2f} s, "
+        f"ratio {ts / tg:.2f}"
+    )
+    print(
+        f"  where both solve ({cmp_gs['solved_by_both']}): bypass differs by at most "
+        f"{cmp_gs['max_bypass_difference']:.1e} ({cmp_gs['max_bypass_relative_difference']:.1e} relative; "
+        f"gas rising at the centre), p by {cmp_gs['max_pressure_relative_difference']:.1e}"
+    )
     if only_g:
-        print(f"  refused by granular only: {len(cmp_gs['failed_only_in_first'])} points, at DP/L = "
-              + ", ".join(f"{g:.0f}" for g in only_g) + " Pa/m (reported as fluidised; the smallest "
-              f"(rho_s - rho_g)(1 - eps) g / (DP/L) of the equations' solutions there is "
-              f"{cmp_gs['smallest_fluidisation_margin_of_the_second_where_only_the_first_fails']:.3g})")
+        print(
+            f"  refused by granular only: {len(cmp_gs['failed_only_in_first'])} points, at DP/L = "
+            + ", ".join(f"{g:.0f}" for g in only_g)
+            + " Pa/m (reported as fluidised; the smallest "
+            f"(rho_s - rho_g)(1 - eps) g / (DP/L) of the equations' solutions there is "
+            f"{cmp_gs['smallest_fluidisation_margin_of_the_second_where_only_the_first_fails']:.3g})"
+        )
     if cmp_gs["failed_only_in_second"]:
         print(f"  refused by SciPy only: {len(cmp_gs['failed_only_in_second'])} points")
 
     load["end"] = os.getloadavg()[0]
-    print(f"  load average (1 min, {os.cpu_count()} cores): start {load['start']:.2f}, before the map "
-          f"{load['before_map']:.2f}, end {load['end']:.2f}")
+    print(
+        f"  load average (1 min, {os.cpu_count()} cores): start {load['start']:.2f}, before the map "
+        f"{load['before_map']:.2f}, end {load['end']:.2f}"
+    )
     solve_max = max(r["disagreement_granular_scipy"]["max"] for r in rows.values())
     payload = {
-        "quick": quick, "repeat": repeat, "threads": 1, "load_average_1min": load,
-        "problem": {"material": "moving_bed (thesis Table 5.1)", "half_width_d": B_HALF / D, "wall_friction": MU_W,
-                    "grading": 2.0, "loosest_solid_fraction": ref.Bed().phi_loosest,
-                    "gas": {"rho_g": 1.0, "eta_g": 1e-5}},
-        "note": ("solves per second on one core, best of `repeat` trials of ~0.1 s each after a warm-up (2 shared cores: the "
-                 "best is the least disturbed); ratio = the other's time over granular's (> 1: granular faster); "
-                 "error = largest componentwise difference from the closed-form stress on the same faces and "
-                 "quadrature (velocity, porosity, gas flux over their maxima; p and bypass relative; slip over "
-                 "the largest velocity); SciPy (solve_ivp DOP853 + brentq) timed at the loosest rtol whose "
-                 "error <= max(granular's, 1e-13). granular's error is its native stress table's, O(h^2) at the "
-                 "plug edge (h = b/(4 cells)). Map: examples/moving_bed_maps.py (a) at 40 x 40, every point "
-                 "in turn, failures timed as they happen; its '*_vs_*' entries compare where both solve (time_on_points_"
-                 "both_solve_s: [first, second]). granular refuses every DP/L above rho_s g phi_loosest = 2943 "
-                 "Pa/m as 'fluidised' (the native solver's bracket of p needs the loosest column to outweigh "
-                 "the gas); the equations have solutions there below fluidisation of the actual wall layer "
-                 "(smallest_fluidisation_margin_...), which the SciPy and closed-form maps solve."),
+        "quick": quick,
+        "repeat": repeat,
+        "threads": 1,
+        "load_average_1min": load,
+        "problem": {
+            "material": "moving_bed (thesis Table 5.1)",
+            "half_width_d": B_HALF / D,
+            "wall_friction": MU_W,
+            "grading": 2.0,
+            "loosest_solid_fraction": ref.Bed().phi_loosest,
+            "gas": {"rho_g": 1.0, "eta_g": 1e-5},
+        },
+        "note": (
+            "solves per second on one core, best of `repeat` trials of ~0.1 s each after a warm-up "
+            "(2 shared cores: the "
+            "best is the least disturbed); ratio = the other's time over granular's (> 1: granular faster); "
+            "error = largest componentwise difference from the closed-form stress on the same faces and "
+            "quadrature (velocity, porosity, gas flux over their maxima; p and bypass relative; slip over "
+            "the largest velocity); SciPy (solve_ivp DOP853 + brentq) timed at the loosest rtol whose "
+            "error <= max(granular's, 1e-13). granular's error is its native stress table's, O(h^2) at the "
+            "plug edge (h = b/(4 cells)). Map: examples/moving_bed_maps.py (a) at 40 x 40, every point "
+            "in turn, failures timed as they happen; its '*_vs_*' entries compare where both solve (time_on_points_"
+            "both_solve_s: [first, second]). granular refuses every DP/L above rho_s g phi_loosest = 2943 "
+            "Pa/m as 'fluidised' (the native solver's bracket of p needs the loosest column to outweigh "
+            "the gas); the equations have solutions there below fluidisation of the actual wall layer "
+            "(smallest_fluidisation_margin_...), which the SciPy and closed-form maps solve."
+        ),
         "solves": rows,
         "map": bmap,
-        "max_disagreement": {"solves_granular_vs_scipy": solve_max,
-                             "map_bypass_granular_vs_scipy": cmp_gs["max_bypass_difference"],
-                             "map_bypass_relative_granular_vs_scipy": cmp_gs["max_bypass_relative_difference"],
-                             "map_pressure_relative_granular_vs_scipy": cmp_gs["max_pressure_relative_difference"]},
+        "max_disagreement": {
+            "solves_granular_vs_scipy": solve_max,
+            "map_bypass_granular_vs_scipy": cmp_gs["max_bypass_difference"],
+            "map_bypass_relative_granular_vs_scipy": cmp_gs["max_bypass_relative_difference"],
+            "map_pressure_relative_granular_vs_scipy": cmp_gs["max_pressure_relative_difference"],
+        },
     }
     if quick and args.out is None:
         return

@@ -168,17 +168,20 @@ class _IvpStress:
         rg, mu0, bm, ad, phimax = bed.rho_s * bed.g, bed.mu_0, bed.b_mu, bed.dilatancy, bed.phi_max
 
         if bed.slot:
+
             def rhs(x, t):
                 s = t[0] / p
                 return [rg * (phimax - ad * max(s - mu0, 0.0) / bm) - G]
         else:
+
             def rhs(x, t):
                 s = t[0] / p
                 return [rg * (phimax - ad * max(s - mu0, 0.0) / bm) - G - t[0] / x]
 
         tau_e = mu0 * p
-        sol = integrate.solve_ivp(rhs, (self.edge, b), [tau_e], method="DOP853", rtol=rtol,
-                                  atol=rtol * tau_e, dense_output=dense)
+        sol = integrate.solve_ivp(
+            rhs, (self.edge, b), [tau_e], method="DOP853", rtol=rtol, atol=rtol * tau_e, dense_output=dense
+        )
         if not sol.success:
             raise RuntimeError(f"solve_ivp: {sol.message}")
         self.tau_w = float(sol.y[0, -1])
@@ -212,8 +215,11 @@ def wall_pressure(bed: Bed, G: float, method: str = "exact", rtol: float = 1e-12
     b, c = bed.half_width, (1.0 if bed.slot else 0.5)
     phi_w = float(_phi(bed, bed.mu_w))
     if phi_w < bed.phi_loosest:
-        raise NoSolution("closure", f"the wall friction {bed.mu_w} needs phi = {phi_w:.4g} at the wall, looser than "
-                         f"phi_loosest = {bed.phi_loosest}: the closure does not hold")
+        raise NoSolution(
+            "closure",
+            f"the wall friction {bed.mu_w} needs phi = {phi_w:.4g} at the wall, looser than "
+            f"phi_loosest = {bed.phi_loosest}: the closure does not hold",
+        )
     w_min = bed.rho_s * bed.g * phi_w - G
     if w_min <= 0.0:
         raise NoSolution("fluidised", f"DP/L = {G} Pa/m carries the whole weight of the wall layer: fluidised")
@@ -279,15 +285,21 @@ def solve(bed: Bed, froude: float, G: float, method: str = "exact", rtol: float 
     if bed.slot:
         m_n, m_b, factor, area_w = tn + G * nodes, st.wall() + G * b, 2.0, 2.0 * np.ones_like(x)
     else:
-        m_n, m_b, factor, area_w = nodes * tn + 0.5 * G * nodes**2, b * st.wall() + 0.5 * G * b * b, \
-            2.0 * math.pi, 2.0 * math.pi * x
+        m_n, m_b, factor, area_w = (
+            nodes * tn + 0.5 * G * nodes**2,
+            b * st.wall() + 0.5 * G * b * b,
+            2.0 * math.pi,
+            2.0 * math.pi * x,
+        )
     moment = float(np.sum(wts * m_n * gd))
     area = _trapezoid(area_w, x)
     w_mean = froude * math.sqrt(bed.g * bed.d)
     Q = bed.rho_s * w_mean * _trapezoid(phi * area_w, x)
     slip = (Q * bed.g / factor - moment) / m_b
     if slip < 0.0:
-        raise NoSolution("out_of_reach", f"Fr_s = {froude}: the shear band alone carries more than the imposed solids flow")
+        raise NoSolution(
+            "out_of_reach", f"Fr_s = {froude}: the shear band alone carries more than the imposed solids flow"
+        )
     u = slip + u_shear
 
     eps = 1.0 - phi
@@ -301,10 +313,26 @@ def solve(bed: Bed, froude: float, G: float, method: str = "exact", rtol: float 
     gas_flow = _trapezoid(q * area_w, x)
     w = q / (gas_flow / area)
     bypass = 0.5 * _trapezoid(np.abs(w - 1.0) * area_w, x) / area
-    return {"x": x, "tau": tau, "phi": phi, "eps": eps, "I": I, "u": u, "U": U, "q": q, "w": w,
-            "p": p, "slip": slip, "bypass": bypass, "gas_flow": gas_flow, "solids_flow": Q,
-            "plug_edge": st.edge, "band": b - st.edge, "margin": margin,
-            "gas_reverses_at_centre": bool(q[0] <= 0.0)}
+    return {
+        "x": x,
+        "tau": tau,
+        "phi": phi,
+        "eps": eps,
+        "I": I,
+        "u": u,
+        "U": U,
+        "q": q,
+        "w": w,
+        "p": p,
+        "slip": slip,
+        "bypass": bypass,
+        "gas_flow": gas_flow,
+        "solids_flow": Q,
+        "plug_edge": st.edge,
+        "band": b - st.edge,
+        "margin": margin,
+        "gas_reverses_at_centre": bool(q[0] <= 0.0),
+    }
 
 
 __all__ = ["Bed", "NoSolution", "faces", "solve", "wall_pressure"]

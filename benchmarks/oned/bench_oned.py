@@ -105,7 +105,7 @@ LAW = dict(mu_inf=0.55, c=0.2, zeta=0.5)
 MEAN_U = 80.0 / (RHO * 2 * B)
 FLOW = {"slot": 80.0, "pipe": RHO * math.pi * B**2 * MEAN_U}
 H, ANGLE = 20 * D, 25.0
-TOLS = [10.0**-k for k in range(3, 14)] + [1.2e-14]   # quad refuses epsrel < 50 eps
+TOLS = [10.0**-k for k in range(3, 14)] + [1.2e-14]  # quad refuses epsrel < 50 eps
 EPS4 = 4 * np.finfo(float).eps
 RTOL_IVP = 100 * np.finfo(float).eps  # solve_ivp's floor
 PHI_MAX, PHI_MIN = BEADS.phi_max, BEADS.phi_min
@@ -180,9 +180,11 @@ def closed_form_vertical(geometry, wall, faces, Q):
         p = tau_w / MU_W
         u_w = (Q - parts(p)[2]) / (RHO * area)
     else:
+
         def flow_of(p):
             _, _, shear, gd_w = parts(p)
             return shear + RHO * area * slip_velocity(wall, tau_w, p, gd_w)
+
         p = pressure_from_flow(flow_of, tau_w, Q, 1e-300)
         u_w = slip_velocity(wall, tau_w, p, parts(p)[3])
     a, S, _, _ = parts(p)
@@ -216,12 +218,15 @@ def scipy_vertical(geometry, wall, faces, Q, tol):
         p = tau_w / MU_W
         u_w = (Q - shear_flux(p)) / (RHO * area)
     else:
-        p = pressure_from_flow(lambda p: shear_flux(p) + RHO * area * slip_velocity(wall, tau_w, p, gd(B, p)),
-                               tau_w, Q, 1e-15)
+        p = pressure_from_flow(
+            lambda p: shear_flux(p) + RHO * area * slip_velocity(wall, tau_w, p, gd(B, p)), tau_w, Q, 1e-15
+        )
         u_w = slip_velocity(wall, tau_w, p, gd(B, p))
     ys = MU_S * p / (c * RHO * G)
-    pieces = [integrate.quad(gd, max(lo, ys), hi, args=(p,), epsabs=0, epsrel=tol, limit=200)[0]
-              if hi > ys else 0.0 for lo, hi in zip(faces[:-1], faces[1:])]
+    pieces = [
+        integrate.quad(gd, max(lo, ys), hi, args=(p,), epsabs=0, epsrel=tol, limit=200)[0] if hi > ys else 0.0
+        for lo, hi in zip(faces[:-1], faces[1:])
+    ]
     return p, u_w + np.r_[np.cumsum(pieces[::-1])[::-1], 0.0]
 
 
@@ -237,8 +242,10 @@ def scipy_incline(z0, slip_length, faces, tol):
         return I0 * (mu - MU_S) / (MU_2 - mu) * math.sqrt(p / RHO_P) / D if mu > MU_S else 0.0
 
     plug = H - MU_S * z0 / (t - MU_S) if z0 > 0 else H
-    pieces = [integrate.quad(gd, lo, min(hi, plug), epsabs=0, epsrel=tol, limit=200)[0] if lo < plug else 0.0
-              for lo, hi in zip(faces[:-1], faces[1:])]
+    pieces = [
+        integrate.quad(gd, lo, min(hi, plug), epsabs=0, epsrel=tol, limit=200)[0] if lo < plug else 0.0
+        for lo, hi in zip(faces[:-1], faces[1:])
+    ]
     return None, slip_length * gd(0.0) + np.r_[0.0, np.cumsum(pieces)]
 
 
@@ -261,8 +268,13 @@ def scipy_phi_closure(wall, faces, Q, tol):
     def column(p):
         ys = min(B, MU_S * p / (RHO_P * PHI_MAX * G))
         rhs = lambda y, t: [RHO_P * G * phi_of(t[0] / p)]  # noqa: E731
-        sol = integrate.solve_ivp(rhs, (ys, B), [MU_S * p], method="DOP853", rtol=rtol, atol=rtol * MU_S * p,
-                                  dense_output=True) if ys < B else None
+        sol = (
+            integrate.solve_ivp(
+                rhs, (ys, B), [MU_S * p], method="DOP853", rtol=rtol, atol=rtol * MU_S * p, dense_output=True
+            )
+            if ys < B
+            else None
+        )
         tau = lambda y: RHO_P * PHI_MAX * G * y if y <= ys or sol is None else sol.sol(y)[0]  # noqa: E731
         tau_w = tau(B)
         return ys, tau, tau_w, tau_w / p < MU_2 and inertial(tau_w / p) <= 1.0  # closure valid
@@ -274,25 +286,30 @@ def scipy_phi_closure(wall, faces, Q, tol):
         return 2 / G * integrate.quad(lambda y: tau(y) * gd(y, tau, p), ys, B, epsabs=0, epsrel=tol, limit=200)[0]
 
     if wall == "coulomb":
+
         def F(p):
             _, _, tau_w, ok = column(p)
             return tau_w / p - MU_W if ok else 1.0
-        p = optimize.brentq(F, RHO_P * PHI_MIN * G * B / MU_W, RHO_P * PHI_MAX * G * B / MU_W, xtol=1e-300,
-                            rtol=EPS4)
+
+        p = optimize.brentq(F, RHO_P * PHI_MIN * G * B / MU_W, RHO_P * PHI_MAX * G * B / MU_W, xtol=1e-300, rtol=EPS4)
         ys, tau, tau_w, _ = column(p)
         u_w = (Q - shear_flux(p, ys, tau)) / (2 * tau_w / G)
     else:
+
         def f(lp):
             p = math.exp(lp)
             ys, tau, _, ok = column(p)
             return shear_flux(p, ys, tau) / Q - 1.0 if ok else 1e3
+
         lo = math.log(RHO_P * PHI_MIN * G * B / MU_2) + 1e-12  # wall ratio >= mu_2: beyond the closure
-        hi = math.log(RHO_P * PHI_MAX * G * B / MU_S) + 1e-9   # a plug: no flow
+        hi = math.log(RHO_P * PHI_MAX * G * B / MU_S) + 1e-9  # a plug: no flow
         p = math.exp(optimize.brentq(f, lo, hi, xtol=1e-15, rtol=EPS4))
         ys, tau, _, _ = column(p)
         u_w = 0.0
-    pieces = [integrate.quad(gd, max(lo, ys), hi, args=(tau, p), epsabs=0, epsrel=tol, limit=200)[0]
-              if hi > ys else 0.0 for lo, hi in zip(faces[:-1], faces[1:])]
+    pieces = [
+        integrate.quad(gd, max(lo, ys), hi, args=(tau, p), epsabs=0, epsrel=tol, limit=200)[0] if hi > ys else 0.0
+        for lo, hi in zip(faces[:-1], faces[1:])
+    ]
     return p, u_w + np.r_[np.cumsum(pieces[::-1])[::-1], 0.0]
 
 
@@ -323,12 +340,21 @@ def scipy_shear_cell(P, friction, faces, tol):
 
     def overshot(z, s):
         return s[1]
+
     edge.terminal = overshot.terminal = True
     overshot.direction = -1
 
     def shoot(S, t_eval=None, events=(edge, overshot)):
-        return integrate.solve_ivp(rhs, (0.0, SC_H), [S, SC_V], method="DOP853", rtol=rtol,
-                                   atol=[rtol * mu_s * P, rtol * SC_V], events=events, t_eval=t_eval)
+        return integrate.solve_ivp(
+            rhs,
+            (0.0, SC_H),
+            [S, SC_V],
+            method="DOP853",
+            rtol=rtol,
+            atol=[rtol * mu_s * P, rtol * SC_V],
+            events=events,
+            t_eval=t_eval,
+        )
 
     def miss(S):  # u(H), or -V (H - z_0)/H if u reaches 0 at z_0 < H: continuous and falling in S
         sol = shoot(S)
@@ -371,9 +397,11 @@ def numpy_vertical(geometry, wall, faces, Q):
         pieces, shear, _ = profile(p)
         u_w = (Q - shear) / (RHO * area)
     else:
+
         def flow_of(p):
             _, shear, gd_w = profile(p)
             return shear + RHO * area * slip_velocity(wall, tau_w, p, gd_w)
+
         p = pressure_from_flow(flow_of, tau_w, Q, 1e-15)
         pieces, _, gd_w = profile(p)
         u_w = slip_velocity(wall, tau_w, p, gd_w)
@@ -448,8 +476,7 @@ def scipy_temperature_shear_cell(faces, tol):
         return np.array([a[0] - 1.0, b[1], a[2] - SC_V, b[2]])
 
     tau0 = float(ey.viscosity(1.0)) * SC_V / SC_H
-    guess = np.vstack([np.ones(faces.size), np.zeros(faces.size), SC_V * (1 - faces / SC_H),
-                       np.full(faces.size, tau0)])
+    guess = np.vstack([np.ones(faces.size), np.zeros(faces.size), SC_V * (1 - faces / SC_H), np.full(faces.size, tau0)])
     sol = integrate.solve_bvp(rhs, bc, faces, guess, tol=tol, bc_tol=tol, max_nodes=200000)
     if not sol.success:
         return None, np.full(faces.size, np.inf)
@@ -505,69 +532,146 @@ def _cases(cells):
     out = {}
     for geometry in ("slot", "pipe"):
         for wall in ("coulomb", "no_slip", "navier", "law"):
+
             def make(n, geometry=geometry, wall=wall):
-                return granular.VerticalChute(BEADS, half_width=B, geometry=geometry, wall=law if wall == "law" else wall,
-                                              wall_friction=MU_W, slip_length_factor=LAMBDA / D, solid_fraction=PHI,
-                                              cells=n)
+                return granular.VerticalChute(
+                    BEADS,
+                    half_width=B,
+                    geometry=geometry,
+                    wall=law if wall == "law" else wall,
+                    wall_friction=MU_W,
+                    slip_length_factor=LAMBDA / D,
+                    solid_fraction=PHI,
+                    cells=n,
+                )
+
             Q = FLOW[geometry]
             out[f"VerticalChute {geometry}, {wall}"] = dict(
-                package=lambda chute, Q=Q: chute.solve(flow_rate=Q), make=make,
+                package=lambda chute, Q=Q: chute.solve(flow_rate=Q),
+                make=make,
                 scipy=lambda faces, tol, g=geometry, w=wall, Q=Q: scipy_vertical(g, w, faces, Q, tol),
                 numpy=lambda faces, g=geometry, w=wall, Q=Q: numpy_vertical(g, w, faces, Q),
                 reference=lambda faces, g=geometry, w=wall, Q=Q: closed_form_vertical(g, w, faces, Q),
-                reference_name="closed form", grid="y")
+                reference_name="closed form",
+                grid="y",
+            )
     for base, z0, lam in (("no_slip", 0.0, 0.0), ("navier", D, LAMBDA)):
+
         def make(n, base=base, z0=z0):
-            return granular.InclinedChute(BEADS, depth=H, angle=ANGLE, z0=z0, base=base, slip_length_factor=LAMBDA / D,
-                                          solid_fraction=PHI, cells=n)
+            return granular.InclinedChute(
+                BEADS,
+                depth=H,
+                angle=ANGLE,
+                z0=z0,
+                base=base,
+                slip_length_factor=LAMBDA / D,
+                solid_fraction=PHI,
+                cells=n,
+            )
+
         fine = None if z0 == 0 else make(20000).solve()
         out[f"InclinedChute {base}, z0 = {z0 / D:g} d"] = dict(
-            package=lambda chute: chute.solve(), make=make,
+            package=lambda chute: chute.solve(),
+            make=make,
             scipy=lambda faces, tol, z0=z0, lam=lam: scipy_incline(z0, lam, faces, tol),
             numpy=lambda faces, z0=z0, lam=lam: numpy_incline(z0, lam, faces),
-            reference=(lambda faces: (None, bagnold(np.asarray(faces)))) if z0 == 0 else
-            (lambda faces, fine=fine: (None, np.interp(faces, fine["z"], fine["u"]))),
-            reference_name="Bagnold" if z0 == 0 else "granular, 20000 cells", grid="z", fine=fine)
+            reference=(lambda faces: (None, bagnold(np.asarray(faces))))
+            if z0 == 0
+            else (lambda faces, fine=fine: (None, np.interp(faces, fine["z"], fine["u"]))),
+            reference_name="Bagnold" if z0 == 0 else "granular, 20000 cells",
+            grid="z",
+            fine=fine,
+        )
     for wall in ("coulomb", "no_slip"):
+
         def make(n, wall=wall):
-            return granular.VerticalChute(BEADS, half_width=B, model="phi_closure", wall=wall, wall_friction=MU_W,
-                                          cells=n)
+            return granular.VerticalChute(
+                BEADS, half_width=B, model="phi_closure", wall=wall, wall_friction=MU_W, cells=n
+            )
+
         out[f"VerticalChute phi_closure slot, {wall}"] = dict(
-            package=lambda chute: chute.solve(flow_rate=FLOW["slot"]), make=make,
-            scipy=lambda faces, tol, w=wall: scipy_phi_closure(w, faces, FLOW["slot"], tol), numpy=None,
-            grid="y", **refined(make, cells, lambda chute: chute.solve(flow_rate=FLOW["slot"]), "y", "pressure"))
+            package=lambda chute: chute.solve(flow_rate=FLOW["slot"]),
+            make=make,
+            scipy=lambda faces, tol, w=wall: scipy_phi_closure(w, faces, FLOW["slot"], tol),
+            numpy=None,
+            grid="y",
+            **refined(make, cells, lambda chute: chute.solve(flow_rate=FLOW["slot"]), "y", "pressure"),
+        )
     sidewall = rh.SaturatingWallFriction(**SC_SIDEWALL)
     for regime, (P, friction) in SC_REGIMES.items():
+
         def make(n, P=P, friction=friction):
-            return granular.ShearCellProfile(SC, height=SC_H, gap=SC_W, velocity=SC_V, pressure=P,
-                                             sidewall=sidewall if friction else None, lateral_ratio=SC_K,
-                                             solid_fraction=PHI, cells=n)
+            return granular.ShearCellProfile(
+                SC,
+                height=SC_H,
+                gap=SC_W,
+                velocity=SC_V,
+                pressure=P,
+                sidewall=sidewall if friction else None,
+                lateral_ratio=SC_K,
+                solid_fraction=PHI,
+                cells=n,
+            )
+
         out[f"ShearCellProfile regime {regime}"] = dict(
-            package=lambda cell: cell.solve(), make=make,
-            scipy=lambda faces, tol, P=P, friction=friction: scipy_shear_cell(P, friction, faces, tol), numpy=None,
-            grid="z", **refined(make, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"))
+            package=lambda cell: cell.solve(),
+            make=make,
+            scipy=lambda faces, tol, P=P, friction=friction: scipy_shear_cell(P, friction, faces, tol),
+            numpy=None,
+            grid="z",
+            **refined(make, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"),
+        )
 
     def make_tc(n):
-        return granular.VerticalChute(SILO, half_width=TC_B, model="granular_temperature", wall="no_slip",
-                                      wall_temperature=TC_THETA_W, cells=n)
+        return granular.VerticalChute(
+            SILO, half_width=TC_B, model="granular_temperature", wall="no_slip", wall_temperature=TC_THETA_W, cells=n
+        )
+
     out["VerticalChute granular_temperature slot, no_slip"] = dict(
-        package=lambda chute: chute.solve(pressure=TC_P), make=make_tc, scipy=scipy_temperature_chute,
-        numpy=None, tols=BVP_TOLS, grid="y",
-        **refined(make_tc, cells, lambda chute: chute.solve(pressure=TC_P), "y", "flow_rate"))
+        package=lambda chute: chute.solve(pressure=TC_P),
+        make=make_tc,
+        scipy=scipy_temperature_chute,
+        numpy=None,
+        tols=BVP_TOLS,
+        grid="y",
+        **refined(make_tc, cells, lambda chute: chute.solve(pressure=TC_P), "y", "flow_rate"),
+    )
     warm = SC.replace(temperature=SC_TEMPERATURE)
 
     def make_tsc(n):
-        return granular.ShearCellProfile(warm, height=SC_H, gap=SC_W, velocity=SC_V, pressure=SC_REGIMES["A"][0],
-                                         sidewall=sidewall, lateral_ratio=SC_K, model="granular_temperature",
-                                         cells=n)
+        return granular.ShearCellProfile(
+            warm,
+            height=SC_H,
+            gap=SC_W,
+            velocity=SC_V,
+            pressure=SC_REGIMES["A"][0],
+            sidewall=sidewall,
+            lateral_ratio=SC_K,
+            model="granular_temperature",
+            cells=n,
+        )
+
     def make_ys(n):
         return granular.InclinedChute(YS, depth=YS_H, angle=YS_ANGLE, z0=YS_Z0, model="yield_stress", cells=n)
+
     out["InclinedChute yield_stress, insulated"] = dict(
-        package=lambda chute: chute.solve(), make=make_ys, scipy=scipy_yield_stress, numpy=None, tols=BVP_TOLS,
-        grid="z", **refined(make_ys, cells, lambda chute: chute.solve(), "z", "surface_velocity"))
+        package=lambda chute: chute.solve(),
+        make=make_ys,
+        scipy=scipy_yield_stress,
+        numpy=None,
+        tols=BVP_TOLS,
+        grid="z",
+        **refined(make_ys, cells, lambda chute: chute.solve(), "z", "surface_velocity"),
+    )
     out["ShearCellProfile granular_temperature A"] = dict(
-        package=lambda cell: cell.solve(), make=make_tsc, scipy=scipy_temperature_shear_cell, numpy=None,
-        tols=BVP_TOLS, grid="z", **refined(make_tsc, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"))
+        package=lambda cell: cell.solve(),
+        make=make_tsc,
+        scipy=scipy_temperature_shear_cell,
+        numpy=None,
+        tols=BVP_TOLS,
+        grid="z",
+        **refined(make_tsc, cells, lambda cell: cell.solve(), "z", "bottom_shear_stress"),
+    )
     return out
 
 
@@ -585,8 +689,13 @@ def refined(make, cells, solve, grid, scalar):
         # nested: the same faces (to an ulp: z_k = k H/n is rounded differently)
         assert np.max(np.abs(fine[grid][::REFINE] - faces)) <= 4 * np.finfo(float).eps * faces[-1]
         return fine.diagnostics[scalar], fine["u"][::REFINE]
-    return dict(reference=reference, reference_name=f"granular, {REFINE * cells} cells", scalar=scalar,
-                check_cells=CHECK * cells)
+
+    return dict(
+        reference=reference,
+        reference_name=f"granular, {REFINE * cells} cells",
+        scalar=scalar,
+        check_cells=CHECK * cells,
+    )
 
 
 def errors(p, u, p_ref, u_ref):
@@ -612,8 +721,10 @@ def main():
     warnings.filterwarnings("ignore", category=integrate.IntegrationWarning)
     rows = {}
     print(f"{'':40s} {'granular':>18s} {'SciPy (quad, solve_ivp) + brentq':>31s} {'NumPy Gauss-5':>24s}")
-    print(f"{'case':40s} {'[1/s]':>9s} {'error':>8s} {'[1/s]':>8s} {'error':>8s} {'tol':>7s} {'ratio':>6s} "
-          f"{'[1/s]':>8s} {'error':>8s} {'ratio':>6s}  reference (its check)")
+    print(
+        f"{'case':40s} {'[1/s]':>9s} {'error':>8s} {'[1/s]':>8s} {'error':>8s} {'tol':>7s} {'ratio':>6s} "
+        f"{'[1/s]':>8s} {'error':>8s} {'ratio':>6s}  reference (its check)"
+    )
     for name, c in cases(args.cells, args.only).items():
         chute = c["make"](args.cells)
         r = c["package"](chute)
@@ -630,8 +741,12 @@ def main():
         # times them (nested grids: np.interp reads the coarse faces exactly).
         n_check = c.get("check_cells", 40000 if c.get("fine") is not None else 20000)
         finer = c["package"](c["make"](n_check))
-        check, pcheck = errors(None if p_ref is None else finer.diagnostics.get(scalar),
-                               np.interp(faces, finer[c["grid"]], finer["u"]), p_ref, u_ref)
+        check, pcheck = errors(
+            None if p_ref is None else finer.diagnostics.get(scalar),
+            np.interp(faces, finer[c["grid"]], finer["u"]),
+            p_ref,
+            u_ref,
+        )
         check_name = f"granular, {n_check} cells"
         ladder = []
         for tol in c.get("tols", TOLS):
@@ -643,42 +758,74 @@ def main():
         t_pkg = timed(lambda: c["package"](chute), repeat)
         if not math.isfinite(err_sp):
             # SciPy found no solution at any tolerance: nothing to time.
-            rows[name] = {"cells": args.cells, "granular_solves_per_s": 1 / t_pkg, "granular_error": err_pkg,
-                          f"granular_{scalar}_error": perr_pkg, "scipy_failed": True,
-                          "scipy_note": "solve_bvp did not converge from the uniform guess at any tolerance",
-                          "reference": c["reference_name"],
-                          "reference_check": {"against": check_name, "difference": check}}
-            print(f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e}   SciPy solve_bvp: no solution from the uniform "
-                  f"guess at any tolerance  {c['reference_name']} ({check:.0e})")
+            rows[name] = {
+                "cells": args.cells,
+                "granular_solves_per_s": 1 / t_pkg,
+                "granular_error": err_pkg,
+                f"granular_{scalar}_error": perr_pkg,
+                "scipy_failed": True,
+                "scipy_note": "solve_bvp did not converge from the uniform guess at any tolerance",
+                "reference": c["reference_name"],
+                "reference_check": {"against": check_name, "difference": check},
+            }
+            print(
+                f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e}   SciPy solve_bvp: no solution from the uniform "
+                f"guess at any tolerance  {c['reference_name']} ({check:.0e})"
+            )
             continue
         t_sp = timed(lambda: c["scipy"](faces, tol), repeat)
         if c["numpy"] is not None:
             err_np, perr_np = errors(*c["numpy"](faces), p_ref, u_ref)
             t_np = timed(lambda: c["numpy"](faces), repeat)
-            np_row = {"numpy_gauss5_solves_per_s": 1 / t_np, "numpy_gauss5_error": err_np,
-                      f"numpy_gauss5_{scalar}_error": perr_np, "ratio_granular_over_numpy_gauss5": t_np / t_pkg}
+            np_row = {
+                "numpy_gauss5_solves_per_s": 1 / t_np,
+                "numpy_gauss5_error": err_np,
+                f"numpy_gauss5_{scalar}_error": perr_np,
+                "ratio_granular_over_numpy_gauss5": t_np / t_pkg,
+            }
             np_text = f"{1 / t_np:8.0f} {err_np:8.1e} {t_np / t_pkg:6.2f}"
         else:  # no NumPy version of the method (RK4 tables, shooting)
             np_row, np_text = {}, f"{'-':>8s} {'-':>8s} {'-':>6s}"
-        rows[name] = {"cells": args.cells, "granular_solves_per_s": 1 / t_pkg, "granular_error": err_pkg,
-                      f"granular_{scalar}_error": perr_pkg, "scipy_solves_per_s": 1 / t_sp, "scipy_error": err_sp,
-                      f"scipy_{scalar}_error": perr_sp, "scipy_tolerance": tol, "accuracy_matched": matched,
-                      "ratio_granular_over_scipy": t_sp / t_pkg, **np_row, "reference": c["reference_name"],
-                      "reference_check": {"against": check_name, "difference": check,
-                                          **({} if pcheck is None else {f"{scalar}_difference": pcheck})},
-                      "scipy_tolerance_ladder": [{"tol": a, "error": e, f"{scalar}_error": pe}
-                                                 for a, e, pe in ladder]}
+        rows[name] = {
+            "cells": args.cells,
+            "granular_solves_per_s": 1 / t_pkg,
+            "granular_error": err_pkg,
+            f"granular_{scalar}_error": perr_pkg,
+            "scipy_solves_per_s": 1 / t_sp,
+            "scipy_error": err_sp,
+            f"scipy_{scalar}_error": perr_sp,
+            "scipy_tolerance": tol,
+            "accuracy_matched": matched,
+            "ratio_granular_over_scipy": t_sp / t_pkg,
+            **np_row,
+            "reference": c["reference_name"],
+            "reference_check": {
+                "against": check_name,
+                "difference": check,
+                **({} if pcheck is None else {f"{scalar}_difference": pcheck}),
+            },
+            "scipy_tolerance_ladder": [{"tol": a, "error": e, f"{scalar}_error": pe} for a, e, pe in ladder],
+        }
         flag = "" if matched else "  (SciPy not as accurate: its best)"
-        print(f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e} {1 / t_sp:8.0f} {err_sp:8.1e} {tol:7.0e} "
-              f"{t_sp / t_pkg:6.1f} {np_text}  {c['reference_name']} ({check:.0e}){flag}")
+        print(
+            f"{name:40s} {1 / t_pkg:9.0f} {err_pkg:8.1e} {1 / t_sp:8.0f} {err_sp:8.1e} {tol:7.0e} "
+            f"{t_sp / t_pkg:6.1f} {np_text}  {c['reference_name']} ({check:.0e}){flag}"
+        )
     if args.quick or args.only:
         return
-    path = write("oned", {"cells": args.cells, "repeat": repeat, "threads": 1,
-                          "note": "solves per second on one core; error = max |u - u_ref| / max |u_ref| over the "
-                                  "output points; ratio > 1 means granular is faster; SciPy timed at the loosest "
-                                  "tolerance of its ladder with error <= max(granular's, 50 eps) (or its best, "
-                                  "flagged); numpy_gauss5 is granular's method in vectorised NumPy",
-                          "cases": rows})
+    path = write(
+        "oned",
+        {
+            "cells": args.cells,
+            "repeat": repeat,
+            "threads": 1,
+            "note": "solves per second on one core; error = max |u - u_ref| / max |u_ref| over the "
+            "output points; ratio > 1 means granular is faster; SciPy timed at the loosest "
+            "tolerance of its ladder with error <= max(granular's, 50 eps) (or its best, "
+            "flagged); numpy_gauss5 is granular's method in vectorised NumPy",
+            "cases": rows,
+        },
+    )
     print(f"wrote {path}")
 
 

@@ -87,40 +87,66 @@ def main():
     ey = rh.EyringTemperatureModel()
     cl = rh.PhiClosure(law, 0.83, 0.75, D, RHO)
     cases = {
-        "mu(I)": (lambda: evaluate(law._cpp.mu, I), lambda: numpy_mu(I), lambda: numpy_mu_and_derivative(I),
-                  lambda: np.max(np.abs(law.mu(I) - numpy_mu(I)) / numpy_mu(I))),
-        "viscosity(p, gd)": (lambda: evaluate(rheo._cpp.viscosity, p, gd), lambda: numpy_viscosity(p, gd),
-                             lambda: numpy_viscosity_and_derivatives(p, gd),
-                             lambda: np.max(np.abs(rheo.viscosity(p, gd) / numpy_viscosity(p, gd) - 1))),
-        "eyring viscosity(theta)": (lambda: evaluate(ey._cpp.viscosity, theta, 1000.0), lambda: numpy_eyring(theta),
-                                    lambda: numpy_eyring_and_derivatives(theta),
-                                    lambda: np.max(np.abs(ey.viscosity(theta) / numpy_eyring(theta) - 1))),
-        "closure pressure(phi, gd)": (lambda: evaluate(cl._cpp.pressure, phi, gd),
-                                      lambda: numpy_closure_pressure(phi, gd),
-                                      lambda: numpy_closure_pressure_and_derivatives(phi, gd),
-                                      lambda: np.max(np.abs(cl.pressure(phi, gd) / numpy_closure_pressure(phi, gd) - 1))),
+        "mu(I)": (
+            lambda: evaluate(law._cpp.mu, I),
+            lambda: numpy_mu(I),
+            lambda: numpy_mu_and_derivative(I),
+            lambda: np.max(np.abs(law.mu(I) - numpy_mu(I)) / numpy_mu(I)),
+        ),
+        "viscosity(p, gd)": (
+            lambda: evaluate(rheo._cpp.viscosity, p, gd),
+            lambda: numpy_viscosity(p, gd),
+            lambda: numpy_viscosity_and_derivatives(p, gd),
+            lambda: np.max(np.abs(rheo.viscosity(p, gd) / numpy_viscosity(p, gd) - 1)),
+        ),
+        "eyring viscosity(theta)": (
+            lambda: evaluate(ey._cpp.viscosity, theta, 1000.0),
+            lambda: numpy_eyring(theta),
+            lambda: numpy_eyring_and_derivatives(theta),
+            lambda: np.max(np.abs(ey.viscosity(theta) / numpy_eyring(theta) - 1)),
+        ),
+        "closure pressure(phi, gd)": (
+            lambda: evaluate(cl._cpp.pressure, phi, gd),
+            lambda: numpy_closure_pressure(phi, gd),
+            lambda: numpy_closure_pressure_and_derivatives(phi, gd),
+            lambda: np.max(np.abs(cl.pressure(phi, gd) / numpy_closure_pressure(phi, gd) - 1)),
+        ),
     }
     rows = {}
-    print(f"{'law':28s} {'native [Meval/s]':>17s} {'numpy value':>12s} {'numpy v+d':>10s} "
-          f"{'ratio (value)':>14s} {'ratio (v+d)':>12s}  max rel. diff")
+    print(
+        f"{'law':28s} {'native [Meval/s]':>17s} {'numpy value':>12s} {'numpy v+d':>10s} "
+        f"{'ratio (value)':>14s} {'ratio (v+d)':>12s}  max rel. diff"
+    )
     for name, (native, numpy_value, numpy_full, diff) in cases.items():
         t_nat = best_time(native, args.repeat)
         t_np = best_time(numpy_value, args.repeat)
         t_full = best_time(numpy_full, args.repeat) if numpy_full else None
-        row = {"native_evals_per_s": n / t_nat, "numpy_value_evals_per_s": n / t_np,
-               "ratio_native_over_numpy_value": t_np / t_nat, "max_relative_difference": float(diff())}
+        row = {
+            "native_evals_per_s": n / t_nat,
+            "numpy_value_evals_per_s": n / t_np,
+            "ratio_native_over_numpy_value": t_np / t_nat,
+            "max_relative_difference": float(diff()),
+        }
         if t_full:
             row["numpy_value_and_derivatives_evals_per_s"] = n / t_full
             row["ratio_native_over_numpy_value_and_derivatives"] = t_full / t_nat
         rows[name] = row
         full = f"{n / t_full / 1e6:10.1f}" if t_full else f"{'-':>10s}"
         rfull = f"{t_full / t_nat:12.2f}" if t_full else f"{'-':>12s}"
-        print(f"{name:28s} {n / t_nat / 1e6:17.1f} {n / t_np / 1e6:12.1f} {full} {t_np / t_nat:14.2f} {rfull}"
-              f"  {row['max_relative_difference']:.1e}")
-    path = write("rheology", {"n": n, "repeat": args.repeat, "threads": 1,
-                              "note": "native evaluates value and derivatives in one call; "
-                                      "ratios > 1 mean the native loop is faster",
-                              "cases": rows})
+        print(
+            f"{name:28s} {n / t_nat / 1e6:17.1f} {n / t_np / 1e6:12.1f} {full} {t_np / t_nat:14.2f} {rfull}"
+            f"  {row['max_relative_difference']:.1e}"
+        )
+    path = write(
+        "rheology",
+        {
+            "n": n,
+            "repeat": args.repeat,
+            "threads": 1,
+            "note": "native evaluates value and derivatives in one call; ratios > 1 mean the native loop is faster",
+            "cases": rows,
+        },
+    )
     print(f"wrote {path}")
 
 

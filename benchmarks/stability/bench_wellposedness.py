@@ -46,13 +46,18 @@ def main():
         t0 = time.perf_counter()
         maps[key] = stability.stability_map(law, I, grids)
         seconds[key] = time.perf_counter() - t0
-        print(f"{key}: {seconds[key]:.1f} s; theory edges {maps[key].theory_edges()}, "
-              f"runs {maps[key].numeric_edges()}")
+        print(f"{key}: {seconds[key]:.1f} s; theory edges {maps[key].theory_edges()}, runs {maps[key].numeric_edges()}")
     if args.quick:
         return
     png = stability.plot_maps(maps, RESULTS / "stability" / "stability_map.png", REPRESENTATIVE, TITLES)
-    path = write("stability", {"seconds": seconds, "figure": str(png.relative_to(RESULTS.parent.parent)),
-                               "maps": {k: m.as_dict() for k, m in maps.items()}})
+    path = write(
+        "stability",
+        {
+            "seconds": seconds,
+            "figure": str(png.relative_to(RESULTS.parent.parent)),
+            "maps": {k: m.as_dict() for k, m in maps.items()},
+        },
+    )
     print(f"-> {path}, {png}")
 
 

@@ -110,13 +110,21 @@ def fixed_step(wall, T, grains, intervals, min_level, max_level, repeat, log):
     t = best_time(lambda: timed(grains, intervals), repeat=repeat) if j_use is not None else float("nan")
     # The same with as few grains as an exact run uses: NumPy's per-call cost shows.
     few = best_time(lambda: timed(64, intervals // 4), repeat=repeat) if j_use is not None else float("nan")
-    return {"grains": grains, "intervals_per_grain": intervals, "V_ave_exact": ref,
-            "fixed_step_limit": limit, "observed_order": order, "exact_vs_limit": ref / limit - 1,
-            "levels": levels, "level_1pct_vs_exact": j_exact, "level_1pct_vs_limit": j_limit,
-            "criterion": "exact" if j_exact is not None else "self-convergence",
-            "dt": k / 2**j_use if j_use is not None else None,
-            "intervals_per_s": grains * intervals / t if j_use is not None else None,
-            "intervals_per_s_64_grains": 64 * (intervals // 4) / few if j_use is not None else None}
+    return {
+        "grains": grains,
+        "intervals_per_grain": intervals,
+        "V_ave_exact": ref,
+        "fixed_step_limit": limit,
+        "observed_order": order,
+        "exact_vs_limit": ref / limit - 1,
+        "levels": levels,
+        "level_1pct_vs_exact": j_exact,
+        "level_1pct_vs_limit": j_limit,
+        "criterion": "exact" if j_exact is not None else "self-convergence",
+        "dt": k / 2**j_use if j_use is not None else None,
+        "intervals_per_s": grains * intervals / t if j_use is not None else None,
+        "intervals_per_s_64_grains": 64 * (intervals // 4) / few if j_use is not None else None,
+    }
 
 
 def production(T, pilot, grains, log, margin=1.2):
@@ -134,8 +142,9 @@ def production(T, pilot, grains, log, margin=1.2):
     for _ in range(5):
         for i in np.flatnonzero(achieved > TARGET):
             duration[i] *= margin * (achieved[i] / TARGET) ** 2
-            r = dem.StochasticWall(seed=1 + i + reruns).run([T[i]], duration=float(duration[i]), grains=grains,
-                                                          comm=one)
+            r = dem.StochasticWall(seed=1 + i + reruns).run(
+                [T[i]], duration=float(duration[i]), grains=grains, comm=one
+            )
             achieved[i] = r.fields["V_mean_err"][0] / r.fields["V_mean"][0]
             segments += int(r.fields["segments"][0])
             reruns += 1
@@ -143,14 +152,25 @@ def production(T, pilot, grains, log, margin=1.2):
     hard = int(np.argmax(duration))
     rate = segments / (t_pilot + t_run)
     log(f"  pilot {t_pilot:.2f} s, {reruns} longer runs {t_run:.2f} s, hardest T' = {T[hard]:.3f}")
-    return {"T_prime": T.tolist(), "grains": grains, "pilot_duration": pilot, "margin": margin,
-            "pilot_relative_error": rel.tolist(), "duration": duration.tolist(),
-            "achieved_relative_error": achieved.tolist(), "segments": segments, "runs_after_pilot": reruns,
-            "pilot_wall_time_s": t_pilot, "production_wall_time_s": t_run,
-            "total_wall_time_s": t_pilot + t_run, "intervals_per_s": rate,
-            # run() takes one duration for all T': that of the hardest one.
-            "one_duration_estimate_s": T.size * duration.max() * grains / rate,
-            "hardest_T_prime": float(T[hard]), "hardest_duration_x_grains": float(duration[hard] * grains)}
+    return {
+        "T_prime": T.tolist(),
+        "grains": grains,
+        "pilot_duration": pilot,
+        "margin": margin,
+        "pilot_relative_error": rel.tolist(),
+        "duration": duration.tolist(),
+        "achieved_relative_error": achieved.tolist(),
+        "segments": segments,
+        "runs_after_pilot": reruns,
+        "pilot_wall_time_s": t_pilot,
+        "production_wall_time_s": t_run,
+        "total_wall_time_s": t_pilot + t_run,
+        "intervals_per_s": rate,
+        # run() takes one duration for all T': that of the hardest one.
+        "one_duration_estimate_s": T.size * duration.max() * grains / rate,
+        "hardest_T_prime": float(T[hard]),
+        "hardest_duration_x_grains": float(duration[hard] * grains),
+    }
 
 
 def main():
@@ -167,10 +187,15 @@ def main():
     exact = {}
     for T in Ts:
         runs = []
-        t = best_time(lambda: runs.append(wall.run([T], duration=2e3 if quick else 1e5, grains=64,
-                                                   comm=MPI.COMM_SELF)), repeat=repeat)
-        exact[T] = {"segments": int(runs[-1].fields["segments"][0]), "wall_time_s": t,
-                    "intervals_per_s": runs[-1].fields["segments"][0] / t}
+        t = best_time(
+            lambda: runs.append(wall.run([T], duration=2e3 if quick else 1e5, grains=64, comm=MPI.COMM_SELF)),
+            repeat=repeat,
+        )
+        exact[T] = {
+            "segments": int(runs[-1].fields["segments"][0]),
+            "wall_time_s": t,
+            "intervals_per_s": runs[-1].fields["segments"][0] / t,
+        }
     log("(b) NumPy fixed step")
     grains, intervals, min_level, max_level = (512, 64, 3, 6) if quick else (4096, 256, 6, 10)
     numpy = {T: fixed_step(wall, T, grains, intervals, min_level, max_level, repeat, log) for T in Ts}
@@ -179,8 +204,10 @@ def main():
     prod = production(T50, 1e3 if quick else 5e3, 64, log)
 
     print()
-    print(f"{'T_prime':>7s} {'exact [Mint/s]':>15s} {'numpy dt':>9s} {f'numpy, {grains} grains':>19s} "
-          f"{'exact/numpy':>12s} {'numpy, 64 grains':>17s}  {'criterion':17s} {'exact vs fixed-step limit':>26s}")
+    print(
+        f"{'T_prime':>7s} {'exact [Mint/s]':>15s} {'numpy dt':>9s} {f'numpy, {grains} grains':>19s} "
+        f"{'exact/numpy':>12s} {'numpy, 64 grains':>17s}  {'criterion':17s} {'exact vs fixed-step limit':>26s}"
+    )
     cases = {}
     for T in Ts:
         e, n = exact[T], numpy[T]
@@ -190,24 +217,35 @@ def main():
         nr = f"{n['intervals_per_s'] / 1e6:19.2f}" if n["intervals_per_s"] else f"{'-':>19s}"
         rr = f"{ratio:12.2f}" if ratio else f"{'-':>12s}"
         nf = f"{n['intervals_per_s_64_grains'] / 1e6:17.2f}" if n["intervals_per_s"] else f"{'-':>17s}"
-        print(f"{T:7.2f} {e['intervals_per_s'] / 1e6:15.2f} {dt:>9s} {nr} {rr} {nf}  {n['criterion']:17s} "
-              f"{n['exact_vs_limit']:+26.2%}")
-    print(f"\n{len(prod['T_prime'])} values of T' at 1 % (exact, one core): "
-          f"{prod['total_wall_time_s']:.1f} s (pilot {prod['pilot_wall_time_s']:.1f} s + "
-          f"{prod['runs_after_pilot']} longer runs {prod['production_wall_time_s']:.1f} s, "
-          f"{prod['segments'] / 1e6:.0f} M intervals; "
-          f"one common duration ~{prod['one_duration_estimate_s']:.0f} s); achieved max relative error "
-          f"{max(prod['achieved_relative_error']):.2%}; hardest T' = {prod['hardest_T_prime']:.3f} "
-          f"(duration x grains = {prod['hardest_duration_x_grains']:.3g})")
+        print(
+            f"{T:7.2f} {e['intervals_per_s'] / 1e6:15.2f} {dt:>9s} {nr} {rr} {nf}  {n['criterion']:17s} "
+            f"{n['exact_vs_limit']:+26.2%}"
+        )
+    print(
+        f"\n{len(prod['T_prime'])} values of T' at 1 % (exact, one core): "
+        f"{prod['total_wall_time_s']:.1f} s (pilot {prod['pilot_wall_time_s']:.1f} s + "
+        f"{prod['runs_after_pilot']} longer runs {prod['production_wall_time_s']:.1f} s, "
+        f"{prod['segments'] / 1e6:.0f} M intervals; "
+        f"one common duration ~{prod['one_duration_estimate_s']:.0f} s); achieved max relative error "
+        f"{max(prod['achieved_relative_error']):.2%}; hardest T' = {prod['hardest_T_prime']:.3f} "
+        f"(duration x grains = {prod['hardest_duration_x_grains']:.3g})"
+    )
     if quick:
         print("(--quick: sanity run, nothing written)")
         return
-    path = write("stochastic_wall", {
-        "target_relative_error": TARGET, "threads": 1, "model": wall.parameters(),
-        "note": "intervals = force-node intervals (segments) integrated, in M/s in the table; ratio > 1: "
-                "the exact integrator is faster at equal accuracy (NumPy vectorised over its grains; "
-                "also timed with 64 grains, as many as the exact runs use)",
-        "cases": cases, "fifty_T_prime_at_1pct": prod})
+    path = write(
+        "stochastic_wall",
+        {
+            "target_relative_error": TARGET,
+            "threads": 1,
+            "model": wall.parameters(),
+            "note": "intervals = force-node intervals (segments) integrated, in M/s in the table; ratio > 1: "
+            "the exact integrator is faster at equal accuracy (NumPy vectorised over its grains; "
+            "also timed with 64 grains, as many as the exact runs use)",
+            "cases": cases,
+            "fifty_T_prime_at_1pct": prod,
+        },
+    )
     print(f"wrote {path}")
 
 

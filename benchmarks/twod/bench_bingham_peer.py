@@ -65,8 +65,14 @@ sys.path.insert(0, str(HERE))
 import common  # noqa: E402
 import openfoam_channel  # noqa: E402
 
-CASE = {"plastic_viscosity": 1.0, "yield_stress": 0.1, "pressure_gradient": 1.0, "viscosity_cap": 1e3,
-        "walls": [-0.5, 0.5], "plug_half_width": 0.1}
+CASE = {
+    "plastic_viscosity": 1.0,
+    "yield_stress": 0.1,
+    "pressure_gradient": 1.0,
+    "viscosity_cap": 1e3,
+    "walls": [-0.5, 0.5],
+    "plug_half_width": 0.1,
+}
 GD_MIN = CASE["yield_stress"] / (CASE["viscosity_cap"] - CASE["plastic_viscosity"])
 GRANULAR_NX = 2
 OPENFOAM_NX = 1
@@ -109,10 +115,17 @@ if flow.comm.rank == 0:
 
 
 def child_env() -> dict:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte",
-                                                                      "OMPI_MCA_ess", "OMPI_FILE"))}
-    env.update(OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte", "OMPI_MCA_ess", "OMPI_FILE"))
+    }
+    env.update(
+        OMP_NUM_THREADS="1",
+        OMPI_ALLOW_RUN_AS_ROOT="1",
+        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+        OMPI_MCA_rmaps_base_oversubscribe="1",
+    )
     return env
 
 
@@ -144,28 +157,57 @@ def granular_in_process(ny: int, trials: int) -> dict:
         t0 = time.perf_counter()
         h = 1.0 / ny
         g = StructuredGrid2D.rectangle(GRANULAR_NX * h, 1.0, GRANULAR_NX, ny, origin=(0.0, -0.5), periodic_x=True)
-        flow = StokesFlow2D(g, Bingham(CASE["plastic_viscosity"], CASE["yield_stress"], GD_MIN),
-                            {"south": NoSlip(), "north": NoSlip()}, body_force=(CASE["pressure_gradient"], 0.0),
-                            options_prefix=f"peer_in_{ny}_{k}_")
+        flow = StokesFlow2D(
+            g,
+            Bingham(CASE["plastic_viscosity"], CASE["yield_stress"], GD_MIN),
+            {"south": NoSlip(), "north": NoSlip()},
+            body_force=(CASE["pressure_gradient"], 0.0),
+            options_prefix=f"peer_in_{ny}_{k}_",
+        )
         r = flow.solve()
         best = min(best, time.perf_counter() - t0)
     err = float(np.abs(r["u"] - exact_velocity(r["y"][:, 0])[:, None]).max())
     plug = float(r["u"][np.abs(r["y"][:, 0]) < CASE["plug_half_width"]].max())
-    return {"code": "granular", "ny": ny, "nx": GRANULAR_NX, "ranks": 1, "timing": "in_process", "finished": True,
-            "wall_time_s": best, "iterations": r.diagnostics["newton_iterations"], "max_velocity_error": err,
-            "plug_velocity": plug, "residual_norm": r.diagnostics["residual_norm"]}
+    return {
+        "code": "granular",
+        "ny": ny,
+        "nx": GRANULAR_NX,
+        "ranks": 1,
+        "timing": "in_process",
+        "finished": True,
+        "wall_time_s": best,
+        "iterations": r.diagnostics["newton_iterations"],
+        "max_velocity_error": err,
+        "plug_velocity": plug,
+        "residual_norm": r.diagnostics["residual_norm"],
+    }
 
 
 def openfoam_run(of: dict, root: Path, ny: int, ranks: int, tag: str, **settings) -> dict:
     case = root / f"{tag}_ny{ny}_np{ranks}"
     params = {"ny": ny, "nx": OPENFOAM_NX, "ranks": ranks, **settings}
-    rec = {"code": "openfoam", "ny": ny, "nx": OPENFOAM_NX, "ranks": ranks, "timing": "process", "settings": tag,
-           "parameters": {k: v for k, v in params.items() if k not in ("ny", "ranks")}}
+    rec = {
+        "code": "openfoam",
+        "ny": ny,
+        "nx": OPENFOAM_NX,
+        "ranks": ranks,
+        "timing": "process",
+        "settings": tag,
+        "parameters": {k: v for k, v in params.items() if k not in ("ny", "ranks")},
+    }
     try:
-        r = openfoam_channel.solve(case, ny, nx=OPENFOAM_NX, ranks=ranks, openfoam=of,
-                                   plastic_viscosity=CASE["plastic_viscosity"], yield_stress=CASE["yield_stress"],
-                                   viscosity_cap=CASE["viscosity_cap"], gradient=CASE["pressure_gradient"],
-                                   **settings)
+        r = openfoam_channel.solve(
+            case,
+            ny,
+            nx=OPENFOAM_NX,
+            ranks=ranks,
+            openfoam=of,
+            plastic_viscosity=CASE["plastic_viscosity"],
+            yield_stress=CASE["yield_stress"],
+            viscosity_cap=CASE["viscosity_cap"],
+            gradient=CASE["pressure_gradient"],
+            **settings,
+        )
     except (RuntimeError, subprocess.SubprocessError) as err:
         return dict(rec, finished=False, reason=str(err).splitlines()[0])
     u = r.pop("u")
@@ -192,11 +234,15 @@ def best_of(run, trials: int) -> dict:
 
 def fmt(r: dict) -> str:
     if not r.get("finished"):
-        return (f"{r['code']:9s} Ny {r['ny']:4d} {r['ranks']} rank(s) {r.get('settings', r['timing'])}: "
-                f"not finished ({r.get('reason')})")
+        return (
+            f"{r['code']:9s} Ny {r['ny']:4d} {r['ranks']} rank(s) {r.get('settings', r['timing'])}: "
+            f"not finished ({r.get('reason')})"
+        )
     conv = "" if r.get("converged", True) else " (NOT converged)"
-    return (f"{r['code']:9s} Ny {r['ny']:4d} {r['ranks']} rank(s) {r.get('settings', r['timing']):10s} "
-            f"{r['iterations']:7d} iterations {r['wall_time_s']:8.2f} s  error {r['max_velocity_error']:.3e}{conv}")
+    return (
+        f"{r['code']:9s} Ny {r['ny']:4d} {r['ranks']} rank(s) {r.get('settings', r['timing']):10s} "
+        f"{r['iterations']:7d} iterations {r['wall_time_s']:8.2f} s  error {r['max_velocity_error']:.3e}{conv}"
+    )
 
 
 def plot(payload: dict, path: Path) -> None:
@@ -210,40 +256,78 @@ def plot(payload: dict, path: Path) -> None:
         ("granular", 1, "process", None, "o-", "C0", "granular, 1 rank (whole process: import + solve)"),
         ("granular", 1, "in_process", None, "o--", "C9", "granular, 1 rank (set-up + solve in process)"),
         ("granular", 2, "process", None, "s-", "C2", "granular, 2 ranks (mpirun, whole process)"),
-        ("openfoam", 1, "process", "fastest", "^-", "C3",
-         "OpenFOAM simpleFoam (U relax. 0.99999), 1 rank (blockMesh + simpleFoam)"),
-        ("openfoam", 2, "process", "fastest", "v-", "C1",
-         "OpenFOAM, 2 ranks (blockMesh + decomposePar + mpirun simpleFoam)"),
+        (
+            "openfoam",
+            1,
+            "process",
+            "fastest",
+            "^-",
+            "C3",
+            "OpenFOAM simpleFoam (U relax. 0.99999), 1 rank (blockMesh + simpleFoam)",
+        ),
+        (
+            "openfoam",
+            2,
+            "process",
+            "fastest",
+            "v-",
+            "C1",
+            "OpenFOAM, 2 ranks (blockMesh + decomposePar + mpirun simpleFoam)",
+        ),
     ]
     rows = payload["runs"]
     for code, ranks, timing, settings, style, col, label in series:
-        pts = sorted((r for r in rows if r["code"] == code and r["ranks"] == ranks and r["timing"] == timing
-                      and r.get("finished") and (settings is None or r.get("settings") == settings)),
-                     key=lambda r: r["ny"])
+        pts = sorted(
+            (
+                r
+                for r in rows
+                if r["code"] == code
+                and r["ranks"] == ranks
+                and r["timing"] == timing
+                and r.get("finished")
+                and (settings is None or r.get("settings") == settings)
+            ),
+            key=lambda r: r["ny"],
+        )
         if not pts:
             continue
         t = [r["wall_time_s"] for r in pts]
         e = [r["max_velocity_error"] for r in pts]
         ax.plot(t, e, style, color=col, label=label, ms=6, mfc="none" if timing == "in_process" else col)
         for r in pts:
-            ax.annotate(str(r["ny"]), (r["wall_time_s"], r["max_velocity_error"]), textcoords="offset points",
-                        xytext=(5, 3) if ranks == 1 else (4, -11), fontsize=7, color=col)
+            ax.annotate(
+                str(r["ny"]),
+                (r["wall_time_s"], r["max_velocity_error"]),
+                textcoords="offset points",
+                xytext=(5, 3) if ranks == 1 else (4, -11),
+                fontsize=7,
+                color=col,
+            )
     study = [r for r in payload.get("openfoam_relaxation_study", []) if r.get("finished")]
     for r in study:
         mark = "x" if not r.get("converged") else "+"
         a = r["parameters"]["relaxation"]
         ax.plot(r["wall_time_s"], r["max_velocity_error"], mark, color="C3", ms=8, mew=1.5)
         lab = f"U relax. {a:g}" + ("" if r.get("converged") else f", not converged in {r['iterations']}")
-        ax.annotate(lab, (r["wall_time_s"], r["max_velocity_error"]), textcoords="offset points",
-                    xytext=(5, 4) if r.get("converged") else (-6, -11),
-                    ha="left" if r.get("converged") else "right", fontsize=6.5, color="C3")
+        ax.annotate(
+            lab,
+            (r["wall_time_s"], r["max_velocity_error"]),
+            textcoords="offset points",
+            xytext=(5, 4) if r.get("converged") else (-6, -11),
+            ha="left" if r.get("converged") else "right",
+            fontsize=6.5,
+            color="C3",
+        )
     if study:
         ax.plot([], [], "+", color="C3", label="OpenFOAM at Ny = 40, other U relaxations (x: not converged)")
     ax.set(xscale="log", yscale="log", xlabel="wall time [s]", ylabel="max |u - u_exact| over cell centres")
-    ax.set_title("Bingham Poiseuille channel (tau_y = 0.1, viscosity cap 1e3): error against wall time\n"
-                 "labels: Ny cells across; OMP_NUM_THREADS=1; 2 cores shared with other jobs\n"
-                 f"(1-min load average {payload['load_average_1min'][0]:.1f} at the start, "
-                 f"{payload['load_average_1min'][1]:.1f} at the end)", fontsize=10)
+    ax.set_title(
+        "Bingham Poiseuille channel (tau_y = 0.1, viscosity cap 1e3): error against wall time\n"
+        "labels: Ny cells across; OMP_NUM_THREADS=1; 2 cores shared with other jobs\n"
+        f"(1-min load average {payload['load_average_1min'][0]:.1f} at the start, "
+        f"{payload['load_average_1min'][1]:.1f} at the end)",
+        fontsize=10,
+    )
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     ax.legend(fontsize=7, loc="best")
     if not payload["openfoam"]["found"]:
@@ -266,8 +350,11 @@ def main() -> None:
     load = [os.getloadavg()[0]]
     of = openfoam_channel.find_openfoam()
     if of is None:
-        print("OpenFOAM not found (no simpleFoam on PATH, or no project folder with etc/controlDict): "
-              "granular runs alone", flush=True)
+        print(
+            "OpenFOAM not found (no simpleFoam on PATH, or no project folder with etc/controlDict): "
+            "granular runs alone",
+            flush=True,
+        )
     else:
         print(f"OpenFOAM {of['version']}: {of['simpleFoam']}, WM_PROJECT_DIR={of['project_dir']}", flush=True)
     runs = []
@@ -296,17 +383,31 @@ def main() -> None:
                 add(r)
                 if r.get("finished"):
                     # the initial residual of Ux levels off near 5e-13 (round-off)
-                    ref = openfoam_run(of, root, ny, 1, "reference", residual=REFERENCE_RESIDUAL,
-                                       max_iterations=10 * r["iterations"] + 1000)
+                    ref = openfoam_run(
+                        of,
+                        root,
+                        ny,
+                        1,
+                        "reference",
+                        residual=REFERENCE_RESIDUAL,
+                        max_iterations=10 * r["iterations"] + 1000,
+                    )
                     ur = ref.pop("_u", None)
-                    chk = {"ny": ny, "residual": 1e-9, "reference_residual": REFERENCE_RESIDUAL,
-                           "reference_iterations": ref.get("iterations"), "reference_converged": ref.get("converged")}
+                    chk = {
+                        "ny": ny,
+                        "residual": 1e-9,
+                        "reference_residual": REFERENCE_RESIDUAL,
+                        "reference_iterations": ref.get("iterations"),
+                        "reference_converged": ref.get("converged"),
+                    }
                     if ref.get("finished") and u is not None:
                         chk["relative_velocity_difference"] = float(np.abs(u - ur).max() / np.abs(ur).max())
-                        print(f"  converged check Ny {ny}: residual 1e-9 against {REFERENCE_RESIDUAL:g} "
-                              f"({ref['iterations']} "
-                              f"iterations): relative difference {chk['relative_velocity_difference']:.2e}",
-                              flush=True)
+                        print(
+                            f"  converged check Ny {ny}: residual 1e-9 against {REFERENCE_RESIDUAL:g} "
+                            f"({ref['iterations']} "
+                            f"iterations): relative difference {chk['relative_velocity_difference']:.2e}",
+                            flush=True,
+                        )
                     checks.append(chk)
             for ny in mpi_sizes:
                 r = best_of(lambda: openfoam_run(of, root, ny, 2, "fastest"), args.trials)
@@ -333,35 +434,58 @@ def main() -> None:
     for g in gr_runs:
         o = next((r for r in of_runs if r["ny"] == g["ny"] and r["ranks"] == g["ranks"]), None)
         if o is not None:
-            ratio.append({"ny": g["ny"], "ranks": g["ranks"],
-                          "openfoam_over_granular_wall_time": o["wall_time_s"] / g["wall_time_s"],
-                          "openfoam_over_granular_error": o["max_velocity_error"] / g["max_velocity_error"]})
+            ratio.append(
+                {
+                    "ny": g["ny"],
+                    "ranks": g["ranks"],
+                    "openfoam_over_granular_wall_time": o["wall_time_s"] / g["wall_time_s"],
+                    "openfoam_over_granular_error": o["max_velocity_error"] / g["max_velocity_error"],
+                }
+            )
     payload = {
-        "case": dict(CASE, granular_gd_min=GD_MIN, granular_nx=GRANULAR_NX, openfoam_nx=OPENFOAM_NX,
-                     sizes=list(sizes), two_rank_sizes=list(mpi_sizes)),
-        "openfoam": ({"found": True, **of, "settings": "fastest found (openfoam_channel defaults): "
-                      + openfoam_channel.DEFAULTS_NOTE, "tutorial_settings": openfoam_channel.TUTORIAL}
-                     if of is not None else
-                     {"found": False, "note": "OpenFOAM not found (no simpleFoam on PATH): granular ran alone"}),
-        "load_average_1min": load, "limit_s": LIMIT, "process_trials": args.trials, "runs": runs,
-        "openfoam_converged_check": checks, "openfoam_relaxation_study": study,
+        "case": dict(
+            CASE,
+            granular_gd_min=GD_MIN,
+            granular_nx=GRANULAR_NX,
+            openfoam_nx=OPENFOAM_NX,
+            sizes=list(sizes),
+            two_rank_sizes=list(mpi_sizes),
+        ),
+        "openfoam": (
+            {
+                "found": True,
+                **of,
+                "settings": "fastest found (openfoam_channel defaults): " + openfoam_channel.DEFAULTS_NOTE,
+                "tutorial_settings": openfoam_channel.TUTORIAL,
+            }
+            if of is not None
+            else {"found": False, "note": "OpenFOAM not found (no simpleFoam on PATH): granular ran alone"}
+        ),
+        "load_average_1min": load,
+        "limit_s": LIMIT,
+        "process_trials": args.trials,
+        "runs": runs,
+        "openfoam_converged_check": checks,
+        "openfoam_relaxation_study": study,
         "ratios_process_time": ratio,
         "notes": {
             "timing": "wall_time_s of 'process' runs: the whole process(es), for granular Python start + import "
-                      "granular + solve (import_s, solve_s inside), for OpenFOAM blockMesh + simpleFoam (and "
-                      "decomposePar on 2 ranks; reconstructPar and writeCellCentres afterwards are not counted). "
-                      "'in_process': granular's grid, set-up and solve in the benchmark's process, best of 3.",
+            "granular + solve (import_s, solve_s inside), for OpenFOAM blockMesh + simpleFoam (and "
+            "decomposePar on 2 ranks; reconstructPar and writeCellCentres afterwards are not counted). "
+            "'in_process': granular's grid, set-up and solve in the benchmark's process, best of 3.",
             "iterations": "granular: Newton iterations (exact Jacobian, LU); OpenFOAM: SIMPLE iterations.",
             "regularisation": "Both cap the viscosity at 1e3 at rest, in different shapes: OpenFOAM's "
-                              "min(nu0, (tau0 + k sr) / sr) reaches the cap at sr = tau0 / (nu0 - k); granular's "
-                              "eta_p + tau_y / sqrt(gd^2 + gd_min^2) bends smoothly onto it.",
+            "min(nu0, (tau0 + k sr) / sr) reaches the cap at sr = tau0 / (nu0 - k); granular's "
+            "eta_p + tau_y / sqrt(gd^2 + gd_min^2) bends smoothly onto it.",
         },
     }
     print("\nNy  code      ranks timing      iterations  wall [s]   max error")
     for r in runs:
         if r.get("finished"):
-            print(f"{r['ny']:4d} {r['code']:9s} {r['ranks']:3d}   {r['timing']:10s} {r['iterations']:8d} "
-                  f"{r['wall_time_s']:9.2f}   {r['max_velocity_error']:.3e}")
+            print(
+                f"{r['ny']:4d} {r['code']:9s} {r['ranks']:3d}   {r['timing']:10s} {r['iterations']:8d} "
+                f"{r['wall_time_s']:9.2f}   {r['max_velocity_error']:.3e}"
+            )
     if of is None:
         print("(OpenFOAM not found: granular alone)")
     if args.quick and args.out is None:

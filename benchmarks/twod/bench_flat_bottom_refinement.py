@@ -38,10 +38,18 @@ import common  # noqa: E402
 
 from granular.scenes.flat_bottom_silo import FlatBottomSilo  # noqa: E402
 
-KEYS = ("stagnant_corner_height_d", "stagnant_corner_angle_deg", "stagnant_height_off_wall_d",
-        "stagnant_volume_fraction", "wall_load_fraction",
-        "bottom_mean_normal_stress", "janssen_k1_wall_friction", "janssen_wall_mean_friction", "orifice_theta",
-        "band_width_95_at_three_quarters_d")
+KEYS = (
+    "stagnant_corner_height_d",
+    "stagnant_corner_angle_deg",
+    "stagnant_height_off_wall_d",
+    "stagnant_volume_fraction",
+    "wall_load_fraction",
+    "bottom_mean_normal_stress",
+    "janssen_k1_wall_friction",
+    "janssen_wall_mean_friction",
+    "orifice_theta",
+    "band_width_95_at_three_quarters_d",
+)
 
 
 def solve(cells) -> dict:
@@ -54,17 +62,23 @@ def solve(cells) -> dict:
     d = r.diagnostics
     grain = silo.material.d
     j = int(np.argmin(np.abs(r["band_z"] - 0.75 * silo.height)))
-    out = {"cells": list(cells), "grid": [silo.grid.nx, silo.grid.ny], "time_s": elapsed,
-           "levels": r.meta["solver_statistics"]["levels"],
-           "stagnant_corner_height_d": d["stagnant_corner_height"] / grain,
-           "stagnant_corner_angle_deg": d["stagnant_corner_angle_deg"],
-           "stagnant_height_off_wall_d": d["stagnant_height_off_wall"] / grain,
-           "stagnant_volume_fraction": d["stagnant_volume_fraction"],
-           "wall_load_fraction": d["wall_load_fraction"], "bottom_mean_normal_stress": d["bottom_mean_normal_stress"],
-           "janssen_k1_wall_friction": d.get("janssen_k1_wall_friction", float("nan")),
-           "janssen_wall_mean_friction": d["janssen_wall_mean_friction"], "orifice_theta": d["orifice_theta"],
-           "band_width_95_at_three_quarters_d": float(r["shear_band_width_95"][j]),
-           "min_boundary_normal_stress_south": d["min_boundary_normal_stress_south"]}
+    out = {
+        "cells": list(cells),
+        "grid": [silo.grid.nx, silo.grid.ny],
+        "time_s": elapsed,
+        "levels": r.meta["solver_statistics"]["levels"],
+        "stagnant_corner_height_d": d["stagnant_corner_height"] / grain,
+        "stagnant_corner_angle_deg": d["stagnant_corner_angle_deg"],
+        "stagnant_height_off_wall_d": d["stagnant_height_off_wall"] / grain,
+        "stagnant_volume_fraction": d["stagnant_volume_fraction"],
+        "wall_load_fraction": d["wall_load_fraction"],
+        "bottom_mean_normal_stress": d["bottom_mean_normal_stress"],
+        "janssen_k1_wall_friction": d.get("janssen_k1_wall_friction", float("nan")),
+        "janssen_wall_mean_friction": d["janssen_wall_mean_friction"],
+        "orifice_theta": d["orifice_theta"],
+        "band_width_95_at_three_quarters_d": float(r["shear_band_width_95"][j]),
+        "min_boundary_normal_stress_south": d["min_boundary_normal_stress_south"],
+    }
     return out
 
 
@@ -79,9 +93,13 @@ def main() -> None:
     for cells in grids:
         run = solve(cells)
         runs.append(run)
-        print(f"flat-bottomed silo {run['grid'][0]} x {run['grid'][1]}: {run['time_s']:.1f} s, levels "
-              + ", ".join(f"{lv['cells'][0]}x{lv['cells'][1]} {lv['newton_iterations']} Newton" for lv in run["levels"])
-              + "; " + ", ".join(f"{k} {run[k]:.4g}" for k in KEYS), flush=True)
+        print(
+            f"flat-bottomed silo {run['grid'][0]} x {run['grid'][1]}: {run['time_s']:.1f} s, levels "
+            + ", ".join(f"{lv['cells'][0]}x{lv['cells'][1]} {lv['newton_iterations']} Newton" for lv in run["levels"])
+            + "; "
+            + ", ".join(f"{k} {run[k]:.4g}" for k in KEYS),
+            flush=True,
+        )
     a, b = runs[-2], runs[-1]
     change = {k: abs(b[k] - a[k]) / abs(b[k]) if b[k] != 0 else float("nan") for k in KEYS}
     print("relative change between the last two grids: " + ", ".join(f"{k} {v:.2%}" for k, v in change.items()))

@@ -35,8 +35,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import common  # noqa: E402
 
 import granular  # noqa: E402
-from granular.flow2d import (Bingham, GranularTemperatureModel, Newtonian, NoSlip, StokesFlow2D,  # noqa: E402
-                             StructuredGrid2D, Velocity)
+from granular.flow2d import (
+    Bingham,
+    Newtonian,
+    NoSlip,
+    StokesFlow2D,  # noqa: E402
+    StructuredGrid2D,
+    Velocity,
+)
 
 
 def smooth_state(flow, p0=100.0, theta0=1.0):
@@ -54,8 +60,12 @@ def smooth_state(flow, p0=100.0, theta0=1.0):
 def jacobian_cost(case: str, n: int, trials: int) -> dict:
     if case == "newtonian_box":
         g = StructuredGrid2D.rectangle(1.0, 1.0, n, n)
-        flow = StokesFlow2D(g, Newtonian(1.0), {"south": NoSlip(), "north": Velocity(1.0, 0.0), "west": NoSlip(),
-                                                "east": NoSlip()}, options_prefix=f"bj_box{n}_")
+        flow = StokesFlow2D(
+            g,
+            Newtonian(1.0),
+            {"south": NoSlip(), "north": Velocity(1.0, 0.0), "west": NoSlip(), "east": NoSlip()},
+            options_prefix=f"bj_box{n}_",
+        )
     else:
         silo = granular.Silo(cells=(n, 5 * n), options_prefix=f"bj_silo{n}_")
         flow = silo.flow
@@ -64,10 +74,17 @@ def jacobian_cost(case: str, n: int, trials: int) -> dict:
     exact = min(flow.jacobian_time(1, exact=True) for _ in range(trials))
     fd = min(flow.jacobian_time(1, exact=False) for _ in range(trials))
     cells = flow.grid.nx * flow.grid.ny
-    return {"case": case, "cells": [flow.grid.nx, flow.grid.ny], "unknowns": cells * flow._solver.dof,
-            "residual_s": residual, "exact_jacobian_s": exact, "fd_jacobian_s": fd,
-            "exact_in_residuals": exact / residual, "fd_in_residuals": fd / residual,
-            "exact_speedup_over_fd": fd / exact}
+    return {
+        "case": case,
+        "cells": [flow.grid.nx, flow.grid.ny],
+        "unknowns": cells * flow._solver.dof,
+        "residual_s": residual,
+        "exact_jacobian_s": exact,
+        "fd_jacobian_s": fd,
+        "exact_in_residuals": exact / residual,
+        "fd_in_residuals": fd / residual,
+        "exact_speedup_over_fd": fd / exact,
+    }
 
 
 def bingham_channel(ny: int, kind: str) -> dict:
@@ -75,8 +92,9 @@ def bingham_channel(ny: int, kind: str) -> dict:
     granular.set_options({"jacobian": kind, "ptc_max_steps": 0}, prefix=prefix)
     g = StructuredGrid2D.rectangle(0.5, 1.0, 10, ny, periodic_x=True)
     t0 = time.perf_counter()
-    flow = StokesFlow2D(g, Bingham(1.0, 0.1, 1e-4), {"south": NoSlip(), "north": NoSlip()}, body_force=(1.0, 0.0),
-                        options_prefix=prefix)
+    flow = StokesFlow2D(
+        g, Bingham(1.0, 0.1, 1e-4), {"south": NoSlip(), "north": NoSlip()}, body_force=(1.0, 0.0), options_prefix=prefix
+    )
     out = {"ny": ny, "jacobian": kind}
     try:
         r = flow.solve()
@@ -86,8 +104,12 @@ def bingham_channel(ny: int, kind: str) -> dict:
     y = r["y"][:, 0]
     s, yp = np.abs(y - 0.5), 0.1
     exact = 0.5 * ((0.5 - yp) ** 2 - (np.maximum(s, yp) - yp) ** 2)
-    out.update(converged=True, time_s=time.perf_counter() - t0, newton_iterations=r.diagnostics["newton_iterations"],
-               max_velocity_error=float(np.abs(r["u"][:, 0] - exact).max()))
+    out.update(
+        converged=True,
+        time_s=time.perf_counter() - t0,
+        newton_iterations=r.diagnostics["newton_iterations"],
+        max_velocity_error=float(np.abs(r["u"][:, 0] - exact).max()),
+    )
     return out
 
 
@@ -104,17 +126,27 @@ def main() -> None:
         for n in ns:
             c = jacobian_cost(case, n, trials)
             cost.append(c)
-            print(f"{case} {c['cells']}: residual {c['residual_s'] * 1e3:.2f} ms, exact Jacobian "
-                  f"{c['exact_in_residuals']:.1f} residuals, differences {c['fd_in_residuals']:.1f} "
-                  f"(exact {c['exact_speedup_over_fd']:.2f}x faster)", flush=True)
+            print(
+                f"{case} {c['cells']}: residual {c['residual_s'] * 1e3:.2f} ms, exact Jacobian "
+                f"{c['exact_in_residuals']:.1f} residuals, differences {c['fd_in_residuals']:.1f} "
+                f"(exact {c['exact_speedup_over_fd']:.2f}x faster)",
+                flush=True,
+            )
     channel = []
-    for ny in ((40, 80) if args.quick else (40, 80, 160, 320, 640)):
+    for ny in (40, 80) if args.quick else (40, 80, 160, 320, 640):
         for kind in ("exact", "fd"):
             b = bingham_channel(ny, kind)
             channel.append(b)
-            print(f"Bingham channel Ny {ny}, {kind}: " + (
-                f"{b['newton_iterations']} Newton iterations, {b['time_s']:.2f} s, error {b['max_velocity_error']:.3g}"
-                if b["converged"] else f"failed ({b['reason']}) after {b['time_s']:.2f} s"), flush=True)
+            print(
+                f"Bingham channel Ny {ny}, {kind}: "
+                + (
+                    f"{b['newton_iterations']} Newton iterations, {b['time_s']:.2f} s, "
+                    f"error {b['max_velocity_error']:.3g}"
+                    if b["converged"]
+                    else f"failed ({b['reason']}) after {b['time_s']:.2f} s"
+                ),
+                flush=True,
+            )
     if args.quick and args.out is None:
         return
     payload = {"load_average": os.getloadavg(), "jacobian_cost": cost, "bingham_channel": channel}

@@ -50,8 +50,12 @@ print(json.dumps({"cells": [nr, nz], "time_s": time.perf_counter() - t0, "levels
 
 def run(nr: int, nz: int, ranks: int = 1) -> dict:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_RANK"))}
-    env.update(OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+    env.update(
+        OMP_NUM_THREADS="1",
+        OMPI_ALLOW_RUN_AS_ROOT="1",
+        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+        OMPI_MCA_rmaps_base_oversubscribe="1",
+    )
     cmd = [sys.executable, "-c", CHILD, str(nr), str(nz)]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks)] + cmd
@@ -59,11 +63,19 @@ def run(nr: int, nz: int, ranks: int = 1) -> dict:
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=LIMIT, env=env)
     except subprocess.TimeoutExpired:
-        return {"cells": [nr, nz], "finished": False, "time_s": time.perf_counter() - t0,
-                "reason": f"stopped after {LIMIT:.0f} s"}
+        return {
+            "cells": [nr, nz],
+            "finished": False,
+            "time_s": time.perf_counter() - t0,
+            "reason": f"stopped after {LIMIT:.0f} s",
+        }
     if out.returncode != 0:
-        return {"cells": [nr, nz], "finished": False, "time_s": time.perf_counter() - t0,
-                "reason": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"rc {out.returncode}"}
+        return {
+            "cells": [nr, nz],
+            "finished": False,
+            "time_s": time.perf_counter() - t0,
+            "reason": out.stderr.strip().splitlines()[-1] if out.stderr.strip() else f"rc {out.returncode}",
+        }
     rec = json.loads(out.stdout.strip().splitlines()[-1])
     rec["finished"] = True
     rec["ranks"] = ranks
@@ -90,8 +102,10 @@ def main() -> None:
         rec = run(nr, nz)
         records.append(rec)
         if rec["finished"]:
-            lv = ", ".join(f"{l['cells'][0]}x{l['cells'][1]}: {l['newton_iterations']} Newton "
-                           f"{l['time_s']:.1f} s" for l in rec["levels"])
+            lv = ", ".join(
+                f"{l['cells'][0]}x{l['cells'][1]}: {l['newton_iterations']} Newton {l['time_s']:.1f} s"
+                for l in rec["levels"]
+            )
             print(f"silo {nr} x {nz}: {rec['time_s']:.1f} s ({lv})", flush=True)
         else:
             print(f"silo {nr} x {nz}: not finished ({rec['reason']})", flush=True)
@@ -109,15 +123,19 @@ def main() -> None:
         if two["finished"]:
             two["speedup"] = one["time_s"] / two["time_s"]
             two["peak_wall_normal_stress_relative_difference"] = abs(
-                two["peak_wall_normal_stress"] / one["peak_wall_normal_stress"] - 1.0)
+                two["peak_wall_normal_stress"] / one["peak_wall_normal_stress"] - 1.0
+            )
             print(f"silo {nr} x {nz} on 2 ranks: {two['time_s']:.1f} s, speedup {two['speedup']:.2f}", flush=True)
         mpi.append(two)
     load.append(os.getloadavg()[0])
     if args.quick and args.out is None:
         return
-    print("wrote", common.write(args.name, {"load_average_1min": load, "limit_s": LIMIT, "sizes": records,
-                                                   "two_ranks": mpi},
-                                args.out))
+    print(
+        "wrote",
+        common.write(
+            args.name, {"load_average_1min": load, "limit_s": LIMIT, "sizes": records, "two_ranks": mpi}, args.out
+        ),
+    )
 
 
 if __name__ == "__main__":

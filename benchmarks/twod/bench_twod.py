@@ -119,18 +119,27 @@ def worker_silo(nr: int, nz: int, variant: str):
             msg = str(err)
             m = re.search(r"after (\d+) iterations and (\d+) linear iterations", msg)
             p = re.search(r"with (\d+) pseudo-transient steps", msg)
-            rec = {"outlet_velocity": V, "converged": False, "time_s": time.perf_counter() - ts,
-                   "newton_iterations": int(m.group(1)) if m else None,
-                   "linear_iterations": int(m.group(2)) if m else None,
-                   "pseudo_transient_steps": int(p.group(1)) if p else 0, "message": msg[:600]}
+            rec = {
+                "outlet_velocity": V,
+                "converged": False,
+                "time_s": time.perf_counter() - ts,
+                "newton_iterations": int(m.group(1)) if m else None,
+                "linear_iterations": int(m.group(2)) if m else None,
+                "pseudo_transient_steps": int(p.group(1)) if p else 0,
+                "message": msg[:600],
+            }
             steps.append(rec)
             _emit(comm, "STEP", rec)
             raise
         st = r.meta["solver_statistics"]["steps"][-1]
-        rec = {"outlet_velocity": V, "converged": True, "time_s": time.perf_counter() - ts,
-               "newton_iterations": int(r.diagnostics["newton_iterations"]),
-               "linear_iterations": int(r.diagnostics["linear_iterations"]),
-               "pseudo_transient_steps": int(st.get("pseudo_transient_steps", 0))}
+        rec = {
+            "outlet_velocity": V,
+            "converged": True,
+            "time_s": time.perf_counter() - ts,
+            "newton_iterations": int(r.diagnostics["newton_iterations"]),
+            "linear_iterations": int(r.diagnostics["linear_iterations"]),
+            "pseudo_transient_steps": int(st.get("pseudo_transient_steps", 0)),
+        }
         steps.append(rec)
         _emit(comm, "STEP", rec)
         return r
@@ -162,12 +171,25 @@ def worker_silo(nr: int, nz: int, variant: str):
     theta = np.exp(flow.state()[..., 3])
     t_res = flow.residual_time(20)
     t_res = comm.allreduce(t_res, op=MPI.MAX)
-    _emit(comm, "RESULT", {
-        "cells": [nr, nz], "variant": variant, "ranks": comm.size, "converged": converged, "error": error,
-        "setup_s": setup, "time_s": elapsed, "steps": steps, "residual_time_s": t_res,
-        "newton_iterations": sum(s["newton_iterations"] or 0 for s in steps),
-        "linear_iterations": sum(s["linear_iterations"] or 0 for s in steps),
-        "wall_normal_stress": w["normal_stress"].tolist(), "theta": theta.ravel().tolist()})
+    _emit(
+        comm,
+        "RESULT",
+        {
+            "cells": [nr, nz],
+            "variant": variant,
+            "ranks": comm.size,
+            "converged": converged,
+            "error": error,
+            "setup_s": setup,
+            "time_s": elapsed,
+            "steps": steps,
+            "residual_time_s": t_res,
+            "newton_iterations": sum(s["newton_iterations"] or 0 for s in steps),
+            "linear_iterations": sum(s["linear_iterations"] or 0 for s in steps),
+            "wall_normal_stress": w["normal_stress"].tolist(),
+            "theta": theta.ravel().tolist(),
+        },
+    )
 
 
 def worker_residual(kind: str, n: int):
@@ -181,8 +203,12 @@ def worker_residual(kind: str, n: int):
     comm = MPI.COMM_WORLD
     if kind == "newtonian_planar":
         grid = StructuredGrid2D.rectangle(1.0, 1.0, n, n)
-        flow = StokesFlow2D(grid, Newtonian(1.0), {"west": NoSlip(), "east": NoSlip(), "south": NoSlip(),
-                                                   "north": NoSlip(u=1.0)}, options_prefix=PREFIX + "res_")
+        flow = StokesFlow2D(
+            grid,
+            Newtonian(1.0),
+            {"west": NoSlip(), "east": NoSlip(), "south": NoSlip(), "north": NoSlip(u=1.0)},
+            options_prefix=PREFIX + "res_",
+        )
     elif kind == "silo_temperature":
         flow = granular.Silo(cells=(n, n), options_prefix=PREFIX + "res_").flow
     else:
@@ -197,9 +223,21 @@ def worker_residual(kind: str, n: int):
     once = comm.allreduce(flow.residual_time(3), op=MPI.MAX)
     reps = max(3, int(0.2 / max(once, 1e-7)))
     times = [comm.allreduce(flow.residual_time(reps), op=MPI.MAX) for _ in range(TRIALS)]
-    _emit(comm, "RESULT", {"kind": kind, "n": n, "cells": n * n, "dof": int(s.shape[-1]), "ranks": comm.size,
-                           "repeats": reps, "times_s": times, "time_s": min(times),
-                           "cells_per_s": n * n / min(times)})
+    _emit(
+        comm,
+        "RESULT",
+        {
+            "kind": kind,
+            "n": n,
+            "cells": n * n,
+            "dof": int(s.shape[-1]),
+            "ranks": comm.size,
+            "repeats": reps,
+            "times_s": times,
+            "time_s": min(times),
+            "cells_per_s": n * n / min(times),
+        },
+    )
 
 
 # ---------------------------------------------------------------- parent
@@ -232,8 +270,9 @@ def run_worker(argv, ranks=1, timeout=None, log=None) -> dict:
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True
+    )
     timed_out = False
     try:
         out, err = proc.communicate(timeout=timeout)
@@ -260,9 +299,21 @@ def run_worker(argv, ranks=1, timeout=None, log=None) -> dict:
     return {"result": result, "steps": steps, "timed_out": timed_out, "process_wall_s": wall, "events": events}
 
 
-LOG_EVENTS = ("SNESSolve", "SNESFunctionEval", "SNESJacobianEval", "SNESLineSearch", "MatFDColorApply",
-              "MatFDColorFunc", "MatLUFactorSym", "MatLUFactorNum", "MatSolve", "PCSetUp", "KSPSolve",
-              "VecScatterBegin", "VecScatterEnd")
+LOG_EVENTS = (
+    "SNESSolve",
+    "SNESFunctionEval",
+    "SNESJacobianEval",
+    "SNESLineSearch",
+    "MatFDColorApply",
+    "MatFDColorFunc",
+    "MatLUFactorSym",
+    "MatLUFactorNum",
+    "MatSolve",
+    "PCSetUp",
+    "KSPSolve",
+    "VecScatterBegin",
+    "VecScatterEnd",
+)
 
 
 def parse_log_view(path: Path) -> dict:
@@ -288,17 +339,25 @@ def cost_split(events: dict, wall: float) -> dict:
 
     def c(name):
         return events.get(name, {}).get("count", 0)
+
     jac, lu, solve = t("SNESJacobianEval"), t("MatLUFactorSym") + t("MatLUFactorNum"), t("MatSolve")
     colour_evals = c("MatFDColorFunc")
     evals = c("SNESFunctionEval")
     return {
-        "jacobian_fd_colouring_s": jac, "lu_factorisation_s": lu, "lu_solve_s": solve,
-        "line_search_s": t("SNESLineSearch"), "snes_solve_s": t("SNESSolve"),
+        "jacobian_fd_colouring_s": jac,
+        "lu_factorisation_s": lu,
+        "lu_solve_s": solve,
+        "line_search_s": t("SNESLineSearch"),
+        "snes_solve_s": t("SNESSolve"),
         "other_s": max(wall - jac - lu - solve - t("SNESLineSearch"), 0.0),
-        "share_jacobian": jac / wall, "share_lu_factorisation": lu / wall, "share_lu_solve": solve / wall,
-        "jacobians": c("SNESJacobianEval"), "lu_factorisations": c("MatLUFactorNum"),
+        "share_jacobian": jac / wall,
+        "share_lu_factorisation": lu / wall,
+        "share_lu_solve": solve / wall,
+        "jacobians": c("SNESJacobianEval"),
+        "lu_factorisations": c("MatLUFactorNum"),
         "symbolic_factorisations": c("MatLUFactorSym"),
-        "residual_evaluations": evals, "residual_evaluations_in_jacobians": colour_evals,
+        "residual_evaluations": evals,
+        "residual_evaluations_in_jacobians": colour_evals,
         "colours_per_jacobian": colour_evals / c("SNESJacobianEval") if c("SNESJacobianEval") else None,
         "mean_residual_evaluation_in_jacobian_s": t("MatFDColorFunc") / colour_evals if colour_evals else None,
         "mean_lu_factorisation_s": t("MatLUFactorNum") / c("MatLUFactorNum") if c("MatLUFactorNum") else None,
@@ -320,8 +379,8 @@ def triad(n: int, repeat: int) -> dict:
         t0 = time.perf_counter()
         for k in range(0, n, chunk):
             m = min(chunk, n - k)
-            np.multiply(c[k:k + m], s, out=tmp[:m])
-            np.add(tmp[:m], b[k:k + m], out=a[k:k + m])
+            np.multiply(c[k : k + m], s, out=tmp[:m])
+            np.add(tmp[:m], b[k : k + m], out=a[k : k + m])
         best["blocked"] = min(best["blocked"], time.perf_counter() - t0)
         t0 = time.perf_counter()
         np.multiply(c, s, out=a)
@@ -333,9 +392,15 @@ def triad(n: int, repeat: int) -> dict:
     np.multiply(c, s, out=a)
     np.add(a, b, out=a)
     assert np.all(a == 7.0)
-    return {"n": n, "repeat": repeat, "array_MB": 8 * n / 1e6,
-            "triad_GBps": 24 * n / best["blocked"] / 1e9, "triad_two_pass_GBps": 40 * n / best["two_pass"] / 1e9,
-            "copy_GBps": 16 * n / best["copy"] / 1e9, "best_times_s": best}
+    return {
+        "n": n,
+        "repeat": repeat,
+        "array_MB": 8 * n / 1e6,
+        "triad_GBps": 24 * n / best["blocked"] / 1e9,
+        "triad_two_pass_GBps": 40 * n / best["two_pass"] / 1e9,
+        "copy_GBps": 16 * n / best["copy"] / 1e9,
+        "best_times_s": best,
+    }
 
 
 def bytes_per_cell(dof: int) -> dict:
@@ -355,8 +420,14 @@ def bytes_per_cell(dof: int) -> dict:
     vertex loop 8 dof + 24, the cell-stress loop 64 + 64 + 8 dof + 40, the
     flux loop 64 + 8 dof + 64 + 24 + 40 + 16 + 16 + 8 dof."""
     compulsory = 8 * dof + 8 * dof + 64 + 16 + 16
-    streamed = (16 * dof + (64 + 24 + 40) + (64 + 8 * dof + 64) + (8 * dof + 24) + (64 + 64 + 8 * dof + 40)
-                + (64 + 8 * dof + 64 + 24 + 40 + 16 + 16 + 8 * dof))
+    streamed = (
+        16 * dof
+        + (64 + 24 + 40)
+        + (64 + 8 * dof + 64)
+        + (8 * dof + 24)
+        + (64 + 64 + 8 * dof + 40)
+        + (64 + 8 * dof + 64 + 24 + 40 + 16 + 16 + 8 * dof)
+    )
     return {"compulsory": compulsory, "streamed": streamed}
 
 
@@ -373,13 +444,31 @@ def silo_case(cells, variant, limit, logdir, ranks=1) -> dict:
     row = {"cells": [nr, nz], "cells_total": nr * nz, "variant": variant, "ranks": ranks}
     if run["timed_out"]:
         steps = run["steps"]
-        row.update(dropped=True, converged=False, reason=f"stopped after {limit:.0f} s (limit)",
-                   steps_completed=sum(s["converged"] for s in steps), steps=steps,
-                   newton_iterations_so_far=sum(s["newton_iterations"] or 0 for s in steps),
-                   process_wall_s=run["process_wall_s"])
+        row.update(
+            dropped=True,
+            converged=False,
+            reason=f"stopped after {limit:.0f} s (limit)",
+            steps_completed=sum(s["converged"] for s in steps),
+            steps=steps,
+            newton_iterations_so_far=sum(s["newton_iterations"] or 0 for s in steps),
+            process_wall_s=run["process_wall_s"],
+        )
         return row
-    row.update({k: res[k] for k in ("converged", "error", "setup_s", "time_s", "newton_iterations",
-                                    "linear_iterations", "residual_time_s", "steps")})
+    row.update(
+        {
+            k: res[k]
+            for k in (
+                "converged",
+                "error",
+                "setup_s",
+                "time_s",
+                "newton_iterations",
+                "linear_iterations",
+                "residual_time_s",
+                "steps",
+            )
+        }
+    )
     row["dropped"] = False
     row["failed_step"] = next((i + 1 for i, s in enumerate(res["steps"]) if not s["converged"]), None)
     row["last_step"] = res["steps"][-1]
@@ -397,16 +486,28 @@ def print_silo(row):
     nr, nz = row["cells"]
     name = f"{row['variant']:17s} {nr:3d} x {nz:<4d}"
     if row.get("dropped"):
-        print(f"{name} dropped: {row['reason']}, {row['steps_completed']} steps done, "
-              f"{row['newton_iterations_so_far']} Newton iterations so far", flush=True)
+        print(
+            f"{name} dropped: {row['reason']}, {row['steps_completed']} steps done, "
+            f"{row['newton_iterations_so_far']} Newton iterations so far",
+            flush=True,
+        )
         return
     per_step = " ".join(str(s["newton_iterations"]) for s in row["steps"])
     cost = row["cost"]
     status = "ok" if row["converged"] else f"FAILED at step {row['failed_step']}"
-    split = (f" jac {cost['share_jacobian']:4.0%} LU {cost['share_lu_factorisation']:4.0%} "
-             f"solve {cost['share_lu_solve']:4.0%}") if cost else ""
-    print(f"{name} {row['time_s']:8.1f} s {row['newton_iterations']:5d} Newton (PTC steps "
-          f"{row['pseudo_transient_steps']:3d}) per step [{per_step}]{split} {status}", flush=True)
+    split = (
+        (
+            f" jac {cost['share_jacobian']:4.0%} LU {cost['share_lu_factorisation']:4.0%} "
+            f"solve {cost['share_lu_solve']:4.0%}"
+        )
+        if cost
+        else ""
+    )
+    print(
+        f"{name} {row['time_s']:8.1f} s {row['newton_iterations']:5d} Newton (PTC steps "
+        f"{row['pseudo_transient_steps']:3d}) per step [{per_step}]{split} {status}",
+        flush=True,
+    )
 
 
 def plot(payload, path: Path):
@@ -427,8 +528,14 @@ def plot(payload, path: Path):
         col = colours[variant]
         ax[0].plot(n, its, "-", color=col, label=f"{labels[variant]}: total (x: failed there)")
         full = [(x, y) for x, y, good in zip(n, last, ok) if good]
-        ax[0].plot([x for x, _ in full], [y for _, y in full], "s--", color=col, ms=4,
-                   label=f"{labels[variant]}: step at full outlet velocity")
+        ax[0].plot(
+            [x for x, _ in full],
+            [y for _, y in full],
+            "s--",
+            color=col,
+            ms=4,
+            label=f"{labels[variant]}: step at full outlet velocity",
+        )
         for x, y, good in zip(n, its, ok):
             ax[0].plot(x, y, "o" if good else "x", color=col, ms=7, mew=2)
         ax[1].plot(n, [r["time_s"] for r in done], "-", color=col, label=f"{labels[variant]}: wall")
@@ -436,12 +543,27 @@ def plot(payload, path: Path):
             ax[1].plot(x, r["time_s"], "o" if good else "x", color=col, ms=7, mew=2)
         if variant == "scaled_predictor":
             with_cost = [r for r in done if r["cost"]]
-            ax[1].plot([r["cells_total"] for r in with_cost], [r["cost"]["jacobian_fd_colouring_s"] for r in with_cost],
-                       ":", color=col, label="  of it: Jacobian (colouring)")
-            ax[1].plot([r["cells_total"] for r in with_cost], [r["cost"]["lu_factorisation_s"] for r in with_cost],
-                       "-.", color=col, label="  of it: LU factorisation")
-    ax[0].set(xscale="log", yscale="log", xlabel="cells", ylabel="Newton iterations",
-              title="silo: Newton iterations (x: failed)")
+            ax[1].plot(
+                [r["cells_total"] for r in with_cost],
+                [r["cost"]["jacobian_fd_colouring_s"] for r in with_cost],
+                ":",
+                color=col,
+                label="  of it: Jacobian (colouring)",
+            )
+            ax[1].plot(
+                [r["cells_total"] for r in with_cost],
+                [r["cost"]["lu_factorisation_s"] for r in with_cost],
+                "-.",
+                color=col,
+                label="  of it: LU factorisation",
+            )
+    ax[0].set(
+        xscale="log",
+        yscale="log",
+        xlabel="cells",
+        ylabel="Newton iterations",
+        title="silo: Newton iterations (x: failed)",
+    )
     ax[1].set(xscale="log", yscale="log", xlabel="cells", ylabel="time [s]", title="silo: wall time (x: failed)")
     ticks = sorted({r["cells_total"] for rows in payload["silo_refinement"]["cases"].values() for r in rows})
     for a in ax[:2]:
@@ -452,15 +574,27 @@ def plot(payload, path: Path):
     bw = payload["bandwidth"]["triad_GBps"] * 1e9
     for kind, col in (("newtonian_planar", "C2"), ("silo_temperature", "C1")):
         rows = payload["residual"][kind]
-        ax[2].plot([r["cells"] for r in rows], [r["cells_per_s"] for r in rows], "o-", color=col,
-                   label=f"{kind} ({rows[0]['dof']} dof)")
+        ax[2].plot(
+            [r["cells"] for r in rows],
+            [r["cells_per_s"] for r in rows],
+            "o-",
+            color=col,
+            label=f"{kind} ({rows[0]['dof']} dof)",
+        )
         b = rows[0]["bytes_per_cell"]
-        ax[2].axhline(bw / b["streamed"], color=col, ls="--", lw=1,
-                      label=f"triad bandwidth / {b['streamed']} B (streamed)")
-        ax[2].axhline(bw / b["compulsory"], color=col, ls=":", lw=1,
-                      label=f"triad bandwidth / {b['compulsory']} B (compulsory)")
-    ax[2].set(xscale="log", yscale="log", xlabel="cells", ylabel="cells / s",
-              title=f"residual evaluation, 1 rank (triad {payload['bandwidth']['triad_GBps']:.1f} GB/s)")
+        ax[2].axhline(
+            bw / b["streamed"], color=col, ls="--", lw=1, label=f"triad bandwidth / {b['streamed']} B (streamed)"
+        )
+        ax[2].axhline(
+            bw / b["compulsory"], color=col, ls=":", lw=1, label=f"triad bandwidth / {b['compulsory']} B (compulsory)"
+        )
+    ax[2].set(
+        xscale="log",
+        yscale="log",
+        xlabel="cells",
+        ylabel="cells / s",
+        title=f"residual evaluation, 1 rank (triad {payload['bandwidth']['triad_GBps']:.1f} GB/s)",
+    )
     sizes = [r["cells"] for r in payload["residual"]["newtonian_planar"]]
     ax[2].set_xticks(sizes, [f"{int(round(math.sqrt(c)))}^2" for c in sizes], minor=False)
     ax[2].set_xticks([], minor=True)
@@ -491,17 +625,23 @@ def main():
     silo_cells = SILO_CELLS[:1] if quick else SILO_CELLS
     sizes = [16, 32] if quick else RESIDUAL_SIZES
     triad_n, triad_repeat = (2_000_000, 3) if quick else (TRIAD_N, 10)
-    mpi_silo = [("scaled_predictor", (6, 30)), ("silo_solve", (6, 30))] if quick else \
-        [("scaled_predictor", (12, 60)), ("silo_solve", (8, 40))]
+    mpi_silo = (
+        [("scaled_predictor", (6, 30)), ("silo_solve", (6, 30))]
+        if quick
+        else [("scaled_predictor", (12, 60)), ("silo_solve", (8, 40))]
+    )
 
     load = {"start": os.getloadavg()[0]}
     bandwidth = {"start": triad(triad_n, triad_repeat)}
     # Against cache effects: the same at 3 times the arrays (1.4 GB in all).
     bandwidth["large_arrays"] = triad(3 * triad_n, max(3, triad_repeat // 3))
-    print(f"triad a = b + s c, {triad_n:.0e} doubles: {bandwidth['start']['triad_GBps']:.2f} GB/s "
-          f"(two-pass NumPy {bandwidth['start']['triad_two_pass_GBps']:.2f}, copy "
-          f"{bandwidth['start']['copy_GBps']:.2f}); at {3 * triad_n:.0e} doubles "
-          f"{bandwidth['large_arrays']['triad_GBps']:.2f} GB/s", flush=True)
+    print(
+        f"triad a = b + s c, {triad_n:.0e} doubles: {bandwidth['start']['triad_GBps']:.2f} GB/s "
+        f"(two-pass NumPy {bandwidth['start']['triad_two_pass_GBps']:.2f}, copy "
+        f"{bandwidth['start']['copy_GBps']:.2f}); at {3 * triad_n:.0e} doubles "
+        f"{bandwidth['large_arrays']['triad_GBps']:.2f} GB/s",
+        flush=True,
+    )
     logdir = tempfile.mkdtemp(prefix="bench2d_")
 
     # (1) silo refinement
@@ -523,8 +663,10 @@ def main():
             r = run_worker(["residual", kind, n])["result"]
             r["bytes_per_cell"] = bytes_per_cell(r["dof"])
             rows.append(r)
-            print(f"residual {kind:17s} {n:4d}^2: {r['time_s'] * 1e3:8.3f} ms, {r['cells_per_s'] / 1e6:6.2f} M cells/s",
-                  flush=True)
+            print(
+                f"residual {kind:17s} {n:4d}^2: {r['time_s'] * 1e3:8.3f} ms, {r['cells_per_s'] / 1e6:6.2f} M cells/s",
+                flush=True,
+            )
         residual[kind] = rows
 
     # (3) 2 ranks
@@ -538,46 +680,87 @@ def main():
         twos = [silo_case(cells, variant, TIME_LIMIT, logdir, ranks=2) for _ in range(2)]
         serial = min(serials, key=lambda r: r["time_s"] if not r.get("dropped") else math.inf)
         two = min(twos, key=lambda r: r["time_s"] if not r.get("dropped") else math.inf)
-        row = {"variant": variant, "cells": list(cells), "converged_1": serial.get("converged", False),
-               "converged_2": two.get("converged", False),
-               "times_1_s": [r.get("time_s") for r in serials], "times_2_s": [r.get("time_s") for r in twos]}
+        row = {
+            "variant": variant,
+            "cells": list(cells),
+            "converged_1": serial.get("converged", False),
+            "converged_2": two.get("converged", False),
+            "times_1_s": [r.get("time_s") for r in serials],
+            "times_2_s": [r.get("time_s") for r in twos],
+        }
         if not two.get("dropped") and not serial.get("dropped"):
-            row.update(time_1_s=serial["time_s"], time_2_s=two["time_s"], speedup=serial["time_s"] / two["time_s"],
-                       newton_1=serial["newton_iterations"], newton_2=two["newton_iterations"],
-                       newton_per_step_1=[s["newton_iterations"] for s in serial["steps"]],
-                       newton_per_step_2=[s["newton_iterations"] for s in two["steps"]],
-                       cost_2=two["cost"],
-                       residual_time_1_s=serial["residual_time_s"], residual_time_2_s=two["residual_time_s"])
+            row.update(
+                time_1_s=serial["time_s"],
+                time_2_s=two["time_s"],
+                speedup=serial["time_s"] / two["time_s"],
+                newton_1=serial["newton_iterations"],
+                newton_2=two["newton_iterations"],
+                newton_per_step_1=[s["newton_iterations"] for s in serial["steps"]],
+                newton_per_step_2=[s["newton_iterations"] for s in two["steps"]],
+                cost_2=two["cost"],
+                residual_time_1_s=serial["residual_time_s"],
+                residual_time_2_s=two["residual_time_s"],
+            )
             if serial["converged"] and two["converged"]:
-                row["max_rel_diff_wall_normal_stress"] = rel_diff(two["_fields"]["wall_normal_stress"],
-                                                                  serial["_fields"]["wall_normal_stress"])
+                row["max_rel_diff_wall_normal_stress"] = rel_diff(
+                    two["_fields"]["wall_normal_stress"], serial["_fields"]["wall_normal_stress"]
+                )
                 row["max_rel_diff_theta"] = rel_diff(two["_fields"]["theta"], serial["_fields"]["theta"])
             if serial["cost"] and two["cost"]:
                 for part in ("jacobian_fd_colouring_s", "lu_factorisation_s", "lu_solve_s"):
-                    row[f"speedup_{part[:-2]}"] = serial["cost"][part] / two["cost"][part] if two["cost"][part] else None
+                    row[f"speedup_{part[:-2]}"] = (
+                        serial["cost"][part] / two["cost"][part] if two["cost"][part] else None
+                    )
         else:
             row.update(dropped=True, reason=two["reason"])
         mpi["silo"].append(row)
-        print(f"2 ranks silo {variant} {cells}: " + ", ".join(
-            f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items()
-            if k in ("time_1_s", "time_2_s", "speedup", "newton_1", "newton_2", "max_rel_diff_wall_normal_stress",
-                     "max_rel_diff_theta")), flush=True)
+        print(
+            f"2 ranks silo {variant} {cells}: "
+            + ", ".join(
+                f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                for k, v in row.items()
+                if k
+                in (
+                    "time_1_s",
+                    "time_2_s",
+                    "speedup",
+                    "newton_1",
+                    "newton_2",
+                    "max_rel_diff_wall_normal_stress",
+                    "max_rel_diff_theta",
+                )
+            ),
+            flush=True,
+        )
     n = sizes[-1]
     for kind in ("newtonian_planar", "silo_temperature"):
         one = next(r for r in residual[kind] if r["n"] == n)
         two = run_worker(["residual", kind, n], ranks=2)["result"]
-        mpi["residual"].append({"kind": kind, "n": n, "time_1_s": one["time_s"], "time_2_s": two["time_s"],
-                                "speedup": one["time_s"] / two["time_s"], "cells_per_s_2": two["cells_per_s"],
-                                "times_2_s": two["times_s"]})
-        print(f"2 ranks residual {kind} {n}^2: {one['time_s'] * 1e3:.3f} -> {two['time_s'] * 1e3:.3f} ms, speedup "
-              f"{one['time_s'] / two['time_s']:.2f}", flush=True)
+        mpi["residual"].append(
+            {
+                "kind": kind,
+                "n": n,
+                "time_1_s": one["time_s"],
+                "time_2_s": two["time_s"],
+                "speedup": one["time_s"] / two["time_s"],
+                "cells_per_s_2": two["cells_per_s"],
+                "times_2_s": two["times_s"],
+            }
+        )
+        print(
+            f"2 ranks residual {kind} {n}^2: {one['time_s'] * 1e3:.3f} -> {two['time_s'] * 1e3:.3f} ms, speedup "
+            f"{one['time_s'] / two['time_s']:.2f}",
+            flush=True,
+        )
 
     bandwidth["end"] = triad(triad_n, triad_repeat)
     load["end"] = os.getloadavg()[0]
     bw = max(bandwidth["start"]["triad_GBps"], bandwidth["end"]["triad_GBps"])
     bandwidth["triad_GBps"] = bw
-    print(f"triad at the end: {bandwidth['end']['triad_GBps']:.2f} GB/s; load average (1 min, {os.cpu_count()} "
-          f"cores): start {load['start']:.2f}, before MPI {load['before_mpi']:.2f}, end {load['end']:.2f}")
+    print(
+        f"triad at the end: {bandwidth['end']['triad_GBps']:.2f} GB/s; load average (1 min, {os.cpu_count()} "
+        f"cores): start {load['start']:.2f}, before MPI {load['before_mpi']:.2f}, end {load['end']:.2f}"
+    )
 
     for kind, rows in residual.items():
         for r in rows:
@@ -588,18 +771,35 @@ def main():
             r["fraction_of_triad_streamed"] = r["GBps_streamed"] / bw
             r["ns_per_cell"] = 1e9 / r["cells_per_s"]
             r["bound"] = "compute" if r["fraction_of_triad_streamed"] < 0.5 else "bandwidth (or close)"
-            print(f"  {kind:17s} {r['n']:4d}^2: {r['GBps_compulsory']:.2f} GB/s (compulsory {b['compulsory']} B/cell) .. "
-                  f"{r['GBps_streamed']:.2f} GB/s (streamed {b['streamed']} B/cell) = "
-                  f"{r['fraction_of_triad_compulsory']:.0%} .. {r['fraction_of_triad_streamed']:.0%} of the triad")
+            print(
+                f"  {kind:17s} {r['n']:4d}^2: {r['GBps_compulsory']:.2f} GB/s (compulsory {b['compulsory']} B/cell) .. "
+                f"{r['GBps_streamed']:.2f} GB/s (streamed {b['streamed']} B/cell) = "
+                f"{r['fraction_of_triad_compulsory']:.0%} .. {r['fraction_of_triad_streamed']:.0%} of the triad"
+            )
 
-    payload = {"quick": quick, "threads_per_rank": 1, "load_average_1min": load, "notes": NOTES,
-               "silo_refinement": {"ramp_fractions": RAMP, "outlet_velocity": 0.05,
-                                   "time_limit_s": TIME_LIMIT, "largest_time_limit_s": LARGEST_LIMIT,
-                                   "cases": cases},
-               "bandwidth": bandwidth, "residual": residual, "mpi_2_ranks": mpi}
+    payload = {
+        "quick": quick,
+        "threads_per_rank": 1,
+        "load_average_1min": load,
+        "notes": NOTES,
+        "silo_refinement": {
+            "ramp_fractions": RAMP,
+            "outlet_velocity": 0.05,
+            "time_limit_s": TIME_LIMIT,
+            "largest_time_limit_s": LARGEST_LIMIT,
+            "cases": cases,
+        },
+        "bandwidth": bandwidth,
+        "residual": residual,
+        "mpi_2_ranks": mpi,
+    }
     failed = [r for r in cases["silo_solve"] if not r.get("dropped") and not r["converged"]]
-    notes = dict(NOTES, iteration_counts=NOTES["iteration_counts"].replace(
-        "{first_failure}", "{} x {}".format(*failed[0]["cells"]) if failed else "(none in this run)"))
+    notes = dict(
+        NOTES,
+        iteration_counts=NOTES["iteration_counts"].replace(
+            "{first_failure}", "{} x {}".format(*failed[0]["cells"]) if failed else "(none in this run)"
+        ),
+    )
     payload["notes"] = notes
     payload["summary"] = summary(payload)
     for rows in cases.values():
@@ -620,49 +820,49 @@ def main():
 
 NOTES = {
     "linear_solver": "KSPPREONLY + MUMPS LU: one factorisation and one pair of triangular solves per Newton "
-                     "iteration, so linear iterations = Newton iterations by construction; they differ only in "
-                     "steps with pseudo-transient continuation, by one for each Newton attempt that stopped on "
-                     "a failed line search (its last linear solve is counted, the iteration is not). The "
-                     "symbolic factorisation is done once per solver (MatLUFactorSym count 1), the numeric one "
-                     "every Newton iteration.",
+    "iteration, so linear iterations = Newton iterations by construction; they differ only in "
+    "steps with pseudo-transient continuation, by one for each Newton attempt that stopped on "
+    "a failed line search (its last linear solve is counted, the iteration is not). The "
+    "symbolic factorisation is done once per solver (MatLUFactorSym count 1), the numeric one "
+    "every Newton iteration.",
     "jacobian": "SNESComputeJacobianDefaultColor on the DMDA colouring: a box stencil of width 2 with dof "
-                "unknowns a cell needs (2 * 2 + 1)^2 * dof colours, 5 x 5 x 4 = 100 for the silo (75 for "
-                "u, v, p alone), and one residual evaluation per colour: a Newton iteration costs ~100 residual "
-                "evaluations plus the line search's. cost.colours_per_jacobian is the measured ratio "
-                "MatFDColorFunc / SNESJacobianEval; cost.predicted_jacobian_s = 100 x residual_time x Jacobians.",
+    "unknowns a cell needs (2 * 2 + 1)^2 * dof colours, 5 x 5 x 4 = 100 for the silo (75 for "
+    "u, v, p alone), and one residual evaluation per colour: a Newton iteration costs ~100 residual "
+    "evaluations plus the line search's. cost.colours_per_jacobian is the measured ratio "
+    "MatFDColorFunc / SNESJacobianEval; cost.predicted_jacobian_s = 100 x residual_time x Jacobians.",
     "iteration_counts": "With a fixed 9-step ramp, bounded Newton counts would mean a fixed number per step as "
-                        "the grid is refined. They are not bounded: Silo.solve() needs more iterations at the "
-                        "second step (outlet velocity x10) as the grid is refined and fails from {first_failure} on. "
-                        "Each step starts from the last converged state with the new outlet velocity, so the "
-                        "interior still carries the old flux and the initial residual is the continuity of the "
-                        "outlet cells (the cell named in the failure message); the velocity correction is "
-                        "concentrated in cells of width h at the outlet (strain rates ~ dV / h), which the "
-                        "Eyring viscosity and the shear heating turn into a strongly nonlinear step, worse as h "
-                        "falls. The pseudo-transient fallback cannot absorb a jump in boundary data: it relaxes "
-                        "momentum and energy but not continuity, so as dt falls the outlet's mass imbalance has "
-                        "to be carried by the pressure through the Rhie-Chow term alone (coefficient beta "
-                        "delta^2 / eta with eta at the 1e6 Pa s cap in the jammed zone): separate diagnostic "
-                        "runs (-snes_linesearch_monitor) show Newton steps of norm 1e9-1e11 clipped at the line "
-                        "search's maxstep 1e8, every pseudo-transient attempt failing (15 attempts = dt cut by "
-                        "0.2 from 1e-2 until below 1e-10 of it) and, at 16 x 96, MUMPS reporting the Jacobian "
-                        "numerically singular (INFOG(1) = -10, DIVERGED_LINEAR_SOLVE). The scaled_predictor rows "
-                        "remove the flux mismatch (velocity scaled by V_new / V_old before each step) and converge "
-                        "where Silo.solve() fails; what would make the counts bounded: that predictor (or a "
-                        "secant one) in Silo.solve, an adaptive ramp that halves a failed increment instead of "
-                        "raising, and a pseudo-transient continuation that ramps the boundary data (or relaxes "
-                        "continuity too) instead of only shrinking dt.",
+    "the grid is refined. They are not bounded: Silo.solve() needs more iterations at the "
+    "second step (outlet velocity x10) as the grid is refined and fails from {first_failure} on. "
+    "Each step starts from the last converged state with the new outlet velocity, so the "
+    "interior still carries the old flux and the initial residual is the continuity of the "
+    "outlet cells (the cell named in the failure message); the velocity correction is "
+    "concentrated in cells of width h at the outlet (strain rates ~ dV / h), which the "
+    "Eyring viscosity and the shear heating turn into a strongly nonlinear step, worse as h "
+    "falls. The pseudo-transient fallback cannot absorb a jump in boundary data: it relaxes "
+    "momentum and energy but not continuity, so as dt falls the outlet's mass imbalance has "
+    "to be carried by the pressure through the Rhie-Chow term alone (coefficient beta "
+    "delta^2 / eta with eta at the 1e6 Pa s cap in the jammed zone): separate diagnostic "
+    "runs (-snes_linesearch_monitor) show Newton steps of norm 1e9-1e11 clipped at the line "
+    "search's maxstep 1e8, every pseudo-transient attempt failing (15 attempts = dt cut by "
+    "0.2 from 1e-2 until below 1e-10 of it) and, at 16 x 96, MUMPS reporting the Jacobian "
+    "numerically singular (INFOG(1) = -10, DIVERGED_LINEAR_SOLVE). The scaled_predictor rows "
+    "remove the flux mismatch (velocity scaled by V_new / V_old before each step) and converge "
+    "where Silo.solve() fails; what would make the counts bounded: that predictor (or a "
+    "secant one) in Silo.solve, an adaptive ramp that halves a failed increment instead of "
+    "raising, and a pseudo-transient continuation that ramps the boundary data (or relaxes "
+    "continuity too) instead of only shrinking dt.",
     "residual_bytes": "bytes_per_cell: compulsory = state read + residual written (8 dof each) + CellGeometry "
-                      "64 + grid vertex 16 + body force 16; streamed = every array evaluate() reads or writes "
-                      "streamed once per loop that touches it (the global-to-local copy, the value-initialised "
-                      "work arrays grad 64 B, vert 24 B, cell_stress 40 B, then the gradient, vertex, cell "
-                      "stress and flux loops). GB/s = cells/s x bytes/cell; a fraction of the triad well below 1 "
-                      "even with the streamed count means the evaluation is compute-bound.",
+    "64 + grid vertex 16 + body force 16; streamed = every array evaluate() reads or writes "
+    "streamed once per loop that touches it (the global-to-local copy, the value-initialised "
+    "work arrays grad 64 B, vert 24 B, cell_stress 40 B, then the gradient, vertex, cell "
+    "stress and flux loops). GB/s = cells/s x bytes/cell; a fraction of the triad well below 1 "
+    "even with the streamed count means the evaluation is compute-bound.",
     "mpi": "mpirun -n 2 on the 2 shared cores, one OpenMP thread a rank; times are the slowest rank's. The silo "
-           "speedup is that of the whole continuation (the same Newton path: counts compared; best of 2 runs "
-           "each side), the residual one of StokesFlow2D.residual_time (best of 7 trials). Another process "
-           "on either core slows the rank sharing it and so the whole 2-rank run (the ranks wait for each "
-           "other at every ghost exchange and in MUMPS): with a 1-minute load average above ~0.5 before the "
-           "2-rank runs, their speedups are lower bounds.",
+    "speedup is that of the whole continuation (the same Newton path: counts compared; best of 2 runs "
+    "each side), the residual one of StokesFlow2D.residual_time (best of 7 trials). Another process "
+    "on either core slows the rank sharing it and so the whole 2-rank run (the ranks wait for each "
+    "other at every ghost exchange and in MUMPS): with a 1-minute load average above ~0.5 before the "
+    "2-rank runs, their speedups are lower bounds.",
 }
 
 
@@ -675,21 +875,33 @@ def summary(p) -> dict:
         for r in rows:
             nr, nz = r["cells"]
             if r.get("dropped"):
-                parts.append(f"{nr}x{nz}: dropped ({r['reason']}; {r['steps_completed']} of 9 steps done, "
-                             f"{r['newton_iterations_so_far']} Newton iterations)")
+                parts.append(
+                    f"{nr}x{nz}: dropped ({r['reason']}; {r['steps_completed']} of 9 steps done, "
+                    f"{r['newton_iterations_so_far']} Newton iterations)"
+                )
             elif r["converged"]:
-                parts.append(f"{nr}x{nz}: {r['time_s']:.1f} s, {r['newton_iterations']} Newton "
-                             f"(last step {r['last_step']['newton_iterations']}, max step "
-                             f"{max(s['newton_iterations'] for s in r['steps'])})")
+                parts.append(
+                    f"{nr}x{nz}: {r['time_s']:.1f} s, {r['newton_iterations']} Newton "
+                    f"(last step {r['last_step']['newton_iterations']}, max step "
+                    f"{max(s['newton_iterations'] for s in r['steps'])})"
+                )
             else:
-                parts.append(f"{nr}x{nz}: FAILED at step {r['failed_step']} (V = "
-                             f"{r['last_step']['outlet_velocity']:.3g} m/s) after {r['time_s']:.1f} s, "
-                             f"{r['newton_iterations']} Newton")
+                parts.append(
+                    f"{nr}x{nz}: FAILED at step {r['failed_step']} (V = "
+                    f"{r['last_step']['outlet_velocity']:.3g} m/s) after {r['time_s']:.1f} s, "
+                    f"{r['newton_iterations']} Newton"
+                )
         lines.append(f"Silo {variant}: " + "; ".join(parts) + ".")
     for variant, rows in cases.items():
-        lines.append(f"Newton iterations per ramp step, {variant}: " + "; ".join(
-            "{}x{} [{}]".format(*r["cells"], " ".join(str(s["newton_iterations"]) for s in r["steps"]))
-            + ("" if r.get("converged") else (" (stopped)" if r.get("dropped") else " (failed)")) for r in rows) + ".")
+        lines.append(
+            f"Newton iterations per ramp step, {variant}: "
+            + "; ".join(
+                "{}x{} [{}]".format(*r["cells"], " ".join(str(s["newton_iterations"]) for s in r["steps"]))
+                + ("" if r.get("converged") else (" (stopped)" if r.get("dropped") else " (failed)"))
+                for r in rows
+            )
+            + "."
+        )
     sp = [r for r in cases["scaled_predictor"] if not r.get("dropped") and r["cost"]]
     if sp:
         big = sp[-1]
@@ -701,39 +913,55 @@ def summary(p) -> dict:
             f"factorisation {c['share_lu_factorisation']:.0%} ({c['mean_lu_factorisation_s'] * 1e3:.1f} ms each, "
             f"{c['symbolic_factorisations']} symbolic), triangular solves {c['share_lu_solve']:.1%}. One LU "
             f"solve per Newton iteration (linear iterations = Newton iterations, but for one more per Newton "
-            f"attempt stopped by a failed line search in pseudo-transient steps).")
+            f"attempt stopped by a failed line search in pseudo-transient steps)."
+        )
     bw = p["bandwidth"]["triad_GBps"]
     res_parts = []
     for kind, rows in p["residual"].items():
         r = rows[-1]
-        res_parts.append(f"{kind} {r['n']}^2: {r['cells_per_s'] / 1e6:.2f} M cells/s ({r['ns_per_cell']:.0f} ns a "
-                         f"cell) = {r['GBps_compulsory']:.2f}..{r['GBps_streamed']:.2f} GB/s "
-                         f"({r['bytes_per_cell']['compulsory']}..{r['bytes_per_cell']['streamed']} B a cell), "
-                         f"{r['fraction_of_triad_compulsory']:.0%}..{r['fraction_of_triad_streamed']:.0%} of the triad")
+        res_parts.append(
+            f"{kind} {r['n']}^2: {r['cells_per_s'] / 1e6:.2f} M cells/s ({r['ns_per_cell']:.0f} ns a "
+            f"cell) = {r['GBps_compulsory']:.2f}..{r['GBps_streamed']:.2f} GB/s "
+            f"({r['bytes_per_cell']['compulsory']}..{r['bytes_per_cell']['streamed']} B a cell), "
+            f"{r['fraction_of_triad_compulsory']:.0%}..{r['fraction_of_triad_streamed']:.0%} of the triad"
+        )
     bound = {r["bound"] for rows in p["residual"].values() for r in rows}
-    lines.append(f"Residual: triad {bw:.2f} GB/s; " + "; ".join(res_parts) + ". The residual evaluation is "
-                 + (f"{bound.pop()}-bound" if len(bound) == 1 else "mixed (" + ", ".join(sorted(bound)) + ")")
-                 + " by this comparison.")
+    lines.append(
+        f"Residual: triad {bw:.2f} GB/s; "
+        + "; ".join(res_parts)
+        + ". The residual evaluation is "
+        + (f"{bound.pop()}-bound" if len(bound) == 1 else "mixed (" + ", ".join(sorted(bound)) + ")")
+        + " by this comparison."
+    )
     mp = []
     for r in p["mpi_2_ranks"]["silo"]:
         if r.get("dropped"):
             mp.append(f"silo {r['variant']} {r['cells']}: 2-rank run dropped ({r['reason']})")
             continue
-        s = f"silo {r['variant']} {r['cells'][0]}x{r['cells'][1]}: speedup {r['speedup']:.2f} ({r['time_1_s']:.1f} -> " \
+        s = (
+            f"silo {r['variant']} {r['cells'][0]}x{r['cells'][1]}: speedup {r['speedup']:.2f} ({r['time_1_s']:.1f} -> "
             f"{r['time_2_s']:.1f} s; Newton {r['newton_1']} vs {r['newton_2']})"
+        )
         if "max_rel_diff_theta" in r:
-            s += (f", 2 vs 1 rank: wall normal stress {r['max_rel_diff_wall_normal_stress']:.1e}, theta "
-                  f"{r['max_rel_diff_theta']:.1e} (max rel. difference)")
+            s += (
+                f", 2 vs 1 rank: wall normal stress {r['max_rel_diff_wall_normal_stress']:.1e}, theta "
+                f"{r['max_rel_diff_theta']:.1e} (max rel. difference)"
+            )
         mp.append(s)
     for r in p["mpi_2_ranks"]["residual"]:
         mp.append(f"residual {r['kind']} {r['n']}^2: speedup {r['speedup']:.2f}")
     load = p["load_average_1min"]
-    caveat = (f" Other processes shared the 2 cores (1-minute load average {load['before_mpi']:.2f} before the "
-              f"2-rank runs, {load['end']:.2f} at the end): these speedups are lower bounds."
-              if load["before_mpi"] > 0.5 else "")
+    caveat = (
+        f" Other processes shared the 2 cores (1-minute load average {load['before_mpi']:.2f} before the "
+        f"2-rank runs, {load['end']:.2f} at the end): these speedups are lower bounds."
+        if load["before_mpi"] > 0.5
+        else ""
+    )
     lines.append("2 MPI ranks: " + "; ".join(mp) + "." + caveat)
-    lines.append(f"Load average (1 min, 2 cores shared): start {load['start']:.2f}, before MPI "
-                 f"{load['before_mpi']:.2f}, end {load['end']:.2f}.")
+    lines.append(
+        f"Load average (1 min, 2 cores shared): start {load['start']:.2f}, before MPI "
+        f"{load['before_mpi']:.2f}, end {load['end']:.2f}."
+    )
     return {"text": "\n".join(lines), "lines": lines}
 
 

@@ -43,12 +43,14 @@ HEADER = """FoamFile
 
 DEFAULTS_NOTE = (
     "SIMPLEC with U relaxed by 0.99999, the momentum equation solved to 0.01 of its initial residual (PBiCGStab + "
-    "DILU; solving it to round-off took as many SIMPLE iterations and twice the time), GAMG for p. SIMPLE's implicit under-relaxation adds (1/alpha - 1) of the diagonal, a pseudo-time "
+    "DILU; solving it to round-off took as many SIMPLE iterations and twice the time), GAMG for p. "
+    "SIMPLE's implicit under-relaxation adds (1/alpha - 1) of the diagonal, a pseudo-time "
     "step of about alpha h^2 / (2 (1 - alpha) nu): where the viscosity sits at its cap nu0 = 1e3 (the plug, and "
     "the whole channel at rest, where SIMPLE starts) that step is a thousandth of the yielded fluid's, and the "
     "plug accelerates over ~nu0 / (1 - alpha) steps. With the tutorials' 0.9 (and their smoother) the channel at "
     "Ny = 40 had not converged after 200000 iterations; 0.999, 0.9999 and 0.99999 (solved to round-off) took "
-    "3619, 433 and 143.")
+    "3619, 433 and 143."
+)
 
 # The settings of OpenFOAM's steady incompressible tutorials (SIMPLEC, U
 # relaxed by 0.9, a symmetric Gauss-Seidel smoother to 0.1 of the residual).
@@ -72,8 +74,9 @@ def find_openfoam() -> Optional[dict]:
         return None
     info = {"simpleFoam": exe, "project_dir": project, "version": None}
     try:
-        out = subprocess.run([exe, "-help"], capture_output=True, text=True, timeout=60,
-                             env=environment(project)).stdout
+        out = subprocess.run(
+            [exe, "-help"], capture_output=True, text=True, timeout=60, env=environment(project)
+        ).stdout
         m = re.search(r"Using:\s*OpenFOAM-\S*\s*\((\d+)\)", out)
         b = re.search(r"Build:.*patch=(\d+)", out)
         info["version"] = (f"v{m.group(1)}" + (f" (patch {b.group(1)})" if b else "")) if m else None
@@ -89,10 +92,18 @@ def environment(project_dir: str) -> dict:
     """The environment the applications run in: WM_PROJECT_DIR, one thread,
     Open MPI allowed to run as root and to oversubscribe, no variables of an
     enclosing mpirun."""
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte",
-                                                                      "OMPI_MCA_ess", "OMPI_FILE"))}
-    env.update(WM_PROJECT_DIR=project_dir, OMP_NUM_THREADS="1", OMPI_ALLOW_RUN_AS_ROOT="1",
-               OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1", OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte", "OMPI_MCA_ess", "OMPI_FILE"))
+    }
+    env.update(
+        WM_PROJECT_DIR=project_dir,
+        OMP_NUM_THREADS="1",
+        OMPI_ALLOW_RUN_AS_ROOT="1",
+        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+        OMPI_MCA_rmaps_base_oversubscribe="1",
+    )
     return env
 
 
@@ -102,10 +113,23 @@ def _file(path: Path, cls: str, obj: str, body: str) -> None:
     path.write_text(HEADER.format(cls=cls, location=location, obj=obj) + "\n" + body.strip() + "\n")
 
 
-def write_case(case: Path, ny: int, nx: int = 1, plastic_viscosity: float = 1.0, yield_stress: float = 0.1,
-               viscosity_cap: float = 1e3, gradient: float = 1.0, ranks: int = 1, max_iterations: int = 200000,
-               residual: float = 1e-9, velocity_solver: str = "pbicgstab", velocity_rel_tol: float = 0.01,
-               relaxation: float = 0.99999, consistent: bool = True, pressure_relaxation: float = 1.0) -> Path:
+def write_case(
+    case: Path,
+    ny: int,
+    nx: int = 1,
+    plastic_viscosity: float = 1.0,
+    yield_stress: float = 0.1,
+    viscosity_cap: float = 1e3,
+    gradient: float = 1.0,
+    ranks: int = 1,
+    max_iterations: int = 200000,
+    residual: float = 1e-9,
+    velocity_solver: str = "pbicgstab",
+    velocity_rel_tol: float = 0.01,
+    relaxation: float = 0.99999,
+    consistent: bool = True,
+    pressure_relaxation: float = 1.0,
+) -> Path:
     """Write the case into ``case`` (made anew). Square cells of side h = 1/ny:
     the channel is nx h long and h deep (nx = 1 as in OpenFOAM's
     planarPoiseuille tutorial: one column, its cyclic faces coupled to
@@ -124,7 +148,11 @@ def write_case(case: Path, ny: int, nx: int = 1, plastic_viscosity: float = 1.0,
     h = 1.0 / ny
     lx = nx * h
     ym, yp = -0.5, 0.5
-    _file(case / "system" / "blockMeshDict", "dictionary", "blockMeshDict", f"""
+    _file(
+        case / "system" / "blockMeshDict",
+        "dictionary",
+        "blockMeshDict",
+        f"""
 scale 1;
 vertices
 (
@@ -141,8 +169,13 @@ boundary
     frontAndBack {{ type empty; faces ((0 3 2 1) (4 5 6 7)); }}
 );
 mergePatchPairs ();
-""")
-    _file(case / "system" / "controlDict", "dictionary", "controlDict", f"""
+""",
+    )
+    _file(
+        case / "system" / "controlDict",
+        "dictionary",
+        "controlDict",
+        f"""
 application     simpleFoam;
 startFrom       startTime;
 startTime       0;
@@ -180,8 +213,13 @@ functions
         satisfiedAction end;
     }}
 }}
-""")
-    _file(case / "system" / "fvSchemes", "dictionary", "fvSchemes", """
+""",
+    )
+    _file(
+        case / "system" / "fvSchemes",
+        "dictionary",
+        "fvSchemes",
+        """
 ddtSchemes      { default steadyState; }
 gradSchemes     { default Gauss linear; }
 divSchemes
@@ -193,11 +231,18 @@ divSchemes
 laplacianSchemes { default Gauss linear corrected; }
 interpolationSchemes { default linear; }
 snGradSchemes   { default corrected; }
-""")
-    usolver = {"smooth": "solver smoothSolver; smoother symGaussSeidel;",
-               "gamg": "solver GAMG; smoother GaussSeidel;",
-               "pbicgstab": "solver PBiCGStab; preconditioner DILU;"}[velocity_solver]
-    _file(case / "system" / "fvSolution", "dictionary", "fvSolution", f"""
+""",
+    )
+    usolver = {
+        "smooth": "solver smoothSolver; smoother symGaussSeidel;",
+        "gamg": "solver GAMG; smoother GaussSeidel;",
+        "pbicgstab": "solver PBiCGStab; preconditioner DILU;",
+    }[velocity_solver]
+    _file(
+        case / "system" / "fvSolution",
+        "dictionary",
+        "fvSolution",
+        f"""
 solvers
 {{
     p {{ solver GAMG; smoother GaussSeidel; tolerance 1e-14; relTol 0.01; }}
@@ -215,15 +260,24 @@ relaxationFactors
     equations {{ U {relaxation!r}; }}
     fields {{ p {pressure_relaxation!r}; }}
 }}
-""")
-    _file(case / "system" / "decomposeParDict", "dictionary", "decomposeParDict", f"""
+""",
+    )
+    _file(
+        case / "system" / "decomposeParDict",
+        "dictionary",
+        "decomposeParDict",
+        f"""
 numberOfSubdomains {ranks};
 method          simple;
 coeffs          {{ n (1 {ranks} 1); }}
-""")
+""",
+    )
     # HerschelBulkley with tau0 = 0 gives nu = 0 at rest (the first
     # iteration's singular matrix): the Newtonian check uses Newtonian.
-    transport = f"transportModel  Newtonian;\nnu  {plastic_viscosity!r};" if yield_stress == 0 else f"""
+    transport = (
+        f"transportModel  Newtonian;\nnu  {plastic_viscosity!r};"
+        if yield_stress == 0
+        else f"""
 transportModel  HerschelBulkley;
 HerschelBulkleyCoeffs
 {{
@@ -233,11 +287,21 @@ HerschelBulkleyCoeffs
     nu0     {viscosity_cap!r};
 }}
 """
+    )
     _file(case / "constant" / "transportProperties", "dictionary", "transportProperties", transport)
-    _file(case / "constant" / "turbulenceProperties", "dictionary", "turbulenceProperties", """
+    _file(
+        case / "constant" / "turbulenceProperties",
+        "dictionary",
+        "turbulenceProperties",
+        """
 simulationType  laminar;
-""")
-    _file(case / "constant" / "fvOptions", "dictionary", "fvOptions", f"""
+""",
+    )
+    _file(
+        case / "constant" / "fvOptions",
+        "dictionary",
+        "fvOptions",
+        f"""
 pressureGradient
 {{
     type            vectorSemiImplicitSource;
@@ -250,8 +314,13 @@ pressureGradient
         U           (({gradient!r} 0 0) 0);
     }}
 }}
-""")
-    _file(case / "0" / "U", "volVectorField", "U", """
+""",
+    )
+    _file(
+        case / "0" / "U",
+        "volVectorField",
+        "U",
+        """
 dimensions      [0 1 -1 0 0 0 0];
 internalField   uniform (0 0 0);
 boundaryField
@@ -261,8 +330,13 @@ boundaryField
     right        { type cyclic; }
     frontAndBack { type empty; }
 }
-""")
-    _file(case / "0" / "p", "volScalarField", "p", """
+""",
+    )
+    _file(
+        case / "0" / "p",
+        "volScalarField",
+        "p",
+        """
 dimensions      [0 2 -2 0 0 0 0];
 internalField   uniform 0;
 boundaryField
@@ -272,7 +346,8 @@ boundaryField
     right        { type cyclic; }
     frontAndBack { type empty; }
 }
-""")
+""",
+    )
     (case / "case.foam").write_text("")
     return case
 
@@ -311,15 +386,21 @@ def run_case(case: Path, ranks: int = 1, openfoam: Optional[dict] = None, timeou
         times["reconstructPar_s"] = _run(["reconstructPar", "-latestTime"], case, env, "log.reconstructPar", timeout)
     log = (case / "log.simpleFoam").read_text()
     steps = re.findall(r"^Time = (\d+)\s*$", log, flags=re.M)
-    converged = bool(re.search(r"SIMPLE solution converged in \d+ iterations", log)
-                     or re.search(r"condition satisfied\s+Stopping calculation", log))
+    converged = bool(
+        re.search(r"SIMPLE solution converged in \d+ iterations", log)
+        or re.search(r"condition satisfied\s+Stopping calculation", log)
+    )
     exec_time = re.findall(r"ExecutionTime = ([\d.eE+-]+) s\s+ClockTime = ([\d.eE+-]+) s", log)
     u_res = re.findall(r"Solving for Ux, Initial residual = ([\d.eE+-]+)", log)
-    return {"ranks": ranks, "wall_time_s": wall, **times,
-            "iterations": int(steps[-1]) if steps else 0,
-            "converged": converged,
-            "final_Ux_initial_residual": float(u_res[-1]) if u_res else None,
-            "simpleFoam_execution_time_s": float(exec_time[-1][0]) if exec_time else None}
+    return {
+        "ranks": ranks,
+        "wall_time_s": wall,
+        **times,
+        "iterations": int(steps[-1]) if steps else 0,
+        "converged": converged,
+        "final_Ux_initial_residual": float(u_res[-1]) if u_res else None,
+        "simpleFoam_execution_time_s": float(exec_time[-1][0]) if exec_time else None,
+    }
 
 
 def latest_time(case: Path) -> Path:
@@ -346,7 +427,7 @@ def read_internal_vectors(path: Path) -> np.ndarray:
             raise RuntimeError(f"{path}: no internalField")
         return np.array([[float(v) for v in u.group(1).split()]])
     n = int(m.group(1))
-    body = text[m.end():text.index(")\n;", m.end())]
+    body = text[m.end() : text.index(")\n;", m.end())]
     vals = np.array(body.replace("(", " ").replace(")", " ").split(), float)
     if vals.size != 3 * n:
         raise RuntimeError(f"{path}: {vals.size} numbers for {n} vectors")
@@ -359,8 +440,13 @@ def cell_centres(case: Path, openfoam: Optional[dict] = None) -> Optional[np.nda
     openfoam = openfoam or find_openfoam()
     t = latest_time(case)
     try:
-        _run(["postProcess", "-func", "writeCellCentres", "-time", t.name], Path(case),
-             environment(openfoam["project_dir"]), "log.writeCellCentres", 600.0)
+        _run(
+            ["postProcess", "-func", "writeCellCentres", "-time", t.name],
+            Path(case),
+            environment(openfoam["project_dir"]),
+            "log.writeCellCentres",
+            600.0,
+        )
         return read_internal_vectors(t / "C")
     except (RuntimeError, OSError, subprocess.SubprocessError):
         return None
@@ -384,8 +470,13 @@ def read_velocity(case: Path, ny: int, nx: int, openfoam: Optional[dict] = None)
         x, y = C[:, 0], C[:, 1]
         source = "writeCellCentres"
     order = np.lexsort((x, y))
-    return {"time": t.name, "u": U[order, 0].reshape(ny, nx), "v": U[order, 1].reshape(ny, nx),
-            "y": y[order].reshape(ny, nx)[:, 0], "centres": source}
+    return {
+        "time": t.name,
+        "u": U[order, 0].reshape(ny, nx),
+        "v": U[order, 1].reshape(ny, nx),
+        "y": y[order].reshape(ny, nx)[:, 0],
+        "centres": source,
+    }
 
 
 def solve(case: Path, ny: int, nx: int = 1, ranks: int = 1, openfoam: Optional[dict] = None, **params) -> dict:

@@ -37,15 +37,18 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp(prefix="workprecision_")) if args.quick else RESULTS / "workprecision"
     json_path = out / "workprecision.json" if args.quick else RESULTS / "workprecision.json"
-    record = workprecision.run(out, quick=args.quick, cases=args.cases, json_path=json_path,
-                               source_tree=RESULTS.parents[1])
+    record = workprecision.run(
+        out, quick=args.quick, cases=args.cases, json_path=json_path, source_tree=RESULTS.parents[1]
+    )
     print()
     print(f"{'case':28s} {'line':44s} {'observed':>9s} {'expected':>9s}  reference")
     for case_name, case in record["cases"].items():
         for label, line in case["lines"].items():
             order = line["observed_order"]
-            print(f"{case_name:28s} {label:44s} {'-' if order is None else f'{order:9.2f}':>9s} "
-                  f"{case['expected_order']:9g}  {case['reference']['kind']}")
+            print(
+                f"{case_name:28s} {label:44s} {'-' if order is None else f'{order:9.2f}':>9s} "
+                f"{case['expected_order']:9g}  {case['reference']['kind']}"
+            )
     print(f"\nwrote {json_path} and the charts under {out}/ ({record['total_time_s']:.0f} s)")
 
 

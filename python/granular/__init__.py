@@ -14,7 +14,15 @@ from granular.errors import CorruptFileError, GranularError, PETScError, SolverE
 from granular.info import info  # noqa: E402
 from granular.options import clear_options, get_option, set_options  # noqa: E402
 from granular.result import Result, load  # noqa: E402
-from granular.scenes import FlatBottomSilo, InclinedChute, MovingBed, ShearCellProfile, Silo, VerticalChute, VerticalChute2D  # noqa: E402
+from granular.scenes import (
+    FlatBottomSilo,
+    InclinedChute,
+    MovingBed,
+    ShearCellProfile,
+    Silo,
+    VerticalChute,
+    VerticalChute2D,
+)  # noqa: E402
 from granular import flow2d  # noqa: E402
 from granular.advisor import advise  # noqa: E402
 from granular import scaleup  # noqa: E402
@@ -44,6 +52,31 @@ def __dir__():
 
 # "io" is left out of __all__: `from granular import *` would shadow the standard library's io.
 __all__ = [
-    "VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "FlatBottomSilo", "VerticalChute2D", "flow2d", "advise", "rheology", "dem", "materials", "study", "scaleup", "analysis", "info", "Result", "load", "set_options", "get_option", "clear_options",
-    "GranularError", "PETScError", "SUNDIALSError", "SolverError", "CorruptFileError", "__version__",
+    "VerticalChute",
+    "InclinedChute",
+    "ShearCellProfile",
+    "MovingBed",
+    "Silo",
+    "FlatBottomSilo",
+    "VerticalChute2D",
+    "flow2d",
+    "advise",
+    "rheology",
+    "dem",
+    "materials",
+    "study",
+    "scaleup",
+    "analysis",
+    "info",
+    "Result",
+    "load",
+    "set_options",
+    "get_option",
+    "clear_options",
+    "GranularError",
+    "PETScError",
+    "SUNDIALSError",
+    "SolverError",
+    "CorruptFileError",
+    "__version__",
 ]

@@ -107,8 +107,10 @@ def _encode(value: Any, out: list, depth: int = 0) -> None:
     else:
         text = repr(value)
         if " at 0x" in text:
-            raise TypeError(f"a {type(value).__qualname__} has no canonical form (its repr shows a memory "
-                            "address); compare plain values")
+            raise TypeError(
+                f"a {type(value).__qualname__} has no canonical form (its repr shows a memory "
+                "address); compare plain values"
+            )
         out.append(b"r" + type(value).__qualname__.encode() + b":" + text.encode("utf-8", "surrogatepass"))
 
 
@@ -125,7 +127,7 @@ def _short(value: Any, limit: int = 200) -> str:
         text = repr(value)
     except Exception:  # a repr that fails must not hide the real error
         text = f"<{type(value).__name__}>"
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def require_all_same(comm: Any, values: Mapping[str, Any]) -> None:
@@ -158,15 +160,18 @@ def require_all_same(comm: Any, values: Mapping[str, Any]) -> None:
     comm.Allreduce(local, reduced, op=MPI.MIN)
     k = len(names)
     if reduced[-1] != 0:
-        raise TypeError(failure or "a parameter cannot be compared across the ranks: see the error on the "
-                        "rank that failed")
+        raise TypeError(
+            failure or "a parameter cannot be compared across the ranks: see the error on the rank that failed"
+        )
     differ = [n for i, n in enumerate(names) if reduced[i] != -reduced[k + i]]
     if differ:
         rank = comm.Get_rank()
         mine = ", ".join(f"{n} = {_short(values[n])}" for n in differ)
-        raise ValueError(f"the {size} ranks of the communicator were given different values of "
-                         f"{', '.join(differ)}: a collective call needs the same on every rank (rank {rank} has "
-                         f"{mine})")
+        raise ValueError(
+            f"the {size} ranks of the communicator were given different values of "
+            f"{', '.join(differ)}: a collective call needs the same on every rank (rank {rank} has "
+            f"{mine})"
+        )
 
 
 def require_same_on_all_ranks(comm: Any, name: str, value: Any) -> None:
@@ -176,3 +181,27 @@ def require_same_on_all_ranks(comm: Any, name: str, value: Any) -> None:
 
 
 __all__ = ["require_same_on_all_ranks", "require_all_same", "canonical_hash"]
+
+
+def raise_on_all_ranks(comm: Any, error: BaseException | None) -> None:
+    """Collective: after work shared out over the ranks, raise on every rank
+    if any rank's share failed (``error``: that rank's exception or None),
+    so that no rank goes on into a collective the failed one never reaches.
+    The failing rank re-raises its own exception; the others an exception
+    of the same type (when it is built from a message; GranularError
+    otherwise) naming the rank."""
+    from granular.errors import GranularError
+
+    failures = comm.allgather(None if error is None else (type(error), str(error)))
+    if error is not None:
+        raise error
+    for rank, failure in enumerate(failures):
+        if failure is None:
+            continue
+        kind, message = failure
+        text = f"on rank {rank}: {message}"
+        try:
+            other = kind(text)
+        except Exception:  # a type not built from one message
+            other = GranularError(f"{kind.__name__} {text}")
+        raise other

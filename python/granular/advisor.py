@@ -82,22 +82,40 @@ ASSUMPTIONS = {
     "physical_root": "the cold, physical root of the temperature balance",
 }
 BASE = frozenset({"incompressible", "local", "no_hysteresis", "fully_developed", "no_gas"})
-RELAXES = {"mu_i": frozenset(), "phi_closure": frozenset({"incompressible"}),
-           "granular_temperature": frozenset({"local"}), "yield_stress": frozenset({"local", "no_hysteresis"})}
+RELAXES = {
+    "mu_i": frozenset(),
+    "phi_closure": frozenset({"incompressible"}),
+    "granular_temperature": frozenset({"local"}),
+    "yield_stress": frozenset({"local", "no_hysteresis"}),
+}
 ADDS = {"phi_closure": frozenset({"linear_dilatancy"}), "granular_temperature": frozenset({"physical_root"})}
 
 #: Output names and the assumption a level must relax to give them (None:
 #: every level gives them).
 OUTPUTS = {
-    "velocity": None, "flow_rate": None, "plug_velocity": None, "slip_velocity": None,
-    "surface_velocity": None, "shear_band_width": None, "pressure": None, "wall_stress": None,
-    "decay_length": None, "regime": None, "stress_ratio": None,
-    "solid_fraction": "incompressible",       # a phi profile: mu_i holds phi fixed
-    "creep": "local", "granular_temperature": "local",
-    "hysteresis": "no_hysteresis", "start_angle": "no_hysteresis", "stop_angle": "no_hysteresis",
+    "velocity": None,
+    "flow_rate": None,
+    "plug_velocity": None,
+    "slip_velocity": None,
+    "surface_velocity": None,
+    "shear_band_width": None,
+    "pressure": None,
+    "wall_stress": None,
+    "decay_length": None,
+    "regime": None,
+    "stress_ratio": None,
+    "solid_fraction": "incompressible",  # a phi profile: mu_i holds phi fixed
+    "creep": "local",
+    "granular_temperature": "local",
+    "hysteresis": "no_hysteresis",
+    "start_angle": "no_hysteresis",
+    "stop_angle": "no_hysteresis",
 }
-_OUTPUT_CRITERIA = {"incompressible": "outputs_solid_fraction", "local": "outputs_nonlocal",
-                    "no_hysteresis": "outputs_hysteresis"}
+_OUTPUT_CRITERIA = {
+    "incompressible": "outputs_solid_fraction",
+    "local": "outputs_nonlocal",
+    "no_hysteresis": "outputs_hysteresis",
+}
 
 
 class ModelSelectionWarning(UserWarning):
@@ -123,8 +141,7 @@ def _finite(x: Any) -> Any:
 
 def _criterion(value: Any, threshold: Any, passed: Optional[bool], assumption: str, reason: str) -> dict:
     """passed None: not applicable or not evaluated (reason says which)."""
-    return {"value": value, "threshold": threshold, "passed": passed, "assumption": assumption,
-            "reason": reason}
+    return {"value": value, "threshold": threshold, "passed": passed, "assumption": assumption, "reason": reason}
 
 
 def _failed(criteria: Dict[str, dict]) -> set:
@@ -136,20 +153,29 @@ def phi_variation(material, I) -> dict:
     """Relative solid-fraction variation the material's dilatancy law gives
     over the I values of a profile, against PHI_VARIATION_MAX."""
     if material.phi_max is None or material.phi_min is None:
-        return _criterion(None, PHI_VARIATION_MAX, None, "incompressible",
-                          f"solid-fraction variation not estimated: material {material.name!r} has no "
-                          "dilatancy constants (phi_max, phi_min)")
+        return _criterion(
+            None,
+            PHI_VARIATION_MAX,
+            None,
+            "incompressible",
+            f"solid-fraction variation not estimated: material {material.name!r} has no "
+            "dilatancy constants (phi_max, phi_min)",
+        )
     law = material.dilatancy()
     lo, hi = float(np.min(I)), float(np.max(I))
     dense, loose = float(law.solid_fraction(lo)), float(law.solid_fraction(hi))
     v = (dense - loose) / dense
     ok = v < PHI_VARIATION_MAX
-    return _criterion(v, PHI_VARIATION_MAX, ok, "incompressible",
-                      f"solid-fraction variation {100 * v:.1f} % {'<' if ok else '>='} "
-                      f"{100 * PHI_VARIATION_MAX:.0f} %: the dilatancy law phi = {law.phi_max:g} - "
-                      f"{law.slope:g} I (not below {law.phi_min:g}) gives phi = {dense:.4f} at I = {lo:.3g} "
-                      f"and {loose:.4f} at I = {hi:.3g}; "
-                      + ("an incompressible model holds" if ok else "compressibility matters"))
+    return _criterion(
+        v,
+        PHI_VARIATION_MAX,
+        ok,
+        "incompressible",
+        f"solid-fraction variation {100 * v:.1f} % {'<' if ok else '>='} "
+        f"{100 * PHI_VARIATION_MAX:.0f} %: the dilatancy law phi = {law.phi_max:g} - "
+        f"{law.slope:g} I (not below {law.phi_min:g}) gives phi = {dense:.4f} at I = {lo:.3g} "
+        f"and {loose:.4f} at I = {hi:.3g}; " + ("an incompressible model holds" if ok else "compressibility matters"),
+    )
 
 
 def dilatancy_range(material, I) -> dict:
@@ -160,19 +186,35 @@ def dilatancy_range(material, I) -> dict:
     sat = material.dilatancy().I_saturation
     v = float(np.max(I)) / sat
     ok = v < 1.0 - SATURATION_TOLERANCE
-    return _criterion(v, 1.0, ok, "linear_dilatancy",
-                      f"I reaches {float(np.max(I)):.3g} = {v:.3g} times the saturation of the linear dilatancy "
-                      f"law (I = {sat:.3g}, phi = phi_min): "
-                      + ("within the law" if ok else "beyond it, so a phi closure pins phi at phi_min there "
-                         "and its result is not the compressible flow"))
+    return _criterion(
+        v,
+        1.0,
+        ok,
+        "linear_dilatancy",
+        f"I reaches {float(np.max(I)):.3g} = {v:.3g} times the saturation of the linear dilatancy "
+        f"law (I = {sat:.3g}, phi = phi_min): "
+        + (
+            "within the law"
+            if ok
+            else "beyond it, so a phi closure pins phi at phi_min there and its result is not the compressible flow"
+        ),
+    )
 
 
 def _width(value_d: float, what: str) -> dict:
     ok = value_d >= NONLOCAL_WIDTH_D
-    return _criterion(value_d, NONLOCAL_WIDTH_D, ok, "local",
-                      f"{what} {value_d:.3g} d {'>=' if ok else '<'} {NONLOCAL_WIDTH_D:g} d: "
-                      + ("non-local creep stays a minor correction" if ok else
-                         "non-local effects (creep, grain-scale band widths) shape it"))
+    return _criterion(
+        value_d,
+        NONLOCAL_WIDTH_D,
+        ok,
+        "local",
+        f"{what} {value_d:.3g} d {'>=' if ok else '<'} {NONLOCAL_WIDTH_D:g} d: "
+        + (
+            "non-local creep stays a minor correction"
+            if ok
+            else "non-local effects (creep, grain-scale band widths) shape it"
+        ),
+    )
 
 
 def sheared_thickness(result: Result, coordinate: str, d: float) -> dict:
@@ -185,19 +227,28 @@ def sheared_thickness(result: Result, coordinate: str, d: float) -> dict:
 # -- criteria from the context --------------------------------------------
 def _gas(context: dict, rho_bulk: float, g: float) -> dict:
     if "gas_pressure_gradient" not in context:
-        return _criterion(None, GAS_DRAG_MAX, None, "no_gas",
-                          "gas: not applicable, no gas pressure gradient given (no interstitial gas; "
-                          "gas_pressure_gradient=... [Pa/m] checks its drag)")
+        return _criterion(
+            None,
+            GAS_DRAG_MAX,
+            None,
+            "no_gas",
+            "gas: not applicable, no gas pressure gradient given (no interstitial gas; "
+            "gas_pressure_gradient=... [Pa/m] checks its drag)",
+        )
     chi = abs(float(context["gas_pressure_gradient"])) / (rho_bulk * g)
     ok = chi < GAS_DRAG_MAX
-    text = (f"gas drag over bed weight chi = |dp/dz| / (rho_p phi g) = {chi:.3g} "
-            f"{'<' if ok else '>='} {GAS_DRAG_MAX:g}: ")
+    text = (
+        f"gas drag over bed weight chi = |dp/dz| / (rho_p phi g) = {chi:.3g} {'<' if ok else '>='} {GAS_DRAG_MAX:g}: "
+    )
     if ok:
         text += "the gas changes the effective gravity g (1 - chi) by less than the tolerance"
     else:
-        text += ("the bed is fluidised (chi >= 1, MODELS 5); no dense-flow level applies" if chi >= 1 else
-                 "the gas carries part of the weight; a moving-bed level with gas (MODELS 5) is needed "
-                 "and does not exist yet")
+        text += (
+            "the bed is fluidised (chi >= 1, MODELS 5); no dense-flow level applies"
+            if chi >= 1
+            else "the gas carries part of the weight; a moving-bed level with gas (MODELS 5) is needed "
+            "and does not exist yet"
+        )
     return _criterion(chi, GAS_DRAG_MAX, ok, "no_gas", text)
 
 
@@ -207,28 +258,45 @@ def _outputs(requested: Tuple[str, ...], allowed: Tuple[str, ...]) -> Dict[str, 
         if not any(OUTPUTS[o] == assumption for o in allowed):
             continue
         asked = [o for o in requested if OUTPUTS[o] == assumption]
-        out[name] = _criterion(asked, [], not asked, assumption,
-                               f"requested outputs {asked}: no level assuming {ASSUMPTIONS[assumption]} gives "
-                               "them" if asked else
-                               f"requested outputs: none needs to drop {ASSUMPTIONS[assumption]}")
+        out[name] = _criterion(
+            asked,
+            [],
+            not asked,
+            assumption,
+            f"requested outputs {asked}: no level assuming {ASSUMPTIONS[assumption]} gives them"
+            if asked
+            else f"requested outputs: none needs to drop {ASSUMPTIONS[assumption]}",
+        )
     return out
 
 
 def _development(length: Optional[float], estimate_m: Optional[float], how: str) -> dict:
     if length is None:
-        return _criterion(None, 1.0, None, "fully_developed",
-                          "fully developed by construction (1D scene); give length=... [m] to compare "
-                          f"with the development length ({how})")
+        return _criterion(
+            None,
+            1.0,
+            None,
+            "fully_developed",
+            "fully developed by construction (1D scene); give length=... [m] to compare "
+            f"with the development length ({how})",
+        )
     if estimate_m is None:
-        return _criterion(None, 1.0, None, "fully_developed",
-                          "development length not estimated (no estimate solve)")
+        return _criterion(None, 1.0, None, "fully_developed", "development length not estimated (no estimate solve)")
     v = float(length) / estimate_m if estimate_m > 0 else math.inf
     ok = v >= 1.0
-    return _criterion(v, 1.0, ok, "fully_developed",
-                      f"length {float(length):g} m is {v:.3g} times the development length {estimate_m:.3g} m "
-                      f"({how}): " + ("the flow is fully developed over most of it" if ok else
-                                      "much of it is still developing; a 2D solver would be needed "
-                                      "(not yet available)"))
+    return _criterion(
+        v,
+        1.0,
+        ok,
+        "fully_developed",
+        f"length {float(length):g} m is {v:.3g} times the development length {estimate_m:.3g} m "
+        f"({how}): "
+        + (
+            "the flow is fully developed over most of it"
+            if ok
+            else "much of it is still developing; a 2D solver would be needed (not yet available)"
+        ),
+    )
 
 
 # -- one adapter per scene ----------------------------------------------------
@@ -276,22 +344,33 @@ class _Adapter:
         raise NotImplementedError
 
     def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
-        return {"gas_drag_to_weight": _gas(context, self.material.rho_p * self.scene.solid_fraction,
-                                           self.scene.g)}
+        return {"gas_drag_to_weight": _gas(context, self.material.rho_p * self.scene.solid_fraction, self.scene.g)}
 
 
 class _Chute(_Adapter):
     module = _vertical
     operating_keys = ("flow_rate", "plug_velocity", "pressure")
     context_keys = ("length", "gas_pressure_gradient")
-    outputs = ("velocity", "flow_rate", "plug_velocity", "slip_velocity", "shear_band_width", "pressure",
-               "wall_stress", "solid_fraction", "creep", "granular_temperature")
+    outputs = (
+        "velocity",
+        "flow_rate",
+        "plug_velocity",
+        "slip_velocity",
+        "shear_band_width",
+        "pressure",
+        "wall_stress",
+        "solid_fraction",
+        "creep",
+        "granular_temperature",
+    )
 
     def operating_point(self, context: dict) -> dict:
         op = {k: context[k] for k in self.operating_keys if k in context}
         if len(op) != 1:
-            raise ValueError("advising a VerticalChute needs its operating point, exactly one of flow_rate, "
-                             f"plug_velocity, pressure (got {sorted(op) or 'none'})")
+            raise ValueError(
+                "advising a VerticalChute needs its operating point, exactly one of flow_rate, "
+                f"plug_velocity, pressure (got {sorted(op) or 'none'})"
+            )
         return op
 
     def sibling(self, level: str):
@@ -300,9 +379,11 @@ class _Chute(_Adapter):
     def available(self, level: str, op: dict) -> Tuple[bool, str]:
         ok, why = super().available(level, op)
         if ok and level == "granular_temperature" and "pressure" not in op:
-            return False, ("the granular_temperature chute needs an imposed pressure (the fully developed "
-                           "reduction leaves it open), and this operating point gives "
-                           f"{next(iter(op))}")
+            return False, (
+                "the granular_temperature chute needs an imposed pressure (the fully developed "
+                "reduction leaves it open), and this operating point gives "
+                f"{next(iter(op))}"
+            )
         return ok, why
 
     def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
@@ -318,21 +399,32 @@ class _Chute(_Adapter):
                 out["shear_band_width_d"]["reason"] += (
                     f" (no shear at all: the wall stress ratio {diag['wall_shear_stress'] / diag['pressure']:.3g}"
                     f" is below mu_s = {self.material.mu_s:.3g}, so mu(I) holds the chute static and any "
-                    "motion is creep)")
+                    "motion is creep)"
+                )
             out["plug_width_d"] = _width(2.0 * diag["plug_edge"] / d, "plug (full width)")
         if "physical_root" in made:
             state = result.diagnostics["state"]
-            out["temperature_root"] = _criterion(state, "cold", state == "cold", "physical_root",
-                                                 f"temperature balance root: {state}"
-                                                 + ("" if state == "cold" else
-                                                    " (the section runs far hotter than its wall: the "
-                                                    "spurious hot root of MODELS 2.5)"))
+            out["temperature_root"] = _criterion(
+                state,
+                "cold",
+                state == "cold",
+                "physical_root",
+                f"temperature balance root: {state}"
+                + (
+                    ""
+                    if state == "cold"
+                    else " (the section runs far hotter than its wall: the spurious hot root of MODELS 2.5)"
+                ),
+            )
         return out
 
     def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
         out = super().context_criteria(context, estimate)
-        how = (f"Janssen saturation of the wall stress, {DEVELOPMENT_EFOLDS:g} lambda with lambda = "
-               + ("b" if self.scene.geometry == "slot" else "R/2") + f" / (K mu_w), K = {JANSSEN_K:g}")
+        how = (
+            f"Janssen saturation of the wall stress, {DEVELOPMENT_EFOLDS:g} lambda with lambda = "
+            + ("b" if self.scene.geometry == "slot" else "R/2")
+            + f" / (K mu_w), K = {JANSSEN_K:g}"
+        )
         est = None
         if estimate is not None and context.get("length") is not None:
             diag = estimate.diagnostics
@@ -354,22 +446,39 @@ class _ShearCell(_Adapter):
         return self.scene._with_model(level)
 
     def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        return {"solid_fraction_variation": phi_variation(self.material, result["I"]),
-                "sheared_thickness_d": sheared_thickness(result, "z", self.material.d)}
+        return {
+            "solid_fraction_variation": phi_variation(self.material, result["I"]),
+            "sheared_thickness_d": sheared_thickness(result, "z", self.material.d),
+        }
 
     def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
         out = super().context_criteria(context, estimate)
-        out["development_length"] = _criterion(None, 1.0, None, "fully_developed",
-                                               "fully developed by construction: the annular cell is "
-                                               "periodic in the shearing direction")
+        out["development_length"] = _criterion(
+            None,
+            1.0,
+            None,
+            "fully_developed",
+            "fully developed by construction: the annular cell is periodic in the shearing direction",
+        )
         return out
 
 
 class _Incline(_Adapter):
     module = _inclined
     context_keys = ("length", "gas_pressure_gradient")
-    outputs = ("velocity", "flow_rate", "surface_velocity", "slip_velocity", "wall_stress", "solid_fraction",
-               "creep", "granular_temperature", "hysteresis", "start_angle", "stop_angle")
+    outputs = (
+        "velocity",
+        "flow_rate",
+        "surface_velocity",
+        "slip_velocity",
+        "wall_stress",
+        "solid_fraction",
+        "creep",
+        "granular_temperature",
+        "hysteresis",
+        "start_angle",
+        "stop_angle",
+    )
 
     def sibling(self, level: str):
         s, m = self.scene, self.material
@@ -378,10 +487,19 @@ class _Incline(_Adapter):
         if level in ("mu_i", "phi_closure"):
             m._need("mu_s", "mu_2", "I_0")
             base = s.base.law if s.base.law is not None else s.base.kind
-            return InclinedChute(m, depth=s.depth, angle=s.angle, z0=s.z0, model=level,
-                                 base=base if getattr(s, "model", "mu_i") != "yield_stress" else "no_slip",
-                                 slip_length_factor=(s.base.slip_length / m.d if s.base.kind == "navier" else 1.0),
-                                 solid_fraction=s.solid_fraction, g=s.g, cells=s.cells, grading=s.grading)
+            return InclinedChute(
+                m,
+                depth=s.depth,
+                angle=s.angle,
+                z0=s.z0,
+                model=level,
+                base=base if getattr(s, "model", "mu_i") != "yield_stress" else "no_slip",
+                slip_length_factor=(s.base.slip_length / m.d if s.base.kind == "navier" else 1.0),
+                solid_fraction=s.solid_fraction,
+                g=s.g,
+                cells=s.cells,
+                grading=s.grading,
+            )
         raise ValueError(f"the advisor builds no {level!r} chute from a {s.model!r} one")
 
     def available(self, level: str, op: dict) -> Tuple[bool, str]:
@@ -399,14 +517,18 @@ class _Incline(_Adapter):
         return level == "mu_i"  # the yield-stress steady state is no cheap estimate
 
     def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        return {"solid_fraction_variation": phi_variation(self.material, result["I"]),
-                "sheared_thickness_d": sheared_thickness(result, "z", self.material.d)}
+        return {
+            "solid_fraction_variation": phi_variation(self.material, result["I"]),
+            "sheared_thickness_d": sheared_thickness(result, "z", self.material.d),
+        }
 
     def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
         s, m = self.scene, self.material
         out = super().context_criteria(context, estimate)
-        how = (f"relaxation of the depth-averaged momentum, {DEVELOPMENT_EFOLDS:g} u^2 / (g cos(theta) I mu'(I)) "
-               "at the base I")
+        how = (
+            f"relaxation of the depth-averaged momentum, {DEVELOPMENT_EFOLDS:g} u^2 / (g cos(theta) I mu'(I)) "
+            "at the base I"
+        )
         est = None
         if estimate is not None and context.get("length") is not None:
             u, I = estimate.diagnostics["depth_averaged_velocity"], float(estimate["I"][0])
@@ -420,14 +542,22 @@ class _Incline(_Adapter):
             start = math.degrees(math.atan(m.yield_stress["mu"] * r))
             inside = stop <= s.angle <= start
             out["hysteresis_band"] = _criterion(
-                s.angle, [stop, start], not inside, "no_hysteresis",
+                s.angle,
+                [stop, start],
+                not inside,
+                "no_hysteresis",
                 f"angle {s.angle:g} deg is {'inside' if inside else 'outside'} the hysteresis band "
                 f"[theta_stop, theta_start] = [{stop:.2f}, {start:.2f}] deg of the yield-stress constants "
-                "(MODELS 7)" + (": whether it flows depends on its history" if inside else ""))
+                "(MODELS 7)" + (": whether it flows depends on its history" if inside else ""),
+            )
         else:
             out["hysteresis_band"] = _criterion(
-                s.angle, None, None, "no_hysteresis",
-                f"hysteresis band not evaluated: material {m.name!r} has no yield-stress constants")
+                s.angle,
+                None,
+                None,
+                "no_hysteresis",
+                f"hysteresis band not evaluated: material {m.name!r} has no yield-stress constants",
+            )
         return out
 
 
@@ -435,8 +565,7 @@ def _adapter(scene) -> _Adapter:
     for cls, adapter in ((VerticalChute, _Chute), (ShearCellProfile, _ShearCell), (InclinedChute, _Incline)):
         if isinstance(scene, cls):
             return adapter(scene)
-    raise TypeError(f"advise() takes a VerticalChute, ShearCellProfile or InclinedChute, "
-                    f"got {type(scene).__name__}")
+    raise TypeError(f"advise() takes a VerticalChute, ShearCellProfile or InclinedChute, got {type(scene).__name__}")
 
 
 # -- choosing a level --------------------------------------------------------
@@ -444,8 +573,9 @@ def _violations(level: str, failed: set, relaxable: frozenset) -> set:
     return failed & assumptions(level) & relaxable
 
 
-def _choose(candidates: List[str], failed: set, relaxable: frozenset,
-            avail: Dict[str, Tuple[bool, str]]) -> Tuple[Optional[str], List[str]]:
+def _choose(
+    candidates: List[str], failed: set, relaxable: frozenset, avail: Dict[str, Tuple[bool, str]]
+) -> Tuple[Optional[str], List[str]]:
     """The cheapest available candidate with the fewest relaxable
     violations, and notes on unavailable candidates that would do better."""
     count = {m: len(_violations(m, failed, relaxable)) for m in candidates}
@@ -453,9 +583,12 @@ def _choose(candidates: List[str], failed: set, relaxable: frozenset,
     if not ok:
         return None, []
     best = min(ok, key=lambda m: (count[m], candidates.index(m)))
-    notes = [f"{m} would relax {sorted(_violations(best, failed, relaxable) - _violations(m, failed, relaxable))} "
-             f"but is not available: {avail[m][1]}"
-             for m in candidates if not avail[m][0] and count[m] < count[best]]
+    notes = [
+        f"{m} would relax {sorted(_violations(best, failed, relaxable) - _violations(m, failed, relaxable))} "
+        f"but is not available: {avail[m][1]}"
+        for m in candidates
+        if not avail[m][0] and count[m] < count[best]
+    ]
     return best, notes
 
 
@@ -492,10 +625,20 @@ class Advice:
 
     def as_dict(self) -> dict:
         """JSON-ready (no estimate Result, no inf)."""
-        return _finite({"scene": self.scene, "model": self.model, "level": self.level,
-                        "levels": list(self.levels), "needed": self.needed, "reasons": list(self.reasons),
-                        "criteria": self.criteria, "warnings": list(self.warnings),
-                        "outputs": list(self.outputs), "estimate_model": self.estimate_model})
+        return _finite(
+            {
+                "scene": self.scene,
+                "model": self.model,
+                "level": self.level,
+                "levels": list(self.levels),
+                "needed": self.needed,
+                "reasons": list(self.reasons),
+                "criteria": self.criteria,
+                "warnings": list(self.warnings),
+                "outputs": list(self.outputs),
+                "estimate_model": self.estimate_model,
+            }
+        )
 
 
 def _check_outputs(outputs: Union[None, str, Iterable[str]], allowed: Tuple[str, ...], scene: str) -> Tuple[str, ...]:
@@ -525,8 +668,7 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
     allowed_keys = ad.operating_keys + ad.context_keys
     unknown = sorted(set(context) - set(allowed_keys))
     if unknown:
-        raise ValueError(f"advise() got unknown context {unknown} for {ad.name}; "
-                         f"allowed: {', '.join(allowed_keys)}")
+        raise ValueError(f"advise() got unknown context {unknown} for {ad.name}; allowed: {', '.join(allowed_keys)}")
     requested = _check_outputs(outputs, ad.outputs, ad.name)
     op = ad.operating_point(context)
     levels = ad.levels()
@@ -543,16 +685,23 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
 
     reasons = [c["reason"] for c in criteria.values()]
     if estimate is not None:
-        reasons.insert(0, f"estimate: one {est_model} solve (I from {float(np.min(estimate['I'])):.3g} "
-                          f"to {float(np.max(estimate['I'])):.3g})")
+        reasons.insert(
+            0,
+            f"estimate: one {est_model} solve (I from {float(np.min(estimate['I'])):.3g} "
+            f"to {float(np.max(estimate['I'])):.3g})",
+        )
     else:
-        reasons.insert(0, "no estimate solve: the scene can run no level that serves as one; "
-                          "criteria needing the I range are not evaluated")
+        reasons.insert(
+            0,
+            "no estimate solve: the scene can run no level that serves as one; "
+            "criteria needing the I range are not evaluated",
+        )
     needed = next((m for m in levels if not _violations(m, failed, relaxable)), None)
     model, warns = _choose(list(levels), failed, relaxable, avail)
     if model is None:
-        raise ValueError(f"this {ad.name} can run none of its levels: "
-                         + "; ".join(f"{m}: {why}" for m, (_, why) in avail.items()))
+        raise ValueError(
+            f"this {ad.name} can run none of its levels: " + "; ".join(f"{m}: {why}" for m, (_, why) in avail.items())
+        )
     if needed is None and failed & relaxable:
         warns.append(f"no level of {ad.name} ({', '.join(levels)}) relaxes all of {sorted(failed & relaxable)}")
     warns += _unrelaxable(model, criteria, relaxable, ad.name)
@@ -562,15 +711,18 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
         text += f", which relaxes {relaxed}"
     reasons.append(text + (f"; it still assumes {still}" if still else ""))
     reasons += [f"{m} not available: {why}" for m, (ok, why) in avail.items() if not ok]
-    return Advice(ad.name, model, levels.index(model), levels, needed, reasons, criteria, warns, requested,
-                  est_model, estimate)
+    return Advice(
+        ad.name, model, levels.index(model), levels, needed, reasons, criteria, warns, requested, est_model, estimate
+    )
 
 
 def _unrelaxable(model: str, criteria: Dict[str, dict], relaxable: frozenset, scene: str) -> List[str]:
     """Warnings for failed criteria of assumptions no level of the scene relaxes."""
-    return [f"{model} assumes {ASSUMPTIONS[c['assumption']]}, which {name} rejects and no level of {scene} "
-            "relaxes" for name, c in criteria.items()
-            if c["passed"] is False and c["assumption"] in assumptions(model) - relaxable]
+    return [
+        f"{model} assumes {ASSUMPTIONS[c['assumption']]}, which {name} rejects and no level of {scene} relaxes"
+        for name, c in criteria.items()
+        if c["passed"] is False and c["assumption"] in assumptions(model) - relaxable
+    ]
 
 
 # -- model="auto" ------------------------------------------------------------
@@ -597,8 +749,10 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
     context: as for :func:`advise`; the operating point is passed to solve.
     """
     if isinstance(scene, InclinedChute):
-        raise ValueError("model='auto' is not offered for InclinedChute (its yield-stress level needs "
-                         "transients and initial states): use granular.advise and choose the model")
+        raise ValueError(
+            "model='auto' is not offered for InclinedChute (its yield-stress level needs "
+            "transients and initial states): use granular.advise and choose the model"
+        )
     ad = _adapter(scene)
     advice = advise(scene, outputs, **context)
     op = ad.operating_point(context)
@@ -635,7 +789,7 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
             rest = sorted(failed & assumptions(final))
             entry["outcome"] = "accepted" + (f", though it violates {rest}, which no level relaxes" if rest else "")
             continue
-        above = list(levels[levels.index(final) + 1:])
+        above = list(levels[levels.index(final) + 1 :])
         nxt, notes = _choose(above, failed, relaxable, avail)
         if nxt is not None and len(_violations(nxt, failed, relaxable)) < len(now):
             warns += notes
@@ -643,20 +797,40 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
             level = nxt
             continue
         better = [m for m in above if len(_violations(m, failed, relaxable)) < len(now)]
-        why = ("; ".join(f"{m} would relax it but is not available: {avail[m][1]}" for m in better) if better
-               else f"no level of {ad.name} above {final} relaxes {sorted(now)}")
+        why = (
+            "; ".join(f"{m} would relax it but is not available: {avail[m][1]}" for m in better)
+            if better
+            else f"no level of {ad.name} above {final} relaxes {sorted(now)}"
+        )
         entry["outcome"] = f"kept: violates {sorted(now)}; {why}"
-        warns.append(f"the {final} result violates {sorted(now)} "
-                     f"({'; '.join(ASSUMPTIONS[a] for a in sorted(now))}); not escalated: {why}")
+        warns.append(
+            f"the {final} result violates {sorted(now)} "
+            f"({'; '.join(ASSUMPTIONS[a] for a in sorted(now))}); not escalated: {why}"
+        )
     warns += _unrelaxable(final, criteria, relaxable, ad.name)
-    record = {"requested": "auto", "model": final, "advice": advice.as_dict(), "tried": tried,
-              "escalations": [t["outcome"] for t in tried if t["outcome"].startswith("escalated")],
-              "warnings": warns}
+    record = {
+        "requested": "auto",
+        "model": final,
+        "advice": advice.as_dict(),
+        "tried": tried,
+        "escalations": [t["outcome"] for t in tried if t["outcome"].startswith("escalated")],
+        "warnings": warns,
+    }
     _record(result, record)
     for w in warns:
         warnings.warn(f"{ad.name} model='auto': {w}", ModelSelectionWarning, stacklevel=3)
     return result
 
 
-__all__ = ["advise", "Advice", "solve_auto", "model_selection", "assumptions", "ModelSelectionWarning",
-           "PHI_VARIATION_MAX", "NONLOCAL_WIDTH_D", "GAS_DRAG_MAX", "OUTPUTS"]
+__all__ = [
+    "advise",
+    "Advice",
+    "solve_auto",
+    "model_selection",
+    "assumptions",
+    "ModelSelectionWarning",
+    "PHI_VARIATION_MAX",
+    "NONLOCAL_WIDTH_D",
+    "GAS_DRAG_MAX",
+    "OUTPUTS",
+]

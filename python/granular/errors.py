@@ -5,6 +5,12 @@ parameter and its valid range); a damaged result file raises its subclass
 :class:`CorruptFileError`, naming the file. Failures of the numerical libraries and of the
 solvers raise a subclass of :class:`GranularError`, carrying the library's own
 message.
+
+A wrong type (a string for a number, a float for a count) raises
+:class:`ParameterTypeError`, both a TypeError and a ValueError, naming the
+parameter. Inputs that are valid but leave the range a law was calibrated
+on, or results the model gives there but a granular material cannot (a
+pull), warn with a :class:`GranularWarning` subclass.
 """
 
 
@@ -46,4 +52,36 @@ class CorruptFileError(ValueError):
         return type(self), (self.path, self.reason)
 
 
-__all__ = ["GranularError", "PETScError", "SUNDIALSError", "SolverError", "CorruptFileError"]
+class ParameterTypeError(TypeError, ValueError):
+    """A parameter of the wrong type (``cells='10'``, ``grains=2.7``, a bool
+    for a number): the message names the parameter, the type given and the
+    one expected. A ValueError too, so that bad input is caught as one."""
+
+
+class GranularWarning(UserWarning):
+    """Base class of the warnings granular gives."""
+
+
+class CalibrationWarning(GranularWarning):
+    """Valid input that leaves the range a law was calibrated on (e.g.
+    inertial numbers far above those of the mu(I) data): the result is the
+    model's, not a validated prediction."""
+
+
+class TensionWarning(GranularWarning):
+    """The solved state pulls somewhere (a negative pressure), which a
+    cohesionless granular material cannot: the message names the least
+    pressure and where it is."""
+
+
+__all__ = [
+    "GranularError",
+    "PETScError",
+    "SUNDIALSError",
+    "SolverError",
+    "CorruptFileError",
+    "ParameterTypeError",
+    "GranularWarning",
+    "CalibrationWarning",
+    "TensionWarning",
+]

@@ -39,16 +39,23 @@ def evaluate_laws(material: str = "glass_beads", pressure: float = 1000.0, n: in
         fields["mu_partially_regularized"] = pr.mu(I)
         fields["ill_posedness_indicator"] = jop.ill_posedness_indicator(I)
         fields["ill_posedness_indicator_partially_regularized"] = pr.ill_posedness_indicator(I)
-        (lo, hi), = jop.well_posed_window()
-        diag.update(well_posed_I_min=lo, well_posed_I_max=hi, partial_regularization_threshold=pr.threshold,
-                    partially_regularized_well_posed_I_max=pr.well_posed_window()[-1][1])
+        ((lo, hi),) = jop.well_posed_window()
+        diag.update(
+            well_posed_I_min=lo,
+            well_posed_I_max=hi,
+            partial_regularization_threshold=pr.threshold,
+            partially_regularized_well_posed_I_max=pr.well_posed_window()[-1][1],
+        )
         laws["mu_i"] = jop.as_dict()
         laws["partially_regularized_mu_i"] = pr.as_dict()
         if m.d is not None and m.rho_p is not None:
             gd = np.geomspace(1e-3, 1e3, n)
             grid["shear_rate"] = gd
-            for label, reg in (("none", None), ("gd_min", Regularization(gd_min=1e-1)),
-                               ("cap", Regularization(eta_max=1e3, cap_form="smooth"))):
+            for label, reg in (
+                ("none", None),
+                ("gd_min", Regularization(gd_min=1e-1)),
+                ("cap", Regularization(eta_max=1e3, cap_form="smooth")),
+            ):
                 rheo = m.inertial_rheology(reg)
                 fields[f"viscosity_{label}"] = rheo.viscosity(pressure, gd)
             fields["inertial_number_of_shear_rate"] = m.inertial_rheology().inertial_number(pressure, gd)
@@ -81,17 +88,24 @@ def evaluate_laws(material: str = "glass_beads", pressure: float = 1000.0, n: in
         fields["yield_stress_f"] = ys.f(T)
     if not fields:
         raise ValueError(f"material {material!r} has too few values in its sources to evaluate any law")
-    return Result(fields=fields, grid=grid, diagnostics=diag,
-                  meta={"scene": {"job": "laws", "material": m.as_dict()},
-                        "parameters": {"pressure": pressure, "n": n, "laws": laws}})
+    return Result(
+        fields=fields,
+        grid=grid,
+        diagnostics=diag,
+        meta={
+            "scene": {"job": "laws", "material": m.as_dict()},
+            "parameters": {"pressure": pressure, "n": n, "laws": laws},
+        },
+    )
 
 
 def plot_laws(result: Result, path) -> Path:
     """Draw the curves of :func:`evaluate_laws` into one PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # pyplot's own backend choice (Agg without a display): setting one here
+    # would switch a notebook's.
     import matplotlib.pyplot as plt
+
+    from granular.io.plot import save_figure
 
     panels = []
     f, g, d = result.fields, result.grid, result.diagnostics
@@ -124,15 +138,27 @@ def plot_laws(result: Result, path) -> Path:
             ax.semilogx(g["I"], f["ill_posedness_indicator"], label="mu(I)")
             ax.semilogx(g["I"], f["ill_posedness_indicator_partially_regularized"], "--", label="partially regularised")
             ax.axhline(0, color="k", lw=0.6)
-            ax.set(xlabel="I", ylabel="Q(I) (< 0: well posed)", title="well-posedness (Barker et al. 2015)",
-                   ylim=(-0.6, 0.4))
+            ax.set(
+                xlabel="I",
+                ylabel="Q(I) (< 0: well posed)",
+                title="well-posedness (Barker et al. 2015)",
+                ylim=(-0.6, 0.4),
+            )
             ax.legend(fontsize=7)
         elif panel == "eta":
             for label in ("none", "gd_min", "cap"):
-                ax.loglog(g["shear_rate"], f[f"viscosity_{label}"], label={"none": "unregularised",
-                          "gd_min": "gd_min = 0.1/s", "cap": "eta_max = 1e3 Pa s (smooth)"}[label])
-            ax.set(xlabel="shear rate [1/s]", ylabel="eta [Pa s]",
-                   title=f"apparent viscosity at p = {result.meta['parameters']['pressure']:g} Pa")
+                ax.loglog(
+                    g["shear_rate"],
+                    f[f"viscosity_{label}"],
+                    label={"none": "unregularised", "gd_min": "gd_min = 0.1/s", "cap": "eta_max = 1e3 Pa s (smooth)"}[
+                        label
+                    ],
+                )
+            ax.set(
+                xlabel="shear rate [1/s]",
+                ylabel="eta [Pa s]",
+                title=f"apparent viscosity at p = {result.meta['parameters']['pressure']:g} Pa",
+            )
             ax.legend(fontsize=7)
         elif panel == "phi":
             ax.plot(g["I_dilatancy"], f["phi"])
@@ -146,14 +172,15 @@ def plot_laws(result: Result, path) -> Path:
         elif panel == "mu_linear":
             ax.plot(g["I"], f["mu_linear"])
             ax.set(xlabel="I", ylabel="mu", title="linear mu(I)", xlim=(0, 1))
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(f"granular: constitutive laws of '{name}'")
     fig.tight_layout()
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        save_figure(fig, path, dpi=120)  # all at once: never a half-written PNG
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Dict, Optional
 
+from granular import _validate as _v
 from granular.rheology import (
     EyringTemperatureModel,
     InertialRheology,
@@ -75,8 +76,76 @@ class Material:
     yield_stress: Dict[str, float] = field(default_factory=dict)
     assumed: tuple = ()
 
+    def __post_init__(self):
+        """Check every value (granular._validate: the same ranges as the
+        scene files'): ValueError or ParameterTypeError naming the field."""
+        _v.Text().check("name", self.name)
+        for name in ("description", "source"):
+            _v.Text(empty=True).check(name, getattr(self, name))
+        try:
+            for name, spec in _v.MATERIAL_FIELDS.items():
+                object.__setattr__(self, name, spec.check(name, getattr(self, name)))
+            for low, high in (("mu_s", "mu_2"), ("phi_min", "phi_max")):
+                lo, hi = getattr(self, low), getattr(self, high)
+                if lo is not None and hi is not None and not lo < hi:
+                    raise ValueError(f"{low} = {lo!r} and {high} = {hi!r}: {low} < {high} is needed")
+            object.__setattr__(
+                self,
+                "wall_friction_deg",
+                self._table("wall_friction_deg", self.wall_friction_deg, None, (), _v.WALL_FRICTION_ANGLE),
+            )
+            object.__setattr__(
+                self,
+                "temperature",
+                self._table("temperature", self.temperature, _v.MATERIAL_TEMPERATURE, tuple(_v.MATERIAL_TEMPERATURE)),
+            )
+            ys = self._table("yield_stress", self.yield_stress, _v.MATERIAL_YIELD_STRESS, ("mu_y", "mu"))
+            if ys and not ys["mu"] > ys["mu_y"]:
+                raise ValueError(
+                    f"yield_stress: mu = {ys['mu']!r} is outside its valid range (mu_y, inf) = ({ys['mu_y']!r}, inf)"
+                )
+            object.__setattr__(self, "yield_stress", ys)
+            if (
+                isinstance(self.assumed, str)
+                or not isinstance(self.assumed, (tuple, list))
+                or not all(isinstance(a, str) for a in self.assumed)
+            ):
+                raise _v.wrong_type("assumed", self.assumed, "a tuple of field names")
+            object.__setattr__(self, "assumed", tuple(self.assumed))
+        except ValueError as err:
+            raise type(err)(f"material {self.name!r}: {err}") from None
+
+    @staticmethod
+    def _table(name: str, value, specs, required: tuple, each=None) -> dict:
+        """A dict field: the keys it may have (specs; None: free names of
+        ``each``), all or none of ``required``, each value checked."""
+        if not isinstance(value, dict):
+            raise _v.wrong_type(name, value, "a dict")
+        if not value:
+            return {}
+        out = {}
+        for key, v in value.items():
+            if specs is None:
+                _v.Text().check(f"{name} key", key)
+                out[key] = each.check(f"{name}[{key!r}]", v)
+            elif key not in specs:
+                raise ValueError(f"{name} has no constant {key!r}; its constants are {', '.join(specs)}")
+            else:
+                out[key] = specs[key].check(f"{name}[{key!r}]", v)
+        missing = [k for k in required if k not in out]
+        if missing:
+            raise ValueError(f"{name} lacks {', '.join(missing)}: give {', '.join(required)} (or none)")
+        return out
+
     def replace(self, **changes) -> "Material":
-        """A copy with some values changed (e.g. ones the sources lack)."""
+        """A copy with some values changed (e.g. ones the sources lack),
+        checked as a new Material is."""
+        fields = [f.name for f in dataclasses.fields(self)]
+        unknown = [k for k in changes if k not in fields]
+        if unknown:
+            raise ValueError(
+                f"a Material has no field {', '.join(map(repr, unknown))}; its fields are {', '.join(fields)}"
+            )
         return dataclasses.replace(self, **changes)
 
     def _need(self, *names: str) -> None:
@@ -85,7 +154,8 @@ class Material:
             raise ValueError(
                 f"material {self.name!r} has no {', '.join(missing)} in its sources; "
                 f"supply {'them' if len(missing) > 1 else 'it'} with "
-                f"material.replace({', '.join(m + '=...' for m in missing)})")
+                f"material.replace({', '.join(m + '=...' for m in missing)})"
+            )
 
     # -- laws -------------------------------------------------------------
     def mu_i(self, mu_inf: float = 0.0) -> MuI:
@@ -101,8 +171,9 @@ class Material:
         self._need("mu_0", "b_mu")
         return LinearMuI(self.mu_0, self.b_mu)
 
-    def inertial_rheology(self, regularization: Optional[Regularization] = None,
-                          partially_regularized: bool = False) -> InertialRheology:
+    def inertial_rheology(
+        self, regularization: Optional[Regularization] = None, partially_regularized: bool = False
+    ) -> InertialRheology:
         self._need("d", "rho_p")
         law = self.partially_regularized_mu_i() if partially_regularized else self.mu_i()
         return InertialRheology(law, self.d, self.rho_p, regularization)
@@ -118,19 +189,21 @@ class Material:
     def eyring(self, regularization: Optional[Regularization] = None) -> EyringTemperatureModel:
         self._need("d")
         if not self.temperature:
-            raise ValueError(f"material {self.name!r} has no granular-temperature constants "
-                             "(material.replace(temperature={'rho': ..., 'eta_0': ..., ...}))")
+            raise ValueError(
+                f"material {self.name!r} has no granular-temperature constants "
+                "(material.replace(temperature={'rho': ..., 'eta_0': ..., ...}))"
+            )
         return EyringTemperatureModel(d=self.d, regularization=regularization, **self.temperature)
 
-    def yield_stress_model(self, regularization: Optional[Regularization] = None,
-                           g: float = 9.81) -> YieldStressModel:
+    def yield_stress_model(self, regularization: Optional[Regularization] = None, g: float = 9.81) -> YieldStressModel:
         self._need("d", "rho_p")
         if not self.yield_stress:
-            raise ValueError(f"material {self.name!r} has no yield-stress constants "
-                             "(material.replace(yield_stress={'mu_y': ..., 'mu': ...}))")
+            raise ValueError(
+                f"material {self.name!r} has no yield-stress constants "
+                "(material.replace(yield_stress={'mu_y': ..., 'mu': ...}))"
+            )
         f = PowerLawTemperatureFunction.dem_fitted(self.d, g)
-        return YieldStressModel(rho=self.rho_p, d=self.d, f=f, regularization=regularization,
-                                **self.yield_stress)
+        return YieldStressModel(rho=self.rho_p, d=self.d, f=f, regularization=regularization, **self.yield_stress)
 
     def wall_friction(self, surface: Optional[str] = None) -> float:
         """Wall friction coefficient tan(angle) for a named wall surface (the
@@ -139,10 +212,11 @@ class Material:
             raise ValueError(f"material {self.name!r} has no wall friction angle in its sources")
         if surface is None:
             if len(self.wall_friction_deg) > 1:
-                raise ValueError(f"material {self.name!r} has several wall surfaces "
-                                 f"{sorted(self.wall_friction_deg)}: name one")
+                raise ValueError(
+                    f"material {self.name!r} has several wall surfaces {sorted(self.wall_friction_deg)}: name one"
+                )
             surface = next(iter(self.wall_friction_deg))
-        if surface not in self.wall_friction_deg:
+        if not isinstance(surface, str) or surface not in self.wall_friction_deg:
             raise ValueError(f"surface {surface!r} is not one of {sorted(self.wall_friction_deg)}")
         return _tan(self.wall_friction_deg[surface])
 
@@ -150,9 +224,12 @@ class Material:
         # Shallow copies of the dict fields (their values are numbers):
         # much cheaper than dataclasses.asdict, and scenes call this on
         # every solve.
-        return {f.name: (dict(v) if isinstance(v := getattr(self, f.name), dict) else
-                         list(v) if isinstance(v, tuple) else v)
-                for f in dataclasses.fields(self)}
+        return {
+            f.name: (
+                dict(v) if isinstance(v := getattr(self, f.name), dict) else list(v) if isinstance(v, tuple) else v
+            )
+            for f in dataclasses.fields(self)
+        }
 
 
 _MATERIALS: Dict[str, Material] = {}
@@ -163,73 +240,112 @@ def _register(m: Material) -> Material:
     return m
 
 
-_register(Material(
-    name="glass_beads",
-    description="Glass beads, mu(I) of Jop, Forterre & Pouliquen (2006); dilatancy of 2D disks",
-    source="thesis Table 2.1 (MODELS 2.1, 2.3)",
-    d=0.5e-3, rho_p=2500.0,
-    mu_s=_tan(20.9), mu_2=_tan(32.76), I_0=0.279,
-    phi_max=0.83, phi_min=0.75,
-    assumed=("d", "rho_p"),
-))
-_register(Material(
-    name="silo_hopper",
-    description="Granular-temperature model of the converging-hopper silo",
-    source="thesis Table 3.1 (MODELS 2.5); Navier slip length 1 d, outlet velocity 0.05 m/s",
-    d=3e-3, rho_p=1000.0,
-    temperature={"rho": 1000.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.3},
-))
-_register(Material(
-    name="silo_flat_bottom",
-    description="Granular-temperature model of the flat-bottomed silo (no-slip walls, insulated theta)",
-    source="thesis Table 3.2 (MODELS 2.5); d and mu as Table 3.1",
-    d=3e-3, rho_p=1000.0,
-    temperature={"rho": 1000.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.3},
-    assumed=("d", "temperature.mu"),
-))
-_register(Material(
-    name="dem_yield_stress",
-    description="Yield-stress variant with the DEM-fitted f(T) = 10 (T/(g d))^-1.75",
-    source="thesis T7.20-7.21 (MODELS 2.6)",
-    d=1e-3, rho_p=2500.0,
-    yield_stress={"mu_y": 0.37, "mu": 0.45},
-    assumed=("d", "rho_p", "yield_stress.mu"),
-))
-_register(Material(
-    name="moving_bed",
-    description="Moving-bed solids: linear mu(I) and porosity dilatancy eps = eps_min + a I (as printed)",
-    source="thesis Table 5.1 (MODELS 5): mu_0 = 1 and wall mu_w_inf = 3 are as printed",
-    d=1e-3, rho_p=1000.0, mu_0=1.0, b_mu=2.0,
-    phi_max=1.0 - 0.36, phi_min=0.0, dilatancy_slope=5.0,
-))
-_register(Material(
-    name="steel_grit",
-    description="Steel grit of the pilot silo",
-    source="thesis Table 6.4 (MODELS 8)",
-    d=0.825e-3, rho_p=7800.0, mu_s=_tan(25.29), internal_friction_deg=25.29,
-    wall_friction_deg={"silo_wall": 17.75},
-))
-_register(Material(
-    name="zinc_grit",
-    description="Zinc grit of the pilot silo",
-    source="thesis Table 6.4 (MODELS 8)",
-    d=0.825e-3, rho_p=7100.0, mu_s=_tan(35.22), internal_friction_deg=35.22,
-    wall_friction_deg={"silo_wall": 16.41},
-))
-_register(Material(
-    name="iron_beads",
-    description="Iron beads of the vertical-chute experiments",
-    source="thesis Table 8.1 (MODELS 8); grain density not printed",
-    d=710e-6, repose_angle_deg=32.27, mu_s=_tan(32.27),
-    wall_friction_deg={"wood": 31.5, "sandpaper_40_grit": 47.7, "sandpaper_120_grit": 39.0},
-))
-_register(Material(
-    name="glass_beads_shear_cell",
-    description="Glass beads of the confined annular shear cell (gap 12.5 d, bed 10-25 d)",
-    source="J. Fluid Mech. 849 (2018) (MODELS 7, 8); density typical of glass",
-    d=4e-3, rho_p=2500.0,
-    assumed=("rho_p",),
-))
+_register(
+    Material(
+        name="glass_beads",
+        description="Glass beads, mu(I) of Jop, Forterre & Pouliquen (2006); dilatancy of 2D disks",
+        source="thesis Table 2.1 (MODELS 2.1, 2.3)",
+        d=0.5e-3,
+        rho_p=2500.0,
+        mu_s=_tan(20.9),
+        mu_2=_tan(32.76),
+        I_0=0.279,
+        phi_max=0.83,
+        phi_min=0.75,
+        assumed=("d", "rho_p"),
+    )
+)
+_register(
+    Material(
+        name="silo_hopper",
+        description="Granular-temperature model of the converging-hopper silo",
+        source="thesis Table 3.1 (MODELS 2.5); Navier slip length 1 d, outlet velocity 0.05 m/s",
+        d=3e-3,
+        rho_p=1000.0,
+        temperature={"rho": 1000.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.3},
+    )
+)
+_register(
+    Material(
+        name="silo_flat_bottom",
+        description="Granular-temperature model of the flat-bottomed silo (no-slip walls, insulated theta)",
+        source="thesis Table 3.2 (MODELS 2.5); d and mu as Table 3.1",
+        d=3e-3,
+        rho_p=1000.0,
+        temperature={"rho": 1000.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.3},
+        assumed=("d", "temperature.mu"),
+    )
+)
+_register(
+    Material(
+        name="dem_yield_stress",
+        description="Yield-stress variant with the DEM-fitted f(T) = 10 (T/(g d))^-1.75",
+        source="thesis T7.20-7.21 (MODELS 2.6)",
+        d=1e-3,
+        rho_p=2500.0,
+        yield_stress={"mu_y": 0.37, "mu": 0.45},
+        assumed=("d", "rho_p", "yield_stress.mu"),
+    )
+)
+_register(
+    Material(
+        name="moving_bed",
+        description="Moving-bed solids: linear mu(I) and porosity dilatancy eps = eps_min + a I (as printed)",
+        source="thesis Table 5.1 (MODELS 5): mu_0 = 1 and wall mu_w_inf = 3 are as printed",
+        d=1e-3,
+        rho_p=1000.0,
+        mu_0=1.0,
+        b_mu=2.0,
+        phi_max=1.0 - 0.36,
+        phi_min=0.0,
+        dilatancy_slope=5.0,
+    )
+)
+_register(
+    Material(
+        name="steel_grit",
+        description="Steel grit of the pilot silo",
+        source="thesis Table 6.4 (MODELS 8)",
+        d=0.825e-3,
+        rho_p=7800.0,
+        mu_s=_tan(25.29),
+        internal_friction_deg=25.29,
+        wall_friction_deg={"silo_wall": 17.75},
+    )
+)
+_register(
+    Material(
+        name="zinc_grit",
+        description="Zinc grit of the pilot silo",
+        source="thesis Table 6.4 (MODELS 8)",
+        d=0.825e-3,
+        rho_p=7100.0,
+        mu_s=_tan(35.22),
+        internal_friction_deg=35.22,
+        wall_friction_deg={"silo_wall": 16.41},
+    )
+)
+_register(
+    Material(
+        name="iron_beads",
+        description="Iron beads of the vertical-chute experiments",
+        source="thesis Table 8.1 (MODELS 8); grain density not printed",
+        d=710e-6,
+        repose_angle_deg=32.27,
+        mu_s=_tan(32.27),
+        wall_friction_deg={"wood": 31.5, "sandpaper_40_grit": 47.7, "sandpaper_120_grit": 39.0},
+    )
+)
+_register(
+    Material(
+        name="glass_beads_shear_cell",
+        description="Glass beads of the confined annular shear cell (gap 12.5 d, bed 10-25 d)",
+        source="J. Fluid Mech. 849 (2018) (MODELS 7, 8); density typical of glass",
+        d=4e-3,
+        rho_p=2500.0,
+        assumed=("rho_p",),
+    )
+)
 
 
 def names() -> list:

@@ -27,12 +27,18 @@ with their coordinates as an ``xarray.Dataset`` (xarray is optional) or a
 from __future__ import annotations
 
 import builtins
+import contextlib
 import importlib
 import json
 import os
+import re
+import signal
+import stat
+import tempfile
+import threading
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Mapping, NamedTuple, Optional, Tuple, Union
+from typing import Any, BinaryIO, Callable, Dict, Iterator, List, Mapping, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 
@@ -46,8 +52,13 @@ FORMAT_VERSION = 1
 # Provenance entries and their defaults; "version" and "created" are filled
 # in when the Result is made.
 _META_DEFAULTS: Dict[str, Any] = {
-    "scene": {}, "parameters": {}, "model_level": None, "regularization": None,
-    "solver_options": {}, "solver_statistics": {}, "model_selection": None,
+    "scene": {},
+    "parameters": {},
+    "model_level": None,
+    "regularization": None,
+    "solver_options": {},
+    "solver_statistics": {},
+    "model_selection": None,
 }
 _META_KEYS = ("version", "created") + tuple(_META_DEFAULTS)
 _ARRAY_KINDS = "biuf"  # bool, signed/unsigned int, float: what HDF5 stores plainly
@@ -62,17 +73,41 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: m^2 for planar and m^3/rad for axisymmetric 2D grids).
 UNITS: Dict[str, str] = {
     # positions
-    "x": "m", "y": "m", "z": "m", "r": "m", "vertices": "m", "distance": "m",
+    "x": "m",
+    "y": "m",
+    "z": "m",
+    "r": "m",
+    "vertices": "m",
+    "distance": "m",
     # velocities
-    "u": "m/s", "v": "m/s", "speed": "m/s", "velocity": "m/s",
+    "u": "m/s",
+    "v": "m/s",
+    "speed": "m/s",
+    "velocity": "m/s",
     # stresses
-    "p": "Pa", "pressure": "Pa", "tau": "Pa", "sigma_zx": "Pa", "sigma_zz": "Pa", "sidewall_shear": "Pa",
+    "p": "Pa",
+    "pressure": "Pa",
+    "tau": "Pa",
+    "sigma_zx": "Pa",
+    "sigma_zz": "Pa",
+    "sidewall_shear": "Pa",
     "closure_pressure_at_unit_shear_rate": "Pa",
     # rates, viscosities, granular temperatures, times
-    "shear_rate": "1/s", "viscosity": "Pa s", "theta": "m^2/s^2", "T": "m^2/s^2", "times": "s",
+    "shear_rate": "1/s",
+    "viscosity": "Pa s",
+    "theta": "m^2/s^2",
+    "T": "m^2/s^2",
+    "times": "s",
     # dimensionless
-    "phi": "1", "porosity": "1", "I": "1", "I_dilatancy": "1", "mu": "1", "mu_star": "1", "mu_linear": "1",
-    "mu_partially_regularized": "1", "inertial_number_of_shear_rate": "1",
+    "phi": "1",
+    "porosity": "1",
+    "I": "1",
+    "I_dilatancy": "1",
+    "mu": "1",
+    "mu_star": "1",
+    "mu_linear": "1",
+    "mu_partially_regularized": "1",
+    "inertial_number_of_shear_rate": "1",
 }
 #: Where a profile was taken (``wall_theta``, ``bottom_r``, ``reference_velocity``,
 #: ``onset_times``): the unit is that of the rest of the name.
@@ -88,10 +123,10 @@ def unit_of(name: str) -> Optional[str]:
     if name in UNITS:
         return UNITS[name]
     for prefix in _UNIT_PREFIXES:
-        if name.startswith(prefix) and name[len(prefix):] in UNITS:
-            return UNITS[name[len(prefix):]]
-    if name.endswith("_centres") and name[:-len("_centres")] in UNITS:
-        return UNITS[name[:-len("_centres")]]
+        if name.startswith(prefix) and name[len(prefix) :] in UNITS:
+            return UNITS[name[len(prefix) :]]
+    if name.endswith("_centres") and name[: -len("_centres")] in UNITS:
+        return UNITS[name[: -len("_centres")]]
     if name.startswith("viscosity_"):
         return "Pa s"
     for suffix, unit in _UNIT_SUFFIXES:
@@ -112,6 +147,200 @@ def replace_durably(tmp: Path, path: Path) -> None:
     os.replace(tmp, path)
 
 
+#: Temporary files of writes in progress are named ``<target's name>.tmp-<8
+#: random characters>`` (tempfile.mkstemp, created exclusively) beside the
+#: target; earlier granular versions used ``<name>.tmp-<pid>``.
+TEMPORARY_MARK = ".tmp-"
+
+
+def _temporaries(name: str) -> "re.Pattern[str]":
+    """The names of the temporary files of writes to the file ``name``."""
+    return re.compile(re.escape(name + TEMPORARY_MARK) + r"(?:[a-z0-9_]{8}|[0-9]+)\Z")
+
+
+def _new_file_mode(path: Path) -> int:
+    """Permissions of a file written over ``path``: those of the regular file
+    there, else what open() would give a new file (0o666 less the umask)."""
+    try:
+        st = os.lstat(path)
+        if stat.S_ISREG(st.st_mode):
+            return stat.S_IMODE(st.st_mode)
+    except OSError:
+        pass
+    umask = None
+    try:  # Linux reports the umask without changing it
+        with open("/proc/self/status", encoding="ascii", errors="replace") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    umask = int(line.split()[1], 8)
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    if umask is None:
+        umask = os.umask(0o022)
+        os.umask(umask)
+    return 0o666 & ~umask
+
+
+def _lock(fd: int, blocking: bool = False) -> bool:
+    """An exclusive flock on ``fd``; False if another open file holds one
+    (or the file system has no locks)."""
+    import fcntl
+
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if blocking else fcntl.LOCK_NB))
+        return True
+    except OSError:
+        return False
+
+
+def remove_stale_temporaries(path: Path, older_than_ns: int) -> List[Path]:
+    """Remove the temporary files that writes to ``path`` killed before they
+    finished left beside it; the files removed. Conservative: only regular
+    files (not links) of this user named by :data:`TEMPORARY_MARK` for this
+    very target, last modified before ``older_than_ns`` (time.time_ns()) and
+    not locked by a write in progress (every write holds a lock on its
+    temporary file until it is renamed; a pid-named file of an earlier
+    version is left while that process lives). Errors are ignored."""
+    pattern, removed = _temporaries(path.name), []
+    try:
+        entries = list(os.scandir(path.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not pattern.match(entry.name):
+            continue
+        try:
+            st = entry.stat(follow_symlinks=False)
+            if not stat.S_ISREG(st.st_mode) or st.st_uid != os.geteuid() or st.st_mtime_ns >= older_than_ns:
+                continue
+            suffix = entry.name[len(path.name) + len(TEMPORARY_MARK) :]
+            if suffix.isdigit() and _process_alive(int(suffix)):
+                continue
+            fd = os.open(entry.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        except OSError:
+            continue
+        try:
+            opened = os.fstat(fd)
+            if (opened.st_ino, opened.st_dev) != (st.st_ino, st.st_dev) or not _lock(fd):
+                continue
+            now = os.stat(entry.path, follow_symlinks=False)
+            if (now.st_ino, now.st_dev) == (st.st_ino, st.st_dev):
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+    return removed
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return pid > 0
+    return True
+
+
+class _Interrupts:
+    """SIGINT recorded, not raised, while a file is written: a
+    KeyboardInterrupt raised inside h5py (or matplotlib) could be swallowed
+    or turned into another error there. Installed in the main thread only,
+    and only over Python's default handler; :meth:`check` raises the
+    KeyboardInterrupt from granular's own code."""
+
+    def __init__(self) -> None:
+        self.received, self._previous = False, None
+
+    def __enter__(self) -> "_Interrupts":
+        if threading.current_thread() is threading.main_thread():
+            try:
+                if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+                    self._previous = signal.signal(signal.SIGINT, self._record)
+            except (ValueError, OSError):  # no signals here (an embedded interpreter)
+                self._previous = None
+        return self
+
+    def _record(self, signum: int, frame: Any) -> None:
+        self.received = True
+
+    def check(self) -> None:
+        if self.received:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+
+class AtomicOutput(NamedTuple):
+    """The temporary file of :func:`atomic_output`: ``file`` (binary, read
+    and write), its ``name`` and ``check_interrupt()`` (raises the
+    KeyboardInterrupt of a Ctrl-C received so far)."""
+
+    file: BinaryIO
+    name: Path
+    check_interrupt: Callable[[], None]
+
+
+@contextlib.contextmanager
+def atomic_output(path: PathLike) -> Iterator[AtomicOutput]:
+    """Write the file ``path`` all at once: the body writes to a new
+    temporary file beside it (tempfile.mkstemp: created exclusively, so that
+    nothing planted under a predictable name, a symbolic link say, is
+    written through), which is then fsync'ed and renamed over ``path`` (the
+    rename replaces a link at ``path`` itself, never its target). ``path``
+    holds the previous file or the complete new one; if the body fails, the
+    temporary file is removed and ``path`` is left as it was. Ctrl-C during
+    the write is held back until the temporary file is removed, then raised
+    as KeyboardInterrupt (main thread). Temporary files that killed writes
+    to ``path`` left behind are removed (:func:`remove_stale_temporaries`).
+    The new file keeps the permissions of the one it replaces."""
+    import time
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    started = time.time_ns()
+    with _Interrupts() as interrupts:
+        fd, name = tempfile.mkstemp(prefix=path.name + TEMPORARY_MARK, dir=path.parent)
+        tmp = Path(name)
+        try:
+            with os.fdopen(fd, "w+b") as fh:
+                _lock(fh.fileno())  # held until the rename: not stale
+                os.fchmod(fh.fileno(), _new_file_mode(path))
+                yield AtomicOutput(fh, tmp, interrupts.check)
+                fh.flush()
+                os.fsync(fh.fileno())
+                interrupts.check()
+                os.replace(tmp, path)
+        except BaseException as err:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            if interrupts.received and not isinstance(err, KeyboardInterrupt):
+                raise KeyboardInterrupt from err
+            raise
+    _sync_directory(path.parent)
+    remove_stale_temporaries(path, started)
+
+
+def _sync_directory(folder: Path) -> None:
+    """fsync a folder (its entries: a rename into it), where the system allows it."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def _check_name(name: Any, what: str) -> str:
     # "/" would silently create nested HDF5 groups; "." and ".." name groups.
     if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
@@ -127,13 +356,21 @@ def _non_finite(arr: np.ndarray, what: str, name: str, allow_nan: bool) -> None:
     bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
     if not bad.any():
         return
-    found = [label for label, test in (("NaN", np.isnan), ("+inf", np.isposinf), ("-inf", np.isneginf))
-             if not (allow_nan and label == "NaN") and test(arr).any()]
+    found = [
+        label
+        for label, test in (("NaN", np.isnan), ("+inf", np.isposinf), ("-inf", np.isneginf))
+        if not (allow_nan and label == "NaN") and test(arr).any()
+    ]
     first = tuple(int(k) for k in np.unravel_index(int(np.flatnonzero(bad)[0]), arr.shape))
-    rule = ("diagnostic arrays must not be infinite (NaN may mark an undefined entry)" if allow_nan
-            else "its values must be finite")
-    raise ValueError(f"{what} {name!r} contains {' and '.join(found)} ({int(bad.sum())} of {arr.size} values, "
-                     f"the first at index {first}); {rule}")
+    rule = (
+        "diagnostic arrays must not be infinite (NaN may mark an undefined entry)"
+        if allow_nan
+        else "its values must be finite"
+    )
+    raise ValueError(
+        f"{what} {name!r} contains {' and '.join(found)} ({int(bad.sum())} of {arr.size} values, "
+        f"the first at index {first}); {rule}"
+    )
 
 
 def _array(value: Any, what: str, name: str, finite: Optional[str]) -> np.ndarray:
@@ -146,8 +383,9 @@ def _array(value: Any, what: str, name: str, finite: Optional[str]) -> np.ndarra
     return arr
 
 
-def _arrays(values: Optional[Mapping[str, Any]], what: str, finite: Optional[str],
-            one_d: bool = False) -> Dict[str, np.ndarray]:
+def _arrays(
+    values: Optional[Mapping[str, Any]], what: str, finite: Optional[str], one_d: bool = False
+) -> Dict[str, np.ndarray]:
     out = {}
     for name, value in (values or {}).items():
         arr = _array(value, what, _check_name(name, what), finite)
@@ -170,8 +408,9 @@ def _diagnostics(values: Optional[Mapping[str, Any]]) -> Dict[str, Any]:
         elif isinstance(value, (np.ndarray, list, tuple)):
             out[name] = _array(value, "diagnostic", name, finite="no_inf")
         else:
-            raise ValueError(f"diagnostic {name!r} has type {type(value).__name__}; "
-                             "expected float, int, str, bool or a NumPy array")
+            raise ValueError(
+                f"diagnostic {name!r} has type {type(value).__name__}; expected float, int, str, bool or a NumPy array"
+            )
     return out
 
 
@@ -182,6 +421,7 @@ def _meta(values: Optional[Mapping[str, Any]]) -> Dict[str, Any]:
         raise ValueError(f"unknown meta entries {unknown}; known: {list(_META_KEYS)}")
     if "version" not in values:
         import granular  # here, not at module level: granular imports this module
+
         values["version"] = granular.__version__
     values.setdefault("created", datetime.now(timezone.utc).isoformat(timespec="seconds"))
     out = {key: values.get(key, _META_DEFAULTS.get(key)) for key in _META_KEYS}
@@ -209,8 +449,8 @@ class _Variable(NamedTuple):
     label: str
     array: np.ndarray
     dims: Tuple[str, ...]
-    lead: int            # how many of dims are grid dimensions
-    coord: bool          # a grid array (coordinate) or a field (data variable)
+    lead: int  # how many of dims are grid dimensions
+    coord: bool  # a grid array (coordinate) or a field (data variable)
     unit: Optional[str]
 
 
@@ -219,8 +459,9 @@ def _optional(package: str, what: str) -> Any:
     try:
         return importlib.import_module(package)
     except ImportError as err:
-        raise ImportError(f"{what} needs the package {package!r}, which is not installed "
-                          f"(pip install {package})") from err
+        raise ImportError(
+            f"{what} needs the package {package!r}, which is not installed (pip install {package})"
+        ) from err
 
 
 class Result:
@@ -234,10 +475,14 @@ class Result:
     are not checked (a diverging iteration may end in inf or NaN).
     """
 
-    def __init__(self, fields: Mapping[str, Any], grid: Optional[Mapping[str, Any]] = None,
-                 diagnostics: Optional[Mapping[str, Any]] = None,
-                 history: Optional[Mapping[str, Any]] = None,
-                 meta: Optional[Mapping[str, Any]] = None) -> None:
+    def __init__(
+        self,
+        fields: Mapping[str, Any],
+        grid: Optional[Mapping[str, Any]] = None,
+        diagnostics: Optional[Mapping[str, Any]] = None,
+        history: Optional[Mapping[str, Any]] = None,
+        meta: Optional[Mapping[str, Any]] = None,
+    ) -> None:
         self.fields: Dict[str, np.ndarray] = _arrays(fields, "field", finite="all")
         self.grid: Dict[str, np.ndarray] = _arrays(grid, "grid array", finite="all")
         self.diagnostics: Dict[str, Any] = _diagnostics(diagnostics)
@@ -261,16 +506,23 @@ class Result:
     def __repr__(self) -> str:
         def shapes(d: Mapping[str, np.ndarray]) -> str:
             return "{" + ", ".join(f"{n}: {a.shape} {a.dtype}" for n, a in d.items()) + "}"
-        return (f"Result(fields={shapes(self.fields)}, grid={shapes(self.grid)}, "
-                f"diagnostics={list(self.diagnostics)}, history={shapes(self.history)}, "
-                f"model_level={self.meta['model_level']!r}, version={self.meta['version']!r}, "
-                f"created={self.meta['created']!r})")
+
+        return (
+            f"Result(fields={shapes(self.fields)}, grid={shapes(self.grid)}, "
+            f"diagnostics={list(self.diagnostics)}, history={shapes(self.history)}, "
+            f"model_level={self.meta['model_level']!r}, version={self.meta['version']!r}, "
+            f"created={self.meta['created']!r})"
+        )
 
     def to_dict(self) -> Dict[str, Dict[str, Any]]:
         """The five parts as a dict of (shallow-copied) dicts."""
-        return {"fields": dict(self.fields), "grid": dict(self.grid),
-                "diagnostics": dict(self.diagnostics), "history": dict(self.history),
-                "meta": dict(self.meta)}
+        return {
+            "fields": dict(self.fields),
+            "grid": dict(self.grid),
+            "diagnostics": dict(self.diagnostics),
+            "history": dict(self.history),
+            "meta": dict(self.meta),
+        }
 
     # -- tables: xarray and pandas ------------------------------------------------------------
     def _cells(self) -> Optional[Tuple[int, int]]:
@@ -294,8 +546,10 @@ class Result:
             if a.ndim == 1:
                 lengths.setdefault(a.shape[0], []).append(n)
         shared = [k for k, names in lengths.items() if len(names) > 1]
-        line_dims = {k: (labels[names[0]] if len(names) == 1 else
-                         ("index" if len(shared) == 1 else f"index_{k}")) for k, names in lengths.items()}
+        line_dims = {
+            k: (labels[names[0]] if len(names) == 1 else ("index" if len(shared) == 1 else f"index_{k}"))
+            for k, names in lengths.items()
+        }
 
         def variable(label: str, name: str, arr: np.ndarray, coord: bool) -> _Variable:
             if cells and arr.shape[:2] == cells:
@@ -331,8 +585,11 @@ class Result:
     def _table_attrs(self) -> Dict[str, Any]:
         """Scalar diagnostics (booleans as 0/1, as netCDF stores them) and the
         provenance as JSON, for the attrs of a Dataset."""
-        attrs: Dict[str, Any] = {n: (int(v) if isinstance(v, bool) else v) for n, v in self.diagnostics.items()
-                                 if not isinstance(v, np.ndarray)}
+        attrs: Dict[str, Any] = {
+            n: (int(v) if isinstance(v, bool) else v)
+            for n, v in self.diagnostics.items()
+            if not isinstance(v, np.ndarray)
+        }
         attrs["granular_meta"] = json.dumps(self.meta)
         return attrs
 
@@ -383,27 +640,30 @@ class Result:
             if v.lead == 1:
                 choices.setdefault(v.dims[0], v.dims[:1])
         if not choices:
-            raise ValueError("the result has no grid dimension to tabulate on: no 1-D grid array and no "
-                             "grid['vertices'] of a structured 2D grid")
+            raise ValueError(
+                "the result has no grid dimension to tabulate on: no 1-D grid array and no "
+                "grid['vertices'] of a structured 2D grid"
+            )
         if on is None:
             if cells:
                 on = "cells"
             elif len(choices) == 1:
                 on = next(iter(choices))
             else:
-                raise ValueError(f"the result has several dimensions; choose one: to_dataframe(on=...) with "
-                                 f"on in {sorted(choices)}")
+                raise ValueError(
+                    f"the result has several dimensions; choose one: to_dataframe(on=...) with on in {sorted(choices)}"
+                )
         if on not in choices:
             raise ValueError(f"on = {on!r} is not a dimension of this result; choose one of {sorted(choices)}")
         lead = choices[on]
-        picked = [v for v in variables if v.dims[:v.lead] == lead and v.lead == len(lead)]
+        picked = [v for v in variables if v.dims[: v.lead] == lead and v.lead == len(lead)]
         if len(lead) == 2:
             shape = cells if lead == CELL_DIMS else (cells[0] + 1, cells[1] + 1)
             index = pd.MultiIndex.from_product([range(shape[0]), range(shape[1])], names=list(lead))
         else:
             coord = next((v for v in picked if v.label == on), None)
             size = next(v.array.shape[0] for v in picked)
-            index = (pd.Index(coord.array, name=on) if coord is not None else pd.RangeIndex(size, name=on))
+            index = pd.Index(coord.array, name=on) if coord is not None else pd.RangeIndex(size, name=on)
             picked = [v for v in picked if v is not coord]
         columns: Dict[str, np.ndarray] = {}
         units: Dict[str, str] = {}
@@ -421,11 +681,16 @@ class Result:
     def save(self, path: PathLike, comm: Any = None) -> Path:
         """Write the result to one HDF5 file at ``path``; return it as a Path.
 
-        The file is written to a temporary name in the same directory and
-        renamed, so ``path`` holds either the previous file or the complete new
-        one. Collective over ``comm`` (default ``MPI.COMM_WORLD``): rank 0
-        writes, assuming every rank holds the same data; all ranks return once
-        the file exists, and if rank 0 fails, every rank raises.
+        The file is written to a new temporary file in the same directory
+        (:func:`atomic_output`: created exclusively, written through its
+        descriptor, fsync'ed) and renamed, so ``path`` holds either the
+        previous file or the complete new one; a symbolic link at ``path`` is
+        replaced, its target left alone. Ctrl-C during the write removes the
+        temporary file, then raises KeyboardInterrupt; temporary files of
+        earlier saves of ``path`` that were killed are removed. Collective
+        over ``comm`` (default ``MPI.COMM_WORLD``): rank 0 writes, assuming
+        every rank holds the same data; all ranks return once the file exists,
+        and if rank 0 fails, every rank raises.
         """
         path = Path(path)
         on_rank_zero(lambda: self._write(path), path, comm)
@@ -437,34 +702,29 @@ class Result:
         granular.io.xdmf)."""
         import h5py
 
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-        try:
-            with h5py.File(tmp, "w", track_order=True) as f:
-                f.attrs["format"] = FORMAT
-                f.attrs["format_version"] = FORMAT_VERSION
-                meta = f.create_group("meta", track_order=True)
-                for key, value in self.meta.items():
-                    meta.attrs[key] = json.dumps(value)
-                for group, arrays in (("grid", self.grid), ("fields", self.fields),
-                                      ("history", self.history)):
-                    g = f.create_group(group, track_order=True)
-                    for name, arr in arrays.items():
-                        write_dataset(g, name, arr)
-                diag = f.create_group("diagnostics", track_order=True)
-                for name, value in self.diagnostics.items():
-                    if isinstance(value, np.ndarray):
-                        write_dataset(diag, name, value)
-                    else:
-                        diag.attrs[name] = value
-                if extra is not None:
-                    extra(f)
-                f.attrs["checksum"] = checksum(self)
-                f.flush()
-            replace_durably(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        # Through the descriptor of the temporary file (h5py's file-object
+        # driver): HDF5 never opens a name that could have been replaced.
+        with atomic_output(path) as out, h5py.File(out.file, "w", track_order=True) as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["format_version"] = FORMAT_VERSION
+            meta = f.create_group("meta", track_order=True)
+            for key, value in self.meta.items():
+                meta.attrs[key] = json.dumps(value)
+            for group, arrays in (("grid", self.grid), ("fields", self.fields), ("history", self.history)):
+                g = f.create_group(group, track_order=True)
+                for name, arr in arrays.items():
+                    out.check_interrupt()
+                    write_dataset(g, name, arr)
+            diag = f.create_group("diagnostics", track_order=True)
+            for name, value in self.diagnostics.items():
+                if isinstance(value, np.ndarray):
+                    write_dataset(diag, name, value)
+                else:
+                    diag.attrs[name] = value
+            if extra is not None:
+                extra(f)
+            f.attrs["checksum"] = checksum(self)
+            f.flush()
 
 
 def write_dataset(group: Any, name: str, arr: np.ndarray) -> Any:
@@ -529,6 +789,7 @@ def on_rank_zero(action, path: PathLike, comm: Any = None) -> None:
     fails every rank raises (the same error type, naming ``path``)."""
     if comm is None:
         from mpi4py import MPI
+
         comm = MPI.COMM_WORLD
     failure = None
     if comm.Get_rank() == 0:
@@ -580,7 +841,7 @@ def _size_of_lengths(m: Any, size: int) -> Optional[int]:
     superblock, at 0, 512, 1024, ...), or None if it cannot be read."""
     at = 0
     while at + 16 <= size:
-        if m[at:at + 8] == b"\x89HDF\r\n\x1a\n":
+        if m[at : at + 8] == b"\x89HDF\r\n\x1a\n":
             version = m[at + 8]
             lengths = m[at + 14] if version in (0, 1) else m[at + 10] if version in (2, 3) else None
             return lengths if lengths in (2, 4, 8, 16) else None
@@ -609,22 +870,28 @@ def _check_global_heaps(path: Path, size: int) -> None:
         at = m.find(magic)
         while at >= 0:
             if at + header <= size:
-                end = at + int.from_bytes(m[at + 8:at + header], "little")
+                end = at + int.from_bytes(m[at + 8 : at + header], "little")
                 p = at + header
                 while p < min(end, size) and p + objhdr <= end:
-                    index = int.from_bytes(m[p:p + 2], "little")
+                    index = int.from_bytes(m[p : p + 2], "little")
                     if p + objhdr > size:
                         break  # HDF5 fails to read past the end of the file
-                    nbytes = int.from_bytes(m[p + 8:p + objhdr], "little")
+                    nbytes = int.from_bytes(m[p + 8 : p + objhdr], "little")
                     need = objhdr + -(-nbytes // 8) * 8 if index > 0 else nbytes
                     if need == 0:
-                        raise CorruptFileError(path, f"the global heap collection at byte {at} has a free-space "
-                                                     f"object of 0 bytes at byte {p} (HDF5 would loop forever "
-                                                     "reading it)")
+                        raise CorruptFileError(
+                            path,
+                            f"the global heap collection at byte {at} has a free-space "
+                            f"object of 0 bytes at byte {p} (HDF5 would loop forever "
+                            "reading it)",
+                        )
                     if p + need > end:
-                        raise CorruptFileError(path, f"the global heap collection at byte {at} (ending at byte "
-                                                     f"{end}) has an object of {nbytes} bytes at byte {p} that "
-                                                     "runs past its end")
+                        raise CorruptFileError(
+                            path,
+                            f"the global heap collection at byte {at} (ending at byte "
+                            f"{end}) has an object of {nbytes} bytes at byte {p} that "
+                            "runs past its end",
+                        )
                     p += need
             at = m.find(magic, at + 1)
 
@@ -655,8 +922,10 @@ class _Reader:
             attr = obj.attrs.get_id(name)
             items = int(np.prod(attr.shape, dtype=object)) if attr.shape else 1
             if items * attr.dtype.itemsize > self.size or attr.get_storage_size() > self.size:
-                raise self.corrupt(f"the attribute {name!r} of {where} claims {items} values of "
-                                   f"{attr.dtype}, more than the file's {self.size} bytes hold")
+                raise self.corrupt(
+                    f"the attribute {name!r} of {where} claims {items} values of "
+                    f"{attr.dtype}, more than the file's {self.size} bytes hold"
+                )
             out[name] = obj.attrs[name]
         return out
 
@@ -674,8 +943,10 @@ class _Reader:
                 raise self.corrupt(f"{where} lists more members than the {count} it claims")
             link = group.get(name, getlink=True)
             if not isinstance(link, h5py.HardLink):
-                raise self.corrupt(f"{where}/{name} is a {type(link).__name__} ({getattr(link, 'filename', '')}"
-                                   f"{getattr(link, 'path', '')}): a granular result holds no links")
+                raise self.corrupt(
+                    f"{where}/{name} is a {type(link).__name__} ({getattr(link, 'filename', '')}"
+                    f"{getattr(link, 'path', '')}): a granular result holds no links"
+                )
             out.append((name, group[name]))
         return out
 
@@ -693,8 +964,10 @@ class _Reader:
         if not compressed:
             self.plain_bytes += nbytes
         if nbytes > self.size * (_COMPRESSION_BOUND if compressed else 1) or self.plain_bytes > self.size:
-            raise self.corrupt(f"{where} claims shape {ds.shape} of {ds.dtype} ({nbytes} bytes), more than the "
-                               f"file's {self.size} bytes hold")
+            raise self.corrupt(
+                f"{where} claims shape {ds.shape} of {ds.dtype} ({nbytes} bytes), more than the "
+                f"file's {self.size} bytes hold"
+            )
         return np.asarray(ds[()])
 
     def group(self, name: str) -> Tuple[Dict[str, np.ndarray], Dict[str, Any]]:
@@ -733,8 +1006,9 @@ class _Reader:
         if stored is not None:
             stored = stored.decode(errors="replace") if isinstance(stored, bytes) else stored
             if not isinstance(stored, str) or stored != checksum(result):
-                raise self.corrupt("its contents do not match the checksum written with them (the file was "
-                                   "altered after it was saved)")
+                raise self.corrupt(
+                    "its contents do not match the checksum written with them (the file was altered after it was saved)"
+                )
         return result
 
 
@@ -769,8 +1043,9 @@ def load(path: PathLike) -> Result:
             if fmt != FORMAT:
                 refusal = f"{path} is not a granular result (format attribute {fmt!r}, expected {FORMAT!r})"
             elif version > FORMAT_VERSION:
-                refusal = (f"{path} has format version {version}; this granular reads up to {FORMAT_VERSION}: "
-                           "upgrade granular")
+                refusal = (
+                    f"{path} has format version {version}; this granular reads up to {FORMAT_VERSION}: upgrade granular"
+                )
             else:
                 return reader.result(root)
     except CorruptFileError:

@@ -108,6 +108,7 @@ def _finite(value: Any) -> bool:
 
 # -- one plant ---------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class DesignState:
     """The closed-form state of a :class:`ScaleDesign` (see the module text).
@@ -116,30 +117,30 @@ class DesignState:
     the gas; the gas superficial velocity ``U`` is relative to the solids
     (Ergun's), the lab-frame superficial flux is ``U - eps u``."""
 
-    plug_velocity: float              # u_max [m/s]
-    band_mean_velocity: float         # volume mean over the band [m/s]
-    band_area_fraction: float         # share of the section in the band [-]
-    band_inertial_number: float       # MODELS 1, sqrt(p/rho_s) [-]
+    plug_velocity: float  # u_max [m/s]
+    band_mean_velocity: float  # volume mean over the band [m/s]
+    band_area_fraction: float  # share of the section in the band [-]
+    band_inertial_number: float  # MODELS 1, sqrt(p/rho_s) [-]
     band_inertial_number_printed: float  # T6.8 as printed, sqrt(p/rho) [-]
-    porosity_plug: float              # eps_min [-]
-    porosity_band: float              # eps_min + a I_band [-]
-    porosity_mean: float              # section mean [-]
-    effective_gravity: float          # g' = g - DP/(rho L) [m/s^2]
-    chi: float                        # T6.14 at the mean porosity [-]
-    wall_pressure: float              # Janssen [Pa]
-    band_fluidisation_ratio: float    # DP/L over (rho_s - rho_g)(1 - eps_band) g [-]
-    froude_D: float                   # v_s / sqrt(g' D) [-]
-    froude_d: float                   # v_s / sqrt(g d), MovingBed's Fr_s [-]
-    gas_superficial_velocity: float   # U at the plug porosity [m/s]
+    porosity_plug: float  # eps_min [-]
+    porosity_band: float  # eps_min + a I_band [-]
+    porosity_mean: float  # section mean [-]
+    effective_gravity: float  # g' = g - DP/(rho L) [m/s^2]
+    chi: float  # T6.14 at the mean porosity [-]
+    wall_pressure: float  # Janssen [Pa]
+    band_fluidisation_ratio: float  # DP/L over (rho_s - rho_g)(1 - eps_band) g [-]
+    froude_D: float  # v_s / sqrt(g' D) [-]
+    froude_d: float  # v_s / sqrt(g d), MovingBed's Fr_s [-]
+    gas_superficial_velocity: float  # U at the plug porosity [m/s]
     gas_superficial_velocity_band: float  # U at the band porosity [m/s]
-    gas_viscous_limit: float          # DP/L / A (Darcy) [m/s]
-    gas_inertial_limit: float         # sqrt(DP/L / B) [m/s]
+    gas_viscous_limit: float  # DP/L / A (Darcy) [m/s]
+    gas_inertial_limit: float  # sqrt(DP/L / B) [m/s]
     gas_lab_superficial_velocity: float  # U - eps_min u_max [m/s]
     gas_interstitial_velocity: float  # U/eps_min - u_max, lab frame [m/s]
-    reynolds: float                   # rho_g U d / eta_g in the plug [-]
-    ergun_inertial_ratio: float       # inertial over viscous term in the plug [-]
-    ergun_regime: str                 # ErgunLaw.regime in the plug
-    bypass_fraction: float            # two-zone estimate (NaN without upward gas) [-]
+    reynolds: float  # rho_g U d / eta_g in the plug [-]
+    ergun_inertial_ratio: float  # inertial over viscous term in the plug [-]
+    ergun_regime: str  # ErgunLaw.regime in the plug
+    bypass_fraction: float  # two-zone estimate (NaN without upward gas) [-]
 
 
 @dataclass(frozen=True)
@@ -189,29 +190,64 @@ class ScaleDesign:
         if self.geometry not in ("pipe", "slot"):
             raise ValueError(f"geometry = {self.geometry!r} is not one of ('pipe', 'slot')")
         pos = "(0, inf)"
-        for name, unit in (("D", "m"), ("d", "m"), ("solids_velocity", "m/s"), ("rho_s", "kg/m^3"),
-                           ("eta_g", "Pa s"), ("wall_friction", ""), ("g", "m/s^2")):
+        for name, unit in (
+            ("D", "m"),
+            ("d", "m"),
+            ("solids_velocity", "m/s"),
+            ("rho_s", "kg/m^3"),
+            ("eta_g", "Pa s"),
+            ("wall_friction", ""),
+            ("g", "m/s^2"),
+        ):
             v = getattr(self, name)
             _check(name, v, _finite(v) and float(v) > 0, f"{pos} {unit}".rstrip())
         _check("d", self.d, self.d < self.D, f"(0, D = {self.D!r}) m")
-        _check("rho_g", self.rho_g, _finite(self.rho_g) and 0 <= self.rho_g < self.rho_s,
-               f"[0, rho_s = {self.rho_s!r}) kg/m^3")
-        _check("slip_fraction", self.slip_fraction, _finite(self.slip_fraction) and 0 <= self.slip_fraction < 1,
-               "[0, 1)")
-        _check("dilatancy_slope", self.dilatancy_slope, _finite(self.dilatancy_slope) and self.dilatancy_slope >= 0,
-               "[0, inf)")
+        _check(
+            "rho_g",
+            self.rho_g,
+            _finite(self.rho_g) and 0 <= self.rho_g < self.rho_s,
+            f"[0, rho_s = {self.rho_s!r}) kg/m^3",
+        )
+        _check(
+            "slip_fraction", self.slip_fraction, _finite(self.slip_fraction) and 0 <= self.slip_fraction < 1, "[0, 1)"
+        )
+        _check(
+            "dilatancy_slope",
+            self.dilatancy_slope,
+            _finite(self.dilatancy_slope) and self.dilatancy_slope >= 0,
+            "[0, inf)",
+        )
         _check("eps_min", self.eps_min, _finite(self.eps_min) and 0 < self.eps_min < 1, "(0, 1) (a porosity)")
         if self.shear_band_width is None:
             object.__setattr__(self, "shear_band_width", DEFAULT_BAND_WIDTH_D * float(self.d))
-        _check("shear_band_width", self.shear_band_width,
-               _finite(self.shear_band_width) and 0 < self.shear_band_width < 0.5 * self.D,
-               f"(0, D/2 = {0.5 * self.D!r}) m (a plug must remain)")
+        _check(
+            "shear_band_width",
+            self.shear_band_width,
+            _finite(self.shear_band_width) and 0 < self.shear_band_width < 0.5 * self.D,
+            f"(0, D/2 = {0.5 * self.D!r}) m (a plug must remain)",
+        )
         limit = self.fluidisation_gradient(self.eps_min)
-        _check("pressure_gradient", self.pressure_gradient,
-               _finite(self.pressure_gradient) and 0 <= self.pressure_gradient < limit,
-               f"[0, {limit:.6g}) Pa/m (below fluidisation (rho_s - rho_g)(1 - eps_min) g)")
-        for name in ("D", "d", "solids_velocity", "pressure_gradient", "rho_s", "rho_g", "eta_g",
-                     "wall_friction", "slip_fraction", "dilatancy_slope", "eps_min", "shear_band_width", "g"):
+        _check(
+            "pressure_gradient",
+            self.pressure_gradient,
+            _finite(self.pressure_gradient) and 0 <= self.pressure_gradient < limit,
+            f"[0, {limit:.6g}) Pa/m (below fluidisation (rho_s - rho_g)(1 - eps_min) g)",
+        )
+        for name in (
+            "D",
+            "d",
+            "solids_velocity",
+            "pressure_gradient",
+            "rho_s",
+            "rho_g",
+            "eta_g",
+            "wall_friction",
+            "slip_fraction",
+            "dilatancy_slope",
+            "eps_min",
+            "shear_band_width",
+            "g",
+        ):
             object.__setattr__(self, name, float(getattr(self, name)))
         object.__setattr__(self, "_state", self._solve_state())
 
@@ -262,8 +298,13 @@ class ScaleDesign:
         eps_m = self.eps_min + self.dilatancy_slope * I * f_b
         phi_p, phi_b, phi_m = 1.0 - self.eps_min, 1.0 - eps_b, 1.0 - eps_m
         band_share = 1.0 - (1.0 - self.slip_fraction) * c / f_b
-        return {"area_fraction": f_b, "eps_band": eps_b, "eps_mean": eps_m, "band_share": band_share,
-                "mean_over_plug": (phi_p * (1.0 - f_b) + phi_b * f_b * band_share) / phi_m}
+        return {
+            "area_fraction": f_b,
+            "eps_band": eps_b,
+            "eps_mean": eps_m,
+            "band_share": band_share,
+            "mean_over_plug": (phi_p * (1.0 - f_b) + phi_b * f_b * band_share) / phi_m,
+        }
 
     def as_dict(self) -> Dict[str, Any]:
         """The inputs, as given (shear_band_width filled in)."""
@@ -294,13 +335,16 @@ class ScaleDesign:
                 raise ValueError(
                     f"pressure_gradient = {G!r} is outside its valid range for this design: the dilated wall "
                     f"band (eps = {s['eps_band']:.4g} at I = {I:.4g}) reaches fluidisation, "
-                    f"(rho_s - rho_g)(1 - eps) g = DP/L; lower DP/L or the solids velocity")
+                    f"(rho_s - rho_g)(1 - eps) g = DP/L; lower DP/L or the solids velocity"
+                )
             if abs(s["I"] - I) <= 1e-14 * s["I"]:
                 break
             I = s["I"]
         else:
-            raise ValueError(f"pressure_gradient = {G!r}: the band state did not settle (the design sits at "
-                             "the edge of fluidisation of the dilated band)")
+            raise ValueError(
+                f"pressure_gradient = {G!r}: the band state did not settle (the design sits at "
+                "the edge of fluidisation of the dilated band)"
+            )
         s = self._band_state(I)
         I = s["I"]
         eps_p, eps_b = self.eps_min, s["eps_band"]
@@ -312,36 +356,72 @@ class ScaleDesign:
         A, B = law.viscous_coefficient(eps_p), law.inertial_coefficient(eps_p)
         q_p, q_b = U - eps_p * u_max, U_b - eps_b * u_band
         q_mean = (1.0 - f_b) * q_p + f_b * q_b
-        bypass = (0.5 * ((1.0 - f_b) * abs(q_p / q_mean - 1.0) + f_b * abs(q_b / q_mean - 1.0))
-                  if q_mean > 0 and q_p > 0 else math.nan)
+        bypass = (
+            0.5 * ((1.0 - f_b) * abs(q_p / q_mean - 1.0) + f_b * abs(q_b / q_mean - 1.0))
+            if q_mean > 0 and q_p > 0
+            else math.nan
+        )
         return DesignState(
-            plug_velocity=u_max, band_mean_velocity=u_band, band_area_fraction=f_b,
-            band_inertial_number=I, band_inertial_number_printed=I * math.sqrt(1.0 - s["eps_mean"]),
-            porosity_plug=eps_p, porosity_band=eps_b, porosity_mean=s["eps_mean"],
-            effective_gravity=s["g_eff"], chi=G / self.fluidisation_gradient(s["eps_mean"]),
-            wall_pressure=s["p"], band_fluidisation_ratio=G / self.fluidisation_gradient(eps_b),
+            plug_velocity=u_max,
+            band_mean_velocity=u_band,
+            band_area_fraction=f_b,
+            band_inertial_number=I,
+            band_inertial_number_printed=I * math.sqrt(1.0 - s["eps_mean"]),
+            porosity_plug=eps_p,
+            porosity_band=eps_b,
+            porosity_mean=s["eps_mean"],
+            effective_gravity=s["g_eff"],
+            chi=G / self.fluidisation_gradient(s["eps_mean"]),
+            wall_pressure=s["p"],
+            band_fluidisation_ratio=G / self.fluidisation_gradient(eps_b),
             froude_D=self.solids_velocity / math.sqrt(s["g_eff"] * self.D),
             froude_d=self.solids_velocity / math.sqrt(self.g * self.d),
-            gas_superficial_velocity=U, gas_superficial_velocity_band=U_b,
-            gas_viscous_limit=G / A, gas_inertial_limit=math.sqrt(G / B) if B > 0 else math.inf,
-            gas_lab_superficial_velocity=q_p, gas_interstitial_velocity=U / eps_p - u_max,
-            reynolds=float(law.reynolds(U)), ergun_inertial_ratio=float(law.inertial_ratio(U, eps_p)),
-            ergun_regime=str(law.regime(U, eps_p)), bypass_fraction=bypass)
+            gas_superficial_velocity=U,
+            gas_superficial_velocity_band=U_b,
+            gas_viscous_limit=G / A,
+            gas_inertial_limit=math.sqrt(G / B) if B > 0 else math.inf,
+            gas_lab_superficial_velocity=q_p,
+            gas_interstitial_velocity=U / eps_p - u_max,
+            reynolds=float(law.reynolds(U)),
+            ergun_inertial_ratio=float(law.inertial_ratio(U, eps_p)),
+            ergun_regime=str(law.regime(U, eps_p)),
+            bypass_fraction=bypass,
+        )
 
     @classmethod
     def worked_example(cls, dilatancy_slope: float = 1.0) -> "ScaleDesign":
         """The full-scale plant of thesis Table 6.1 (MODELS 6), with the
         dilatancy constant a (printed: 1) and eps_min = 0.36 (MODELS 2.3)."""
-        return cls(D=2.0, d=0.02, solids_velocity=0.1, pressure_gradient=5000.0, rho_s=1000.0, rho_g=1.0,
-                   eta_g=1.85e-5, wall_friction=0.6, slip_fraction=0.1, dilatancy_slope=dilatancy_slope,
-                   eps_min=0.36, shear_band_width=0.2, geometry="pipe")
+        return cls(
+            D=2.0,
+            d=0.02,
+            solids_velocity=0.1,
+            pressure_gradient=5000.0,
+            rho_s=1000.0,
+            rho_g=1.0,
+            eta_g=1.85e-5,
+            wall_friction=0.6,
+            slip_fraction=0.1,
+            dilatancy_slope=dilatancy_slope,
+            eps_min=0.36,
+            shear_band_width=0.2,
+            geometry="pipe",
+        )
 
 
 # -- the model scale -----------------------------------------------------------
 
-def model_operating_point(full: ScaleDesign, d_model: float, D_model: Optional[float] = None, *,
-                          rho_s: Optional[float] = None, rho_g: Optional[float] = None,
-                          eta_g: Optional[float] = None, tolerance: float = 0.01) -> ScaleDesign:
+
+def model_operating_point(
+    full: ScaleDesign,
+    d_model: float,
+    D_model: Optional[float] = None,
+    *,
+    rho_s: Optional[float] = None,
+    rho_g: Optional[float] = None,
+    eta_g: Optional[float] = None,
+    tolerance: float = 0.01,
+) -> ScaleDesign:
     """The model-scale plant that reproduces the full-scale one (thesis 6.2).
 
     Kept: d/D (D_model defaults to d_model D/d; a D_model whose d/D differs
@@ -366,8 +446,10 @@ def model_operating_point(full: ScaleDesign, d_model: float, D_model: Optional[f
     tolerance = _check("tolerance", tolerance, _finite(tolerance) and tolerance >= 0, "[0, inf)")
     ratio_model = d_model / D_model
     if abs(ratio_model / ratio_full - 1.0) > tolerance:
-        raise ValueError(f"d_model/D_model = {ratio_model:.6g} differs from the full scale's d/D = {ratio_full:.6g} "
-                         f"by more than {tolerance:.3g} (relative): the shear band scales with d, so keep d/D")
+        raise ValueError(
+            f"d_model/D_model = {ratio_model:.6g} differs from the full scale's d/D = {ratio_full:.6g} "
+            f"by more than {tolerance:.3g} (relative): the shear band scales with d, so keep d/D"
+        )
     rho_s = full.rho_s if rho_s is None else rho_s
     rho_g = full.rho_g if rho_g is None else rho_g
     eta_g = full.eta_g if eta_g is None else eta_g
@@ -380,8 +462,16 @@ def model_operating_point(full: ScaleDesign, d_model: float, D_model: Optional[f
     # porosities (its own band share, if d/D is kept only to the
     # tolerance), chi -> DP/L, g', Janssen's p, u_max and the mean velocity.
     # A provisional design (no gas, any velocity) supplies the kinematics.
-    shape = dataclasses.replace(full, D=D_model, d=d_model, shear_band_width=band, pressure_gradient=0.0,
-                                rho_s=float(rho_s), rho_g=float(rho_g), eta_g=float(eta_g))
+    shape = dataclasses.replace(
+        full,
+        D=D_model,
+        d=d_model,
+        shear_band_width=band,
+        pressure_gradient=0.0,
+        rho_s=float(rho_s),
+        rho_g=float(rho_g),
+        eta_g=float(eta_g),
+    )
     kin = shape.kinematics(I)
     phi_m = 1.0 - kin["eps_mean"]
     G = st.chi * (rho_s - rho_g) * full.g * phi_m
@@ -393,17 +483,21 @@ def model_operating_point(full: ScaleDesign, d_model: float, D_model: Optional[f
     # must land on the kept inertial number (a second branch would mean the
     # model sits across a fold of the band state from the full scale).
     if abs(model.state.band_inertial_number / st.band_inertial_number - 1.0) > 1e-8:
-        raise ValueError(f"the model scale (d = {d_model!r} m, D = {D_model!r} m) has no band state with the full "
-                         f"scale's inertial number {st.band_inertial_number:.6g} (it settles at "
-                         f"{model.state.band_inertial_number:.6g}): change the model's densities")
+        raise ValueError(
+            f"the model scale (d = {d_model!r} m, D = {D_model!r} m) has no band state with the full "
+            f"scale's inertial number {st.band_inertial_number:.6g} (it settles at "
+            f"{model.state.band_inertial_number:.6g}): change the model's densities"
+        )
     return model
 
 
 # -- the comparison -------------------------------------------------------------
 
+
 class Row(NamedTuple):
     """One line of the comparison: ratio is model/full (None for text, NaN
     where the full-scale value is 0)."""
+
     quantity: str
     unit: str
     full: Union[float, str, None]
@@ -413,22 +507,40 @@ class Row(NamedTuple):
 
 def _material(design: ScaleDesign, mu_0: float, b_mu: float) -> "_materials.Material":
     return _materials.Material(
-        name="scaleup", description="Scale-up design: linear mu(I), porosity dilatancy eps = eps_min + a I",
+        name="scaleup",
+        description="Scale-up design: linear mu(I), porosity dilatancy eps = eps_min + a I",
         source="granular.scaleup (MODELS 6); mu_0 and b_mu chosen there (not printed)",
-        d=design.d, rho_p=design.rho_s, mu_0=mu_0, b_mu=b_mu, phi_max=1.0 - design.eps_min, phi_min=0.0,
+        d=design.d,
+        rho_p=design.rho_s,
+        mu_0=mu_0,
+        b_mu=b_mu,
+        phi_max=1.0 - design.eps_min,
+        phi_min=0.0,
         # The solver reads a zero slope as "phi_max - phi_min"; a vanishing
         # one keeps a = 0 a bed without dilatancy.
-        dilatancy_slope=max(design.dilatancy_slope, 1e-12), assumed=("mu_0", "b_mu"))
+        dilatancy_slope=max(design.dilatancy_slope, 1e-12),
+        assumed=("mu_0", "b_mu"),
+    )
 
 
 def _bed(design: ScaleDesign, mu_0: float, b_mu: float, cells: int, grading: float) -> _moving_bed.MovingBed:
-    return _moving_bed.MovingBed(_material(design, mu_0, b_mu), half_width=design.half_width, geometry=design.geometry,
-               wall=design.wall_friction, gas=design.gas, law="linear", cells=cells, grading=grading, g=design.g)
+    return _moving_bed.MovingBed(
+        _material(design, mu_0, b_mu),
+        half_width=design.half_width,
+        geometry=design.geometry,
+        wall=design.wall_friction,
+        gas=design.gas,
+        law="linear",
+        cells=cells,
+        grading=grading,
+        g=design.g,
+    )
 
 
 def _solve(design: ScaleDesign, mu_0: float, b_mu: float, cells: int, grading: float) -> Result:
     return _bed(design, mu_0, b_mu, cells, grading).solve(
-        froude=design.state.froude_d, pressure_gradient=design.pressure_gradient)
+        froude=design.state.froude_d, pressure_gradient=design.pressure_gradient
+    )
 
 
 def _slip_fraction(r: Result) -> float:
@@ -458,8 +570,9 @@ def calibrate_b_mu(design: ScaleDesign, mu_0: float, cells: int = 200, grading: 
     SolverError if the branch ends (the gas fluidises its wall layer)
     before the slip fraction comes down to the design's."""
     if not (0 < mu_0 < design.wall_friction):
-        raise ValueError(f"mu_0 = {mu_0!r} is outside its valid range (0, mu_w = {design.wall_friction!r}) "
-                         "for a wall shear band")
+        raise ValueError(
+            f"mu_0 = {mu_0!r} is outside its valid range (0, mu_w = {design.wall_friction!r}) for a wall shear band"
+        )
     a_s = design.slip_fraction
 
     def state(b: float):
@@ -480,8 +593,10 @@ def calibrate_b_mu(design: ScaleDesign, mu_0: float, cells: int = 200, grading: 
     s, p = state(b)  # the stiff band must solve: its errors are the design's
     while s < a_s:
         if b > 1e12:
-            raise SolverError(f"no b_mu gives the slip fraction {a_s:g} (mu_0 = {mu_0:g}, mu_w = "
-                              f"{design.wall_friction:g}): even a rigid band slips less")
+            raise SolverError(
+                f"no b_mu gives the slip fraction {a_s:g} (mu_0 = {mu_0:g}, mu_w = "
+                f"{design.wall_friction:g}): even a rigid band slips less"
+            )
         b *= 4.0
         s, p = state(b)
     good = (b, s, p)
@@ -504,9 +619,11 @@ def calibrate_b_mu(design: ScaleDesign, mu_0: float, cells: int = 200, grading: 
         else:
             good = (mid, *nxt)
     if abs(good[1] - a_s) > 1e-6:
-        raise SolverError(f"calibrating b_mu: the dense branch ends at slip fraction {good[1]:.4g} (b_mu = "
-                          f"{good[0]:.4g}) above the design's {a_s:g}: a softer band would have the gas fluidise "
-                          "its wall layer")
+        raise SolverError(
+            f"calibrating b_mu: the dense branch ends at slip fraction {good[1]:.4g} (b_mu = "
+            f"{good[0]:.4g}) above the design's {a_s:g}: a softer band would have the gas fluidise "
+            "its wall layer"
+        )
     return good[0]
 
 
@@ -522,7 +639,9 @@ def _design_rows(s: ScaleDesign) -> List[tuple]:
     st = s.state
     width = "bed diameter D" if s.geometry == "pipe" else "channel width D"
     return [
-        (width, "m", s.D), ("grain size d", "m", s.d), ("d/D", "-", s.d / s.D),
+        (width, "m", s.D),
+        ("grain size d", "m", s.d),
+        ("d/D", "-", s.d / s.D),
         ("shear band width Delta_sb (design)", "m", s.shear_band_width),
         ("shear band width Delta_sb (design) / d", "-", s.shear_band_width / s.d),
         ("solids velocity v_s (mass mean)", "m/s", s.solids_velocity),
@@ -556,13 +675,23 @@ def _solve_quantities(s: ScaleDesign, r: Result) -> Dict[str, Any]:
     dg, u = r.diagnostics, r["solids_velocity"]
     band, p = float(dg["shear_band_width"]), float(dg["pressure"])
     drop = float(u[0] - u[-1])
-    return {"band": band, "band_d": band / s.d, "plug": s.D - 2.0 * band, "plug_D": 1.0 - 2.0 * band / s.D,
-            "u_centre": float(u[0]), "u_wall": float(u[-1]), "slip_fraction": float(u[-1] / u[0]),
-            "I_band": drop * s.d / (band * math.sqrt(p / s.rho_s)) if band > 0 else 0.0,
-            "I_wall": float(r["I"][-1]), "pressure": p,
-            "gas_mean": float(dg["gas_flow_rate"]) / s.area,
-            "q_centre": float(r["gas_superficial_velocity"][0]), "q_wall": float(r["gas_superficial_velocity"][-1]),
-            "w_centre": float(r["gas_interstitial_velocity"][0]), "w_wall": float(r["gas_interstitial_velocity"][-1])}
+    return {
+        "band": band,
+        "band_d": band / s.d,
+        "plug": s.D - 2.0 * band,
+        "plug_D": 1.0 - 2.0 * band / s.D,
+        "u_centre": float(u[0]),
+        "u_wall": float(u[-1]),
+        "slip_fraction": float(u[-1] / u[0]),
+        "I_band": drop * s.d / (band * math.sqrt(p / s.rho_s)) if band > 0 else 0.0,
+        "I_wall": float(r["I"][-1]),
+        "pressure": p,
+        "gas_mean": float(dg["gas_flow_rate"]) / s.area,
+        "q_centre": float(r["gas_superficial_velocity"][0]),
+        "q_wall": float(r["gas_superficial_velocity"][-1]),
+        "w_centre": float(r["gas_interstitial_velocity"][0]),
+        "w_wall": float(r["gas_interstitial_velocity"][-1]),
+    }
 
 
 def _solve_rows(s: ScaleDesign, r: Result, rheology: Mapping[str, Any]) -> List[tuple]:
@@ -641,13 +770,20 @@ class ScaleUpReport:
 
         w = max(len(r.quantity) for r in self.table()) + 2
         head = f"{'quantity':<{w}}{'unit':<8}{'full':>12}{'model':>12}{'model/full':>12}"
-        lines = [f"scale-up {self.name}: {self.full.geometry}, full scale D = {self.full.D:g} m, d = {self.full.d:g} m;"
-                 f" model scale D = {self.model.D:g} m, d = {self.model.d:g} m; dilatancy a = "
-                 f"{self.full.dilatancy_slope:g}, eps_min = {self.full.eps_min:g}",
-                 (f"  rheology of the solves: mu = {self.rheology['mu_0']:.4g} + {self.rheology['b_mu']:.4g} I "
-                  f"({self.rheology['how']}), wall mu_w = {self.full.wall_friction:g}, "
-                  f"{self.rheology['cells']} cells" if self.full_result is not None
-                  else "  closed form only (no MovingBed solves)"), head, "-" * len(head)]
+        lines = [
+            f"scale-up {self.name}: {self.full.geometry}, full scale D = {self.full.D:g} m, d = {self.full.d:g} m;"
+            f" model scale D = {self.model.D:g} m, d = {self.model.d:g} m; dilatancy a = "
+            f"{self.full.dilatancy_slope:g}, eps_min = {self.full.eps_min:g}",
+            (
+                f"  rheology of the solves: mu = {self.rheology['mu_0']:.4g} + {self.rheology['b_mu']:.4g} I "
+                f"({self.rheology['how']}), wall mu_w = {self.full.wall_friction:g}, "
+                f"{self.rheology['cells']} cells"
+                if self.full_result is not None
+                else "  closed form only (no MovingBed solves)"
+            ),
+            head,
+            "-" * len(head),
+        ]
         sections = [("closed form (T6.3-6.22)", self.design_rows), ("granular.MovingBed", self.solve_rows)]
         for title, rows in sections:
             if not rows:
@@ -662,14 +798,24 @@ class ScaleUpReport:
 
     def as_dict(self) -> Dict[str, Any]:
         """Everything as plain Python values (Results as their diagnostics)."""
-        def scale(design: ScaleDesign, result: Optional[Result]) -> Dict[str, Any]:
-            return {"design": design.as_dict(), "state": dataclasses.asdict(design.state),
-                    "solve": None if result is None else dict(result.diagnostics)}
 
-        return {"name": self.name, "full": scale(self.full, self.full_result),
-                "model": scale(self.model, self.model_result), "rheology": dict(self.rheology),
-                "table": [r._asdict() for r in self.table()], "regime_change": self.regime_change,
-                "regime_message": self.regime_message, "warnings": list(self.warnings)}
+        def scale(design: ScaleDesign, result: Optional[Result]) -> Dict[str, Any]:
+            return {
+                "design": design.as_dict(),
+                "state": dataclasses.asdict(design.state),
+                "solve": None if result is None else dict(result.diagnostics),
+            }
+
+        return {
+            "name": self.name,
+            "full": scale(self.full, self.full_result),
+            "model": scale(self.model, self.model_result),
+            "rheology": dict(self.rheology),
+            "table": [r._asdict() for r in self.table()],
+            "regime_change": self.regime_change,
+            "regime_message": self.regime_message,
+            "warnings": list(self.warnings),
+        }
 
     def to_csv(self, path: PathLike, comm: Any = None) -> Path:
         """write_csv(path, {name: self})."""
@@ -687,19 +833,25 @@ def _regimes(full: ScaleDesign, model: ScaleDesign, rf: Optional[Result], rm: Op
         return "inertial" if st.ergun_inertial_ratio > 1 else "viscous"
 
     changed = sf.ergun_regime != sm.ergun_regime or dominant(sf) != dominant(sm)
-    text = (f"Ergun regime in the plug: full scale {sf.ergun_regime} (Re_p {sf.reynolds:.4g}, inertial/viscous "
-            f"{sf.ergun_inertial_ratio:.3g}), model scale {sm.ergun_regime} (Re_p {sm.reynolds:.4g}, "
-            f"inertial/viscous {sm.ergun_inertial_ratio:.3g})")
+    text = (
+        f"Ergun regime in the plug: full scale {sf.ergun_regime} (Re_p {sf.reynolds:.4g}, inertial/viscous "
+        f"{sf.ergun_inertial_ratio:.3g}), model scale {sm.ergun_regime} (Re_p {sm.reynolds:.4g}, "
+        f"inertial/viscous {sm.ergun_inertial_ratio:.3g})"
+    )
     if rf is not None and rm is not None:
         df, dm = rf.diagnostics, rm.diagnostics
         changed = changed or df["ergun_regime"] != dm["ergun_regime"]
-        text += (f"; over the section (solve): full scale {df['ergun_regime']} (Re_p {df['Re_p_min']:.4g}-"
-                 f"{df['Re_p_max']:.4g}), model scale {dm['ergun_regime']} (Re_p {dm['Re_p_min']:.4g}-"
-                 f"{dm['Re_p_max']:.4g})")
+        text += (
+            f"; over the section (solve): full scale {df['ergun_regime']} (Re_p {df['Re_p_min']:.4g}-"
+            f"{df['Re_p_max']:.4g}), model scale {dm['ergun_regime']} (Re_p {dm['Re_p_min']:.4g}-"
+            f"{dm['Re_p_max']:.4g})"
+        )
     if changed:
-        text += (f". The gas is {dominant(sf)}-dominated at full scale and {dominant(sm)}-dominated at model scale: "
-                 "U scales as d^2 DP/L in the viscous and as sqrt(d DP/L) in the inertial limit (T6.16-6.22), "
-                 "so gas velocities, residence times and bypass do not scale alike")
+        text += (
+            f". The gas is {dominant(sf)}-dominated at full scale and {dominant(sm)}-dominated at model scale: "
+            "U scales as d^2 DP/L in the viscous and as sqrt(d DP/L) in the inertial limit (T6.16-6.22), "
+            "so gas velocities, residence times and bypass do not scale alike"
+        )
     return changed, text
 
 
@@ -707,30 +859,46 @@ def _warnings(full: ScaleDesign, model: ScaleDesign, rf: Optional[Result], rm: O
     out = []
     rd = (full.d / full.D) / (model.d / model.D)
     if abs(rd - 1.0) > SIMILARITY_TOLERANCE:
-        out.append(f"d/D differs between the scales ({full.d / full.D:.4g} full, {model.d / model.D:.4g} model): "
-                   "the shear band fills a different share of the bed")
+        out.append(
+            f"d/D differs between the scales ({full.d / full.D:.4g} full, {model.d / model.D:.4g} model): "
+            "the shear band fills a different share of the bed"
+        )
     for label, design, r in (("full scale", full, rf), ("model scale", model, rm)):
-        margin = (r.diagnostics["fluidisation_margin"] if r is not None
-                  else 1.0 / design.state.band_fluidisation_ratio if design.pressure_gradient > 0 else math.inf)
+        margin = (
+            r.diagnostics["fluidisation_margin"]
+            if r is not None
+            else 1.0 / design.state.band_fluidisation_ratio
+            if design.pressure_gradient > 0
+            else math.inf
+        )
         if margin < FLUIDISATION_WARNING:
-            out.append(f"{label}: DP/L is {100 / margin:.3g} % of the fluidisation gradient of the loosest "
-                       f"packing (margin (rho_s - rho_g)(1 - eps) g / (DP/L) = {margin:.4g} < "
-                       f"{FLUIDISATION_WARNING:g})")
+            out.append(
+                f"{label}: DP/L is {100 / margin:.3g} % of the fluidisation gradient of the loosest "
+                f"packing (margin (rho_s - rho_g)(1 - eps) g / (DP/L) = {margin:.4g} < "
+                f"{FLUIDISATION_WARNING:g})"
+            )
         if r is not None and r.diagnostics["gas_reverses_at_centre"]:
             out.append(f"{label}: the gas does not rise at the centre (the descending solids drag it down)")
     if rf is not None:
         band = _solve_quantities(full, rf)["band"]
         if abs(band / full.shear_band_width - 1.0) > BAND_WIDTH_TOLERANCE:
-            out.append(f"full scale: the solved shear band ({band / full.d:.3g} d) differs from the design's "
-                       f"Delta_sb ({full.shear_band_width / full.d:.3g} d): "
-                       + ("the dilated band weighs less, so the stress ratio reaches mu_0 further from the wall"
-                          if band > full.shear_band_width else "mu_0 yields nearer the wall than the design's band edge"))
+            out.append(
+                f"full scale: the solved shear band ({band / full.d:.3g} d) differs from the design's "
+                f"Delta_sb ({full.shear_band_width / full.d:.3g} d): "
+                + (
+                    "the dilated band weighs less, so the stress ratio reaches mu_0 further from the wall"
+                    if band > full.shear_band_width
+                    else "mu_0 yields nearer the wall than the design's band edge"
+                )
+            )
     if rf is not None and rm is not None:
         qf, qm = _solve_quantities(full, rf), _solve_quantities(model, rm)
         # The band width relative to its own size, the slip as a share of
         # the plug velocity (a vanishing slip has no relative error).
-        for key, what, scale in (("band_d", "shear band width / d", qf["band_d"]),
-                                 ("slip_fraction", "slip fraction", 1.0)):
+        for key, what, scale in (
+            ("band_d", "shear band width / d", qf["band_d"]),
+            ("slip_fraction", "slip fraction", 1.0),
+        ):
             if abs(qm[key] - qf[key]) > SIMILARITY_TOLERANCE * scale:
                 out.append(f"the solids do not scale alike: {what} {qf[key]:.4g} full, {qm[key]:.4g} model")
         ef, em = rf.diagnostics["porosity_band_mean"], rm.diagnostics["porosity_band_mean"]
@@ -739,9 +907,19 @@ def _warnings(full: ScaleDesign, model: ScaleDesign, rf: Optional[Result], rm: O
     return out
 
 
-def compare(full: ScaleDesign, model: Optional[ScaleDesign] = None, *, d_model: Optional[float] = None,
-            D_model: Optional[float] = None, mu_0: Optional[float] = None, b_mu: Optional[float] = None,
-            cells: int = 200, grading: float = 2.0, solve: bool = True, name: str = "scaleup") -> ScaleUpReport:
+def compare(
+    full: ScaleDesign,
+    model: Optional[ScaleDesign] = None,
+    *,
+    d_model: Optional[float] = None,
+    D_model: Optional[float] = None,
+    mu_0: Optional[float] = None,
+    b_mu: Optional[float] = None,
+    cells: int = 200,
+    grading: float = 2.0,
+    solve: bool = True,
+    name: str = "scaleup",
+) -> ScaleUpReport:
     """Compare a full-scale design with its model scale.
 
     model: a ScaleDesign, or None for model_operating_point(full, d_model,
@@ -779,9 +957,13 @@ def compare(full: ScaleDesign, model: Optional[ScaleDesign] = None, *, d_model: 
     rf = rm = None
     if solve:
         if b_mu is None:
-            _check("mu_0", mu_0, mu_0 < full.wall_friction,
-                   f"(0, mu_w = {full.wall_friction!r}) for a wall shear band whose slip calibrates b_mu "
-                   "(give b_mu for a plug sliding as a whole)")
+            _check(
+                "mu_0",
+                mu_0,
+                mu_0 < full.wall_friction,
+                f"(0, mu_w = {full.wall_friction!r}) for a wall shear band whose slip calibrates b_mu "
+                "(give b_mu for a plug sliding as a whole)",
+            )
             try:
                 b_mu = calibrate_b_mu(full, mu_0, cells, grading)
             except (SolverError, ValueError) as err:
@@ -795,17 +977,33 @@ def compare(full: ScaleDesign, model: Optional[ScaleDesign] = None, *, d_model: 
             except (SolverError, ValueError) as err:
                 raise type(err)(f"{label}: {err}") from err
         rf, rm = results
-    rheology = {"mu_0": mu_0, "b_mu": math.nan if b_mu is None else float(b_mu),
-                "how": "; ".join(how) if how else "given", "cells": int(cells), "grading": float(grading)}
+    rheology = {
+        "mu_0": mu_0,
+        "b_mu": math.nan if b_mu is None else float(b_mu),
+        "how": "; ".join(how) if how else "given",
+        "cells": int(cells),
+        "grading": float(grading),
+    }
     design_rows = _rows(_design_rows(full), _design_rows(model))
     solve_rows = _rows(_solve_rows(full, rf, rheology), _solve_rows(model, rm, rheology)) if solve else []
     changed, message = _regimes(full, model, rf, rm)
-    return ScaleUpReport(name=name, full=full, model=model, full_result=rf, model_result=rm, rheology=rheology,
-                         design_rows=design_rows, solve_rows=solve_rows, regime_change=changed,
-                         regime_message=message, warnings=_warnings(full, model, rf, rm))
+    return ScaleUpReport(
+        name=name,
+        full=full,
+        model=model,
+        full_result=rf,
+        model_result=rm,
+        rheology=rheology,
+        design_rows=design_rows,
+        solve_rows=solve_rows,
+        regime_change=changed,
+        regime_message=message,
+        warnings=_warnings(full, model, rf, rm),
+    )
 
 
 # -- files ------------------------------------------------------------------------
+
 
 def _reports(reports: Union[ScaleUpReport, Mapping[str, ScaleUpReport]]) -> Dict[str, ScaleUpReport]:
     if isinstance(reports, ScaleUpReport):
@@ -820,6 +1018,7 @@ def _reports(reports: Union[ScaleUpReport, Mapping[str, ScaleUpReport]]) -> Dict
 def _on_rank0(path: Path, write, comm: Any) -> Path:
     """Run write(tmp) on rank 0, rename tmp to path; every rank returns once
     the file exists, or raises rank 0's error (as Result.save does)."""
+
     def action():
         tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
         try:
@@ -852,8 +1051,7 @@ def write_csv(path: PathLike, reports: Union[ScaleUpReport, Mapping[str, ScaleUp
             w.writerow(["case", "quantity", "unit", "full", "model", "ratio"])
             for name, rep in cases.items():
                 for r in rep.table():
-                    w.writerow([name, r.quantity, r.unit, _csv_value(r.full), _csv_value(r.model),
-                                _csv_value(r.ratio)])
+                    w.writerow([name, r.quantity, r.unit, _csv_value(r.full), _csv_value(r.model), _csv_value(r.ratio)])
 
     return _on_rank0(Path(path), write, comm)
 
@@ -892,9 +1090,16 @@ def write_hdf5(path: PathLike, reports: Union[ScaleUpReport, Mapping[str, ScaleU
             f.attrs["version"] = granular.__version__
             for name, rep in cases.items():
                 g = f.create_group(name, track_order=True)
-                _attrs(g, {"name": rep.name, "regime_change": bool(rep.regime_change),
-                           "regime_message": rep.regime_message, "warnings": json.dumps(rep.warnings),
-                           "rheology": json.dumps(rep.rheology, allow_nan=True)})
+                _attrs(
+                    g,
+                    {
+                        "name": rep.name,
+                        "regime_change": bool(rep.regime_change),
+                        "regime_message": rep.regime_message,
+                        "warnings": json.dumps(rep.warnings),
+                        "rheology": json.dumps(rep.rheology, allow_nan=True),
+                    },
+                )
                 rows = rep.table()
                 t = g.create_group("table", track_order=True)
                 t.create_dataset("quantity", data=[r.quantity for r in rows], dtype=text)
@@ -902,10 +1107,15 @@ def write_hdf5(path: PathLike, reports: Union[ScaleUpReport, Mapping[str, ScaleU
                 for col in ("full", "model", "ratio"):
                     t.create_dataset(col, data=np.array([num(getattr(r, col)) for r in rows], dtype=float))
                 for col in ("full", "model"):
-                    t.create_dataset(f"{col}_text", dtype=text,
-                                     data=[v if isinstance(v := getattr(r, col), str) else "" for r in rows])
-                for label, design, result in (("full", rep.full, rep.full_result),
-                                              ("model", rep.model, rep.model_result)):
+                    t.create_dataset(
+                        f"{col}_text",
+                        dtype=text,
+                        data=[v if isinstance(v := getattr(r, col), str) else "" for r in rows],
+                    )
+                for label, design, result in (
+                    ("full", rep.full, rep.full_result),
+                    ("model", rep.model, rep.model_result),
+                ):
                     s = g.create_group(label, track_order=True)
                     _attrs(s.create_group("design", track_order=True), design.as_dict())
                     _attrs(s.create_group("state", track_order=True), dataclasses.asdict(design.state))
@@ -946,21 +1156,39 @@ def read_hdf5(path: PathLike) -> Dict[str, Dict[str, Any]]:
                 model = strs["model_text"][i] or float(nums["model"][i])
                 ratio = None if isinstance(full, str) else float(nums["ratio"][i])
                 rows.append(Row(q, strs["unit"][i], full, model, ratio))
-            case = {"table": rows, "regime_change": bool(g.attrs["regime_change"]),
-                    "regime_message": plain(g.attrs["regime_message"]),
-                    "warnings": json.loads(plain(g.attrs["warnings"])),
-                    "rheology": json.loads(plain(g.attrs["rheology"]))}
+            case = {
+                "table": rows,
+                "regime_change": bool(g.attrs["regime_change"]),
+                "regime_message": plain(g.attrs["regime_message"]),
+                "warnings": json.loads(plain(g.attrs["warnings"])),
+                "rheology": json.loads(plain(g.attrs["rheology"])),
+            }
             for label in ("full", "model"):
                 s = g[label]
                 solve = s.get("solve")
-                case[label] = {"design": {k: plain(v) for k, v in s["design"].attrs.items()},
-                               "state": {k: plain(v) for k, v in s["state"].attrs.items()},
-                               "solve": None if solve is None else {k: plain(v) for k, v in solve.attrs.items()},
-                               "fields": {} if solve is None else {k: d[()] for k, d in solve.items()}}
+                case[label] = {
+                    "design": {k: plain(v) for k, v in s["design"].attrs.items()},
+                    "state": {k: plain(v) for k, v in s["state"].attrs.items()},
+                    "solve": None if solve is None else {k: plain(v) for k, v in solve.attrs.items()},
+                    "fields": {} if solve is None else {k: d[()] for k, d in solve.items()},
+                }
             out[name] = case
     return out
 
 
-__all__ = ["ScaleDesign", "DesignState", "ScaleUpReport", "Row", "model_operating_point", "compare",
-           "calibrate_b_mu", "write_csv", "write_hdf5", "read_hdf5", "DEFAULT_BAND_WIDTH_D",
-           "FLUIDISATION_WARNING", "SIMILARITY_TOLERANCE", "BAND_WIDTH_TOLERANCE"]
+__all__ = [
+    "ScaleDesign",
+    "DesignState",
+    "ScaleUpReport",
+    "Row",
+    "model_operating_point",
+    "compare",
+    "calibrate_b_mu",
+    "write_csv",
+    "write_hdf5",
+    "read_hdf5",
+    "DEFAULT_BAND_WIDTH_D",
+    "FLUIDISATION_WARNING",
+    "SIMILARITY_TOLERANCE",
+    "BAND_WIDTH_TOLERANCE",
+]

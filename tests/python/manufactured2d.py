@@ -61,9 +61,15 @@ class Planar:
         return 2 * e * ux, e * (uy + vx), 2 * e * vy
 
     def body_force(self, x, y):
-        def txx(a, b): return self.stress(a, b)[0]
-        def txy(a, b): return self.stress(a, b)[1]
-        def tyy(a, b): return self.stress(a, b)[2]
+        def txx(a, b):
+            return self.stress(a, b)[0]
+
+        def txy(a, b):
+            return self.stress(a, b)[1]
+
+        def tyy(a, b):
+            return self.stress(a, b)[2]
+
         p = self.pressure
         fx = -(d_dx(txx, x, y) + d_dy(txy, x, y)) + d_dx(p, x, y)
         fy = -(d_dx(txy, x, y) + d_dy(tyy, x, y)) + d_dy(p, x, y)
@@ -104,10 +110,18 @@ class Axisymmetric:
         return 2 * e * urr, e * (urz + uzr), 2 * e * uzz, 2 * e * hoop
 
     def body_force(self, r, z):
-        def r_trr(a, b): return a * self.stress(a, b)[0]
-        def r_trz(a, b): return a * self.stress(a, b)[1]
-        def trz(a, b): return self.stress(a, b)[1]
-        def tzz(a, b): return self.stress(a, b)[2]
+        def r_trr(a, b):
+            return a * self.stress(a, b)[0]
+
+        def r_trz(a, b):
+            return a * self.stress(a, b)[1]
+
+        def trz(a, b):
+            return self.stress(a, b)[1]
+
+        def tzz(a, b):
+            return self.stress(a, b)[2]
+
         ttt = self.stress(r, z)[3]
         p = self.pressure
         fr = -(d_dx(r_trr, r, z) / r + d_dy(trz, r, z) - ttt / r) + d_dx(p, r, z)
@@ -122,7 +136,9 @@ class Axisymmetric:
 def skewed(amplitude):
     """A non-orthogonal mapping of the unit square onto itself (straight
     sides, skewed interior; x = 0 stays the axis)."""
+
     def mapping(s, t):
         w = amplitude * np.sin(2 * PI * s) * np.sin(2 * PI * t)
         return s + w, t + w
+
     return mapping

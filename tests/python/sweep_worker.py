@@ -1,7 +1,9 @@
 """A sweep run under mpirun by test_sweep_killed.py: case i writes
 computed_<i>; cases i >= BLOCK_FROM wait, after writing blocked_<i>, until
 a file `release` appears in the folder (so that a first run can be killed
-while they wait)."""
+while they wait). A run killed records the cases it was running as failed
+(their process died) on the next run, which runs them again here
+(retry_failed: the kill was not theirs)."""
 
 import sys
 import time
@@ -25,7 +27,7 @@ def main(folder: Path) -> None:
                 time.sleep(0.05)
         return granular.Result({"x": np.full(3, float(i))}, diagnostics={"square": float(i * i)})
 
-    table = Sweep(case, {"i": list(range(8))}, folder / "sweep.h5", progress=False).run()
+    table = Sweep(case, {"i": list(range(8))}, folder / "sweep.h5", progress=False, retry_failed=True).run()
     if MPI.COMM_WORLD.rank == 0:
         print("cases", len(table), "ok", int((table["status"] == "ok").sum()))
 

@@ -16,12 +16,13 @@ from granular import advisor, io
 from granular.advisor import ModelSelectionWarning, model_selection
 from granular.scenes import inclined_chute
 
-BEADS = granular.materials.get("glass_beads")       # phi 0.83 -> 0.75 over I in [0, 1]
+BEADS = granular.materials.get("glass_beads")  # phi 0.83 -> 0.75 over I in [0, 1]
 DILATANT = BEADS.replace(phi_max=0.64, phi_min=0.44)  # slope 0.2: compressibility shows by I ~ 0.3
 # The silo_hopper temperature constants with mu(I) and dilatancy added, so
 # that every level of the chute can be built (test_temperature_chute's slot).
-ALL_LEVELS = granular.materials.get("silo_hopper").replace(mu_s=BEADS.mu_s, mu_2=BEADS.mu_2, I_0=BEADS.I_0,
-                                                           phi_max=0.64, phi_min=0.44)
+ALL_LEVELS = granular.materials.get("silo_hopper").replace(
+    mu_s=BEADS.mu_s, mu_2=BEADS.mu_2, I_0=BEADS.I_0, phi_max=0.64, phi_min=0.44
+)
 B_HOT, P_HOT = 0.05, 0.95 * 1000.0 * 9.81 * 0.05 / 0.3
 
 
@@ -53,8 +54,12 @@ def no_model_warnings():
 # -- advice -------------------------------------------------------------------
 def test_dense_slot_at_low_flow_rate_needs_only_mu_i():
     a = granular.advise(chute(), flow_rate=30.0)
-    assert (a.model, a.level, a.needed, a.levels) == ("mu_i", 0, "mu_i", ("mu_i", "phi_closure",
-                                                                          "granular_temperature"))
+    assert (a.model, a.level, a.needed, a.levels) == (
+        "mu_i",
+        0,
+        "mu_i",
+        ("mu_i", "phi_closure", "granular_temperature"),
+    )
     c = a.criteria["solid_fraction_variation"]
     assert c["value"] == pytest.approx(hand_variation(BEADS, 0.5), rel=1e-9)  # 2.2 %
     assert c["value"] < 0.03 and c["threshold"] == 0.10 and c["passed"] is True
@@ -63,8 +68,8 @@ def test_dense_slot_at_low_flow_rate_needs_only_mu_i():
     plug = a.criteria["plug_width_d"]
     assert plug["value"] == pytest.approx(2 * 0.02 * BEADS.mu_s / 0.5 / BEADS.d, rel=1e-6) and plug["passed"]
     assert 5.0 < a.criteria["shear_band_width_d"]["value"] < (0.02 - 0.02 * BEADS.mu_s / 0.5) / BEADS.d
-    assert a.criteria["gas_drag_to_weight"]["passed"] is None     # no gas: not applicable
-    assert a.criteria["development_length"]["passed"] is None     # 1D: by construction
+    assert a.criteria["gas_drag_to_weight"]["passed"] is None  # no gas: not applicable
+    assert a.criteria["development_length"]["passed"] is None  # 1D: by construction
     assert a.warnings == []
     assert any("2.2 %" in r for r in a.reasons)
     assert a.as_dict()["criteria"]["solid_fraction_variation"]["value"] == c["value"]
@@ -74,7 +79,7 @@ def test_fast_dilatant_flow_needs_phi_closure():
     a = granular.advise(chute(DILATANT, 0.55), flow_rate=300.0)
     assert (a.model, a.level, a.needed) == ("phi_closure", 1, "phi_closure")
     c = a.criteria["solid_fraction_variation"]
-    expected = hand_variation(DILATANT, 0.55)   # 0.2 * 0.5016 / 0.64
+    expected = hand_variation(DILATANT, 0.55)  # 0.2 * 0.5016 / 0.64
     assert expected == pytest.approx(0.1568, abs=1e-3)
     assert c["value"] == pytest.approx(expected, rel=1e-9) and c["passed"] is False
     assert a.criteria["dilatancy_range"]["value"] == pytest.approx(wall_inertial_number(DILATANT, 0.55), rel=1e-9)
@@ -85,7 +90,7 @@ def test_fast_dilatant_flow_needs_phi_closure():
 def test_gas_and_length_criteria_against_hand_values():
     a = granular.advise(chute(), flow_rate=30.0, gas_pressure_gradient=2000.0, length=0.06)
     chi = 2000.0 / (BEADS.rho_p * 0.6 * 9.81)
-    assert a.criteria["gas_drag_to_weight"]["value"] == pytest.approx(chi, rel=1e-12)   # 0.136
+    assert a.criteria["gas_drag_to_weight"]["value"] == pytest.approx(chi, rel=1e-12)  # 0.136
     assert a.criteria["gas_drag_to_weight"]["passed"] is False
     # Janssen: 3 lambda, lambda = b / (K mu_w), K = 1.
     assert a.criteria["development_length"]["value"] == pytest.approx(0.06 / (3 * 0.02 / 0.5), rel=1e-9)
@@ -98,16 +103,22 @@ def test_gas_and_length_criteria_against_hand_values():
 def test_requested_creep_needs_the_temperature_level():
     a = granular.advise(chute(), flow_rate=30.0, outputs=["velocity", "creep"])
     assert a.criteria["outputs_nonlocal"] == {**a.criteria["outputs_nonlocal"], "value": ["creep"], "passed": False}
-    assert a.needed == "granular_temperature" and a.model == "mu_i"   # glass beads: no temperature constants
+    assert a.needed == "granular_temperature" and a.model == "mu_i"  # glass beads: no temperature constants
     assert any("granular_temperature would relax" in w and "temperature constants" in w for w in a.warnings)
 
 
 def test_unknown_outputs_and_context_are_errors_with_the_allowed_names():
-    with pytest.raises(ValueError, match=r"outputs \['creap'\] are not known for VerticalChute; allowed: "
-                                         r"velocity, flow_rate, .*creep, granular_temperature"):
+    with pytest.raises(
+        ValueError,
+        match=r"outputs \['creap'\] are not known for VerticalChute; allowed: "
+        r"velocity, flow_rate, .*creep, granular_temperature",
+    ):
         granular.advise(chute(), outputs=["velocity", "creap"], flow_rate=30.0)
-    with pytest.raises(ValueError, match=r"unknown context \['lenght'\].*allowed: flow_rate, plug_velocity, "
-                                         r"pressure, length, gas_pressure_gradient"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown context \['lenght'\].*allowed: flow_rate, plug_velocity, "
+        r"pressure, length, gas_pressure_gradient",
+    ):
         granular.advise(chute(), flow_rate=30.0, lenght=1.0)
     with pytest.raises(ValueError, match="exactly one of flow_rate, plug_velocity, pressure"):
         granular.advise(chute())
@@ -121,7 +132,8 @@ def test_inclined_chute_hysteresis():
     # Bagnold: the mu(I) layer has I = I_theta, mu(I_theta) = tan(theta), throughout.
     I = wall_inertial_number(BEADS, math.tan(math.radians(25.0)))
     assert a.criteria["solid_fraction_variation"]["value"] == pytest.approx(
-        (BEADS.phi_max - BEADS.phi_min) * I / BEADS.phi_max, rel=1e-6)
+        (BEADS.phi_max - BEADS.phi_min) * I / BEADS.phi_max, rel=1e-6
+    )
     if "yield_stress" not in inclined_chute.MODELS:
         assert a.needed is None
         return
@@ -143,7 +155,8 @@ def test_auto_escalates_when_the_check_fails_and_records_it(shared_dir):
     assert [t["model"] for t in sel["tried"]] == ["mu_i", "phi_closure"]
     first, second = sel["tried"]
     assert first["criteria"]["solid_fraction_variation"]["value"] == pytest.approx(
-        hand_variation(DILATANT, 0.55), rel=1e-9)
+        hand_variation(DILATANT, 0.55), rel=1e-9
+    )
     assert first["outcome"].startswith("escalated to phi_closure") and first["violates"] == ["incompressible"]
     assert second["outcome"] == "accepted" and sel["escalations"] == [first["outcome"]]
     assert sel["advice"]["model"] == "phi_closure" and sel["warnings"] == []
@@ -180,8 +193,7 @@ def test_auto_escalates_to_the_temperature_model_when_it_has_its_inputs():
     assert r.diagnostics["state"] == "cold" and r.meta["scene"]["model"] == "granular_temperature"
 
 
-@pytest.mark.parametrize("given, lacking", [({}, "wall temperature"),
-                                            ({"wall_temperature": 1.0}, "imposed pressure")])
+@pytest.mark.parametrize("given, lacking", [({}, "wall temperature"), ({"wall_temperature": 1.0}, "imposed pressure")])
 def test_auto_stops_with_a_warning_when_the_next_level_lacks_inputs(given, lacking):
     # A thin band under mu(I) (no-slip wall, low flow): non-local effects
     # matter, but the temperature level needs a pressure and a wall theta.
@@ -219,8 +231,11 @@ def test_shear_cell_auto_checks_its_only_level():
 
 
 def test_auto_in_a_scene_file_and_bad_model():
-    r = io.run(io.parse_scene('scene = "VerticalChute"\n[parameters]\nwall_friction = 0.5\nmodel = "auto"\n'
-                              '[solve]\nflow_rate = 30.0\n'))
+    r = io.run(
+        io.parse_scene(
+            'scene = "VerticalChute"\n[parameters]\nwall_friction = 0.5\nmodel = "auto"\n[solve]\nflow_rate = 30.0\n'
+        )
+    )
     assert model_selection(r)["model"] == "mu_i"
     with pytest.raises(ValueError, match="'auto'"):
         granular.VerticalChute(BEADS, wall_friction=0.5, model="mu_j")

@@ -15,8 +15,13 @@ import pytest
 from scipy import integrate, optimize
 
 from granular.analysis import (
-    fit_janssen, fit_walker, internal_friction_from_k, internal_friction_from_walker, k_from_internal_friction,
-    walker_exponent, walker_wall_ratio,
+    fit_janssen,
+    fit_walker,
+    internal_friction_from_k,
+    internal_friction_from_walker,
+    k_from_internal_friction,
+    walker_exponent,
+    walker_wall_ratio,
 )
 
 RHO, G = 1500.0, 9.81
@@ -27,8 +32,14 @@ def janssen_profile(h, radius, mu_w, K, q0=0.0, geometry="cylinder"):
     """Wall normal stress from d sigma_v/dh = rho g - (P/A) mu_w K sigma_v,
     sigma_v(0) = q0, integrated from the free surface down."""
     perimeter_over_area = 2.0 / radius if geometry == "cylinder" else 1.0 / radius
-    sol = integrate.solve_ivp(lambda _, s: [RHO * G - perimeter_over_area * mu_w * K * s[0]],
-                              (0.0, float(np.max(h))), [q0], t_eval=np.sort(h), rtol=1e-12, atol=1e-9)
+    sol = integrate.solve_ivp(
+        lambda _, s: [RHO * G - perimeter_over_area * mu_w * K * s[0]],
+        (0.0, float(np.max(h))),
+        [q0],
+        t_eval=np.sort(h),
+        rtol=1e-12,
+        atol=1e-9,
+    )
     order = np.argsort(h)
     out = np.empty_like(h)
     out[order] = K * sol.y[0]
@@ -50,8 +61,9 @@ def walker_profile(x, alpha_deg, x_t, D, mu_w, sigma_t):
         return [-RHO * G * area + 2 * math.pi * r * (sw * t + mu_w * sw)]
 
     xs = np.sort(np.asarray(x, float))[::-1]
-    sol = integrate.solve_ivp(rhs, (x_t, float(xs[-1])), [sigma_t * math.pi * (x_t * t) ** 2],
-                              t_eval=xs, rtol=1e-12, atol=1e-12)
+    sol = integrate.solve_ivp(
+        rhs, (x_t, float(xs[-1])), [sigma_t * math.pi * (x_t * t) ** 2], t_eval=xs, rtol=1e-12, atol=1e-12
+    )
     sv = sol.y[0] / (math.pi * (sol.t * t) ** 2)
     return np.interp(x, sol.t[::-1], (D * sv)[::-1])
 
@@ -64,13 +76,13 @@ def mohr_passive_wall_ratio(phi_deg, alpha_deg, phiw_deg):
     sigma_w)."""
     s = math.sin(math.radians(phi_deg))
     a = math.radians(alpha_deg)
-    n = np.array([math.cos(a), -math.sin(a)])   # outward normal of the material at the wall
-    t = np.array([math.sin(a), math.cos(a)])    # up the wall
+    n = np.array([math.cos(a), -math.sin(a)])  # outward normal of the material at the wall
+    t = np.array([math.sin(a), math.cos(a)])  # up the wall
 
     def tensor(theta):
         e1 = np.array([math.cos(theta), math.sin(theta)])
         e3 = np.array([-math.sin(theta), math.cos(theta)])
-        return (1 + s) * np.outer(e1, e1) + (1 - s) * np.outer(e3, e3)   # p = 1, compressive positive
+        return (1 + s) * np.outer(e1, e1) + (1 - s) * np.outer(e3, e3)  # p = 1, compressive positive
 
     def f(theta):
         S = tensor(theta)
@@ -78,8 +90,9 @@ def mohr_passive_wall_ratio(phi_deg, alpha_deg, phiw_deg):
 
     grid = np.linspace(-math.pi / 2, math.pi / 2, 2001)
     vals = np.array([f(th) for th in grid])
-    roots = [optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-15)
-             for i in range(grid.size - 1) if vals[i] * vals[i + 1] < 0]
+    roots = [
+        optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-15) for i in range(grid.size - 1) if vals[i] * vals[i + 1] < 0
+    ]
     best = max(roots, key=lambda th: n @ tensor(th) @ n)
     S = tensor(best)
     return (n @ S @ n) / S[1, 1]
@@ -112,8 +125,7 @@ def test_janssen_with_the_stress_ratio_held(q0):
     radius, mu_w, K = 0.4, 0.38, 1.0
     z = np.linspace(0.0, 5.5, 80)
     sigma = janssen_profile(6.0 - z, radius, mu_w, K, q0=q0)
-    fit = fit_janssen(z, sigma, radius, RHO, z_top=6.0, stress_ratio=K,
-                      surcharge="fit" if q0 else 0.0)
+    fit = fit_janssen(z, sigma, radius, RHO, z_top=6.0, stress_ratio=K, surcharge="fit" if q0 else 0.0)
     assert fit.stress_ratio_fixed and fit.stress_ratio == K and fit.stderr["stress_ratio"] == 0.0
     assert fit.wall_friction == pytest.approx(mu_w, rel=1e-7)
     if q0:
@@ -139,7 +151,7 @@ def test_janssen_fits_a_surcharge_and_defaults_the_free_surface_to_the_top_point
     radius, mu_w, K, q0 = 0.5, 0.3, 0.5, 4000.0
     z = np.linspace(0.0, 4.0, 50)
     sigma = janssen_profile(4.0 - z, radius, mu_w, K, q0=q0)
-    fit = fit_janssen(z[::-1], sigma[::-1], radius, RHO, surcharge="fit")   # order does not matter
+    fit = fit_janssen(z[::-1], sigma[::-1], radius, RHO, surcharge="fit")  # order does not matter
     assert fit.z_top == 4.0 and fit.surcharge_fitted
     assert fit.surcharge == pytest.approx(q0, rel=1e-6)
     assert fit.wall_friction == pytest.approx(mu_w, rel=1e-7)
@@ -159,8 +171,7 @@ def test_janssen_with_noise_is_within_its_standard_errors_and_they_are_calibrate
     clean = janssen_profile(z_top - z, radius, mu_w, K)
     rng = np.random.default_rng(20240611)
     noise = 0.01 * clean.max()
-    fits = [fit_janssen(z, clean + noise * rng.standard_normal(z.size), radius, RHO, z_top=z_top)
-            for _ in range(60)]
+    fits = [fit_janssen(z, clean + noise * rng.standard_normal(z.size), radius, RHO, z_top=z_top) for _ in range(60)]
     first = fits[0]
     assert abs(first.wall_friction - mu_w) < 4 * first.stderr["wall_friction"]
     assert abs(first.stress_ratio - K) < 4 * first.stderr["stress_ratio"]
@@ -171,8 +182,7 @@ def test_janssen_with_noise_is_within_its_standard_errors_and_they_are_calibrate
         reported = np.mean([f.stderr[name] for f in fits])
         assert 0.7 < scatter / reported < 1.4, (name, scatter, reported)
     angles = [f.internal_friction_angle_deg for f in fits]
-    assert 0.6 < np.std(angles, ddof=1) / np.mean([f.stderr["internal_friction_angle_deg_active"]
-                                                   for f in fits]) < 1.6
+    assert 0.6 < np.std(angles, ddof=1) / np.mean([f.stderr["internal_friction_angle_deg_active"] for f in fits]) < 1.6
 
 
 def test_janssen_fit_is_the_least_squares_optimum():
@@ -189,7 +199,7 @@ def test_janssen_fit_is_the_least_squares_optimum():
     ref = optimize.least_squares(res, [mu_w, K], xtol=1e-15, ftol=1e-15, gtol=1e-15)
     assert fit.wall_friction == pytest.approx(ref.x[0], rel=1e-6)
     assert fit.stress_ratio == pytest.approx(ref.x[1], rel=1e-6)
-    assert fit.residual_rms == pytest.approx(np.sqrt(np.mean(ref.fun ** 2)), rel=1e-9)
+    assert fit.residual_rms == pytest.approx(np.sqrt(np.mean(ref.fun**2)), rel=1e-9)
 
 
 def test_internal_friction_from_k_both_readings():
@@ -202,7 +212,7 @@ def test_internal_friction_from_k_both_readings():
     for phi in (5.0, 25.29, 35.22, 60.0):
         for reading in ("active", "jaky"):
             assert internal_friction_from_k(k_from_internal_friction(phi, reading), reading) == pytest.approx(phi)
-    assert math.isnan(internal_friction_from_k(1.2))        # passive K: no active angle
+    assert math.isnan(internal_friction_from_k(1.2))  # passive K: no active angle
     assert math.isnan(internal_friction_from_k(-0.1, "jaky"))
     with pytest.raises(ValueError, match="reading"):
         internal_friction_from_k(0.4, "rankine")
@@ -219,22 +229,25 @@ def test_internal_friction_from_k_both_readings():
     assert "active" in str(fit) and "Janssen" in str(fit)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"radius": -1.0}, "radius"),
-    ({"radius": float("inf")}, "radius"),
-    ({"rho": 0.0}, "rho"),
-    ({"g": float("nan")}, "g ="),
-    ({"geometry": "cone"}, "geometry"),
-    ({"reading": "passive"}, "reading"),
-    ({"surcharge": "guess"}, "surcharge"),
-    ({"surcharge": -5.0}, "surcharge"),
-    ({"z_top": 1.0}, "z_top"),
-    ({"z": np.linspace(0, 1, 5)}, "same length"),
-    ({"z": np.zeros((4, 5))}, "1-D"),
-    ({"sigma_n": np.full(10, np.nan)}, "sigma_n"),
-    ({"sigma_n": -np.ones(10)}, "compressive"),
-    ({"z": np.array([0.0, 0.0, 1.0] * 3 + [1.0]), "sigma_n": np.ones(10)}, "distinct"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"radius": -1.0}, "radius"),
+        ({"radius": float("inf")}, "radius"),
+        ({"rho": 0.0}, "rho"),
+        ({"g": float("nan")}, "g ="),
+        ({"geometry": "cone"}, "geometry"),
+        ({"reading": "passive"}, "reading"),
+        ({"surcharge": "guess"}, "surcharge"),
+        ({"surcharge": -5.0}, "surcharge"),
+        ({"z_top": 1.0}, "z_top"),
+        ({"z": np.linspace(0, 1, 5)}, "same length"),
+        ({"z": np.zeros((4, 5))}, "1-D"),
+        ({"sigma_n": np.full(10, np.nan)}, "sigma_n"),
+        ({"sigma_n": -np.ones(10)}, "compressive"),
+        ({"z": np.array([0.0, 0.0, 1.0] * 3 + [1.0]), "sigma_n": np.ones(10)}, "distinct"),
+    ],
+)
 def test_janssen_bad_input(kwargs, match):
     args = {"z": np.linspace(0, 2, 10), "sigma_n": np.linspace(1e4, 0, 10), "radius": 0.5, "rho": RHO}
     args.update(kwargs)
@@ -283,8 +296,7 @@ def test_walker_with_noise_is_within_its_standard_errors_and_they_are_calibrated
     clean = walker_profile(x, alpha, x_t, D, mu_w, sigma_t)
     rng = np.random.default_rng(99)
     noise = 0.01 * clean.max()
-    fits = [fit_walker(x, clean + noise * rng.standard_normal(x.size), alpha, x_t, sigma_t, RHO)
-            for _ in range(60)]
+    fits = [fit_walker(x, clean + noise * rng.standard_normal(x.size), alpha, x_t, sigma_t, RHO) for _ in range(60)]
     first = fits[0]
     assert abs(first.stress_ratio - D) < 4 * first.stderr["stress_ratio"]
     assert abs(first.wall_friction - mu_w) < 4 * first.stderr["wall_friction"]
@@ -294,7 +306,9 @@ def test_walker_with_noise_is_within_its_standard_errors_and_they_are_calibrated
         assert 0.7 < scatter / reported < 1.4, (name, scatter, reported)
 
 
-@pytest.mark.parametrize("phi, alpha, phiw", [(30, 20, 15), (40, 10, 25), (35, 30, 0), (45, 25, 20), (25.29, 15, 17.75)])
+@pytest.mark.parametrize(
+    "phi, alpha, phiw", [(30, 20, 15), (40, 10, 25), (35, 30, 0), (45, 25, 20), (25.29, 15, 17.75)]
+)
 def test_walker_wall_ratio_is_the_passive_mohr_state(phi, alpha, phiw):
     assert walker_wall_ratio(phi, alpha, phiw) == pytest.approx(mohr_passive_wall_ratio(phi, alpha, phiw), rel=1e-9)
     assert internal_friction_from_walker(walker_wall_ratio(phi, alpha, phiw), alpha, phiw) == pytest.approx(phi)
@@ -311,34 +325,45 @@ def test_walker_internal_friction_of_a_fit():
     assert fit.internal_friction_angle_deg == pytest.approx(phi, rel=1e-6)
     assert np.isfinite(fit.stderr["internal_friction_angle_deg"])
     ratio = 0.95
-    other = fit_walker(x, walker_profile(x, alpha, x_t, D, mu_w, 6000.0), alpha, x_t, 6000.0, RHO,
-                       wall_vertical_ratio=ratio)
+    other = fit_walker(
+        x, walker_profile(x, alpha, x_t, D, mu_w, 6000.0), alpha, x_t, 6000.0, RHO, wall_vertical_ratio=ratio
+    )
     assert other.internal_friction_angle_deg == pytest.approx(
-        internal_friction_from_walker(D / ratio, alpha, phiw), rel=1e-6)
+        internal_friction_from_walker(D / ratio, alpha, phiw), rel=1e-6
+    )
     assert other.internal_friction_angle_deg > phi
     # A ratio no Coulomb state reaches (below the phi -> phi_w limit) has no angle.
     assert math.isnan(internal_friction_from_walker(0.5, alpha, phiw))
     assert math.isnan(internal_friction_from_walker(1.5, alpha, -5.0))
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"half_angle_deg": 0.0}, "half_angle_deg"),
-    ({"half_angle_deg": 90.0}, "half_angle_deg"),
-    ({"x_transition": 0.0}, "x_transition"),
-    ({"x_transition": 0.5}, "x_transition"),
-    ({"transition_stress": -1.0}, "transition_stress"),
-    ({"transition_stress": "high"}, "transition_stress"),
-    ({"rho": -1.0}, "rho"),
-    ({"g": 0.0}, "g ="),
-    ({"wall_vertical_ratio": 0.0}, "wall_vertical_ratio"),
-    ({"x": np.linspace(-0.1, 1.0, 10)}, "positive"),
-    ({"x": np.linspace(0.1, 1.0, 9)}, "same length"),
-    ({"sigma_n": np.full(10, np.inf)}, "sigma_n"),
-    ({"x": np.array([0.5, 0.5, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0])}, "distinct"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"half_angle_deg": 0.0}, "half_angle_deg"),
+        ({"half_angle_deg": 90.0}, "half_angle_deg"),
+        ({"x_transition": 0.0}, "x_transition"),
+        ({"x_transition": 0.5}, "x_transition"),
+        ({"transition_stress": -1.0}, "transition_stress"),
+        ({"transition_stress": "high"}, "transition_stress"),
+        ({"rho": -1.0}, "rho"),
+        ({"g": 0.0}, "g ="),
+        ({"wall_vertical_ratio": 0.0}, "wall_vertical_ratio"),
+        ({"x": np.linspace(-0.1, 1.0, 10)}, "positive"),
+        ({"x": np.linspace(0.1, 1.0, 9)}, "same length"),
+        ({"sigma_n": np.full(10, np.inf)}, "sigma_n"),
+        ({"x": np.array([0.5, 0.5, 1.0, 1.0, 0.5, 1.0, 0.5, 1.0, 0.5, 1.0])}, "distinct"),
+    ],
+)
 def test_walker_bad_input(kwargs, match):
-    args = {"x": np.linspace(0.1, 1.0, 10), "sigma_n": np.linspace(1e3, 1e4, 10), "half_angle_deg": 20.0,
-            "x_transition": 1.0, "transition_stress": 5000.0, "rho": RHO}
+    args = {
+        "x": np.linspace(0.1, 1.0, 10),
+        "sigma_n": np.linspace(1e3, 1e4, 10),
+        "half_angle_deg": 20.0,
+        "x_transition": 1.0,
+        "transition_stress": 5000.0,
+        "rho": RHO,
+    }
     args.update(kwargs)
     with pytest.raises(ValueError, match=match):
         fit_walker(**args)

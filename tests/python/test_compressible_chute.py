@@ -13,8 +13,9 @@ beads = granular.materials.get("glass_beads")  # phi_max 0.83, phi_min 0.75
 
 def solve(wall="coulomb", geometry="slot", material=beads, Q=100.0, cells=800):
     kw = {"wall_friction": 0.53} if wall == "coulomb" else {}
-    chute = granular.VerticalChute(material, half_width=0.02, geometry=geometry, model="phi_closure",
-                                   wall=wall, cells=cells, **kw)
+    chute = granular.VerticalChute(
+        material, half_width=0.02, geometry=geometry, model="phi_closure", wall=wall, cells=cells, **kw
+    )
     return chute.solve(flow_rate=Q)
 
 
@@ -38,8 +39,7 @@ def test_mass_conservation_and_closure(wall, geometry):
     assert np.all(phi[r["shear_rate"] == 0] == beads.phi_max)
     np.testing.assert_allclose(phi, beads.phi_max - (beads.phi_max - beads.phi_min) * r["I"], rtol=1e-12)
     # Momentum: the wall stress carries the weight of the column.
-    weight = 9.81 * (integrate.simpson(rho, x=y) if geometry == "slot"
-                     else integrate.simpson(rho * y, x=y) / y[-1])
+    weight = 9.81 * (integrate.simpson(rho, x=y) if geometry == "slot" else integrate.simpson(rho * y, x=y) / y[-1])
     assert tau[-1] == pytest.approx(weight, rel=1e-6)
     if wall == "coulomb":
         assert tau[-1] / p == pytest.approx(0.53, rel=1e-12)
@@ -48,8 +48,9 @@ def test_mass_conservation_and_closure(wall, geometry):
 def test_incompressible_limit():
     tight = beads.replace(phi_min=beads.phi_max - 1e-6)
     r = solve("coulomb", material=tight)
-    ref = granular.VerticalChute(beads, half_width=0.02, wall="coulomb", wall_friction=0.53,
-                                 solid_fraction=beads.phi_max, cells=800).solve(flow_rate=100.0)
+    ref = granular.VerticalChute(
+        beads, half_width=0.02, wall="coulomb", wall_friction=0.53, solid_fraction=beads.phi_max, cells=800
+    ).solve(flow_rate=100.0)
     assert r.diagnostics["pressure"] == pytest.approx(ref.diagnostics["pressure"], rel=1e-5)
     np.testing.assert_allclose(r["u"], ref["u"], rtol=1e-4)
     # Dilation near the wall lowers the weight there: slightly less pressure.
@@ -60,8 +61,7 @@ def test_incompressible_limit():
 
 def test_closure_needs_dilatancy_constants():
     with pytest.raises(ValueError, match="phi_max, phi_min"):
-        granular.VerticalChute(granular.materials.get("steel_grit").replace(mu_2=0.7, I_0=0.3),
-                               model="phi_closure")
+        granular.VerticalChute(granular.materials.get("steel_grit").replace(mu_2=0.7, I_0=0.3), model="phi_closure")
 
 
 def test_flow_rate_beyond_the_closure_is_refused():

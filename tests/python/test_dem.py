@@ -10,8 +10,14 @@ import granular
 from granular import dem
 from reference_wall import fixed_step_path
 
-DISTRIBUTIONS = [dem.Mueth(), dem.Mueth(b=0.15), dem.Mueth(beta=3.0), dem.HalfGaussian(), dem.Exponential(),
-                 dem.Tabulated([0.0, 0.5, 1.0, 3.0], [0.2, 1.0, 0.6, 0.0])]
+DISTRIBUTIONS = [
+    dem.Mueth(),
+    dem.Mueth(b=0.15),
+    dem.Mueth(beta=3.0),
+    dem.HalfGaussian(),
+    dem.Exponential(),
+    dem.Tabulated([0.0, 0.5, 1.0, 3.0], [0.2, 1.0, 0.6, 0.0]),
+]
 
 
 @pytest.mark.parametrize("d", DISTRIBUTIONS, ids=lambda d: repr(d))
@@ -37,8 +43,7 @@ def test_user_supplied_distributions():
     emp = dem.Empirical(data)
     assert emp.sample(50000).mean() == pytest.approx(1.0, rel=0.02)
     q = dem.Quantile(lambda u: stats.gamma.ppf(u, 2.0))
-    np.testing.assert_allclose(q.quantile([0.25, 0.5, 0.75]), stats.gamma.ppf([0.25, 0.5, 0.75], 2.0) / 2.0,
-                               rtol=2e-3)
+    np.testing.assert_allclose(q.quantile([0.25, 0.5, 0.75]), stats.gamma.ppf([0.25, 0.5, 0.75], 2.0) / 2.0, rtol=2e-3)
     with pytest.raises(ValueError, match="non-decreasing"):
         dem.Quantile(lambda u: -u)
     with pytest.raises(ValueError, match="b ="):
@@ -51,6 +56,7 @@ def test_mueth_printed_normalisation():
     m = dem.Mueth()
     # a [1/beta - b sqrt(pi)/2 exp(beta^2/4) erfc(beta/2)]
     from math import erfc, exp, pi, sqrt
+
     assert m.raw_normalisation == pytest.approx(3.0 * (1 / 1.5 - 0.75 * sqrt(pi) / 2 * exp(0.5625) * erfc(0.75)))
 
 
@@ -103,7 +109,7 @@ def test_run_result_arrays_and_limits(curve):
     assert curve["T_prime"].tolist() == [0.05, 0.15, 0.3, 0.45, 0.6, 0.75, 0.9]
     V = curve["V_mean"]
     assert np.all(np.diff(V) > 0)  # increases monotonically with T'
-    assert V[0] < 1e-3 * V[-1]     # vanishes as T' -> 0
+    assert V[0] < 1e-3 * V[-1]  # vanishes as T' -> 0
     assert np.all(np.diff(curve["stick_fraction"]) < 0)
     assert np.all(curve["converged"])
     assert np.all(curve["V_mean_err"] < 0.1 * V)
@@ -163,8 +169,9 @@ def test_result_saves(curve, tmp_path_factory):
     assert back.meta["scene"]["distribution"]["distribution"] == "mueth"
 
 
-@pytest.mark.parametrize("kw, name", [(dict(grains=8, blocks=268435457), "grains \\* blocks"),
-                                      (dict(duration=1e30), "duration")])
+@pytest.mark.parametrize(
+    "kw, name", [(dict(grains=8, blocks=268435457), "grains \\* blocks"), (dict(duration=1e30), "duration")]
+)
 def test_run_refuses_counts_beyond_memory_or_time(kw, name):
     # Overflowed an int (segfault) or cast 1e30 to an integer before.
     with pytest.raises(ValueError, match=name):

@@ -12,6 +12,8 @@ from mpi4py import MPI
 import granular
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+# Each test runs an example (or the command line) in a subprocess.
+pytestmark = pytest.mark.slow
 serial_only = pytest.mark.skipif(MPI.COMM_WORLD.Get_size() > 1, reason="launches its own processes")
 
 
@@ -67,7 +69,7 @@ def check_laws_output(out: Path):
     h5, png = out / "laws_glass_beads.h5", out / "laws_glass_beads.png"
     assert h5.is_file() and png.is_file() and png.stat().st_size > 10_000
     r = granular.load(h5)
-    (lo, hi), = granular.materials.get("glass_beads").mu_i().well_posed_window()
+    ((lo, hi),) = granular.materials.get("glass_beads").mu_i().well_posed_window()
     assert r.diagnostics["well_posed_I_min"] == pytest.approx(lo)
     assert r.diagnostics["well_posed_I_max"] == pytest.approx(hi)
     assert r.meta["scene"]["material"]["name"] == "glass_beads"
@@ -76,8 +78,12 @@ def check_laws_output(out: Path):
 
 @serial_only
 def test_rheology_laws_example_serial(tmp_path):
-    r = subprocess.run([sys.executable, str(EXAMPLES / "rheology_laws.py"), "--out", str(tmp_path)],
-                       capture_output=True, text=True, env=clean_env())
+    r = subprocess.run(
+        [sys.executable, str(EXAMPLES / "rheology_laws.py"), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+    )
     assert r.returncode == 0, r.stderr
     assert "well_posed_I_min" in r.stdout
     check_laws_output(tmp_path)
@@ -85,9 +91,14 @@ def test_rheology_laws_example_serial(tmp_path):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_rheology_laws_example_mpi(tmp_path):
-    r = subprocess.run(["mpirun", "-n", "2", sys.executable, str(EXAMPLES / "rheology_laws.py"),
-                        "--out", str(tmp_path)], capture_output=True, text=True, env=clean_env())
+    r = subprocess.run(
+        ["mpirun", "-n", "2", sys.executable, str(EXAMPLES / "rheology_laws.py"), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+    )
     assert r.returncode == 0, r.stderr
     assert r.stdout.count("granular: laws of") == 1  # reported once, by rank 0
     check_laws_output(tmp_path)
@@ -95,12 +106,20 @@ def test_rheology_laws_example_mpi(tmp_path):
 
 @serial_only
 def test_cli(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "granular", "laws", "--material", "silo_hopper",
-                        "--out", str(tmp_path)], capture_output=True, text=True, env=clean_env())
+    r = subprocess.run(
+        [sys.executable, "-m", "granular", "laws", "--material", "silo_hopper", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+    )
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "laws_silo_hopper.h5").is_file()
-    r = subprocess.run([sys.executable, "-m", "granular", "laws", "--material", "sand"],
-                       capture_output=True, text=True, env=clean_env())
+    r = subprocess.run(
+        [sys.executable, "-m", "granular", "laws", "--material", "sand"],
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+    )
     assert r.returncode == 2 and "not one of" in r.stderr
 
 
@@ -129,14 +148,16 @@ def test_stochastic_wall_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_stochastic_wall_example_mpi(tmp_path, tmp_path_factory):
     _, serial, r, out = serial_then_mpi("stochastic_wall.py", tmp_path, tmp_path_factory)
     result = check_stochastic_wall_output(out, r.stdout)
     # Each T' has its own random stream: the ranks reproduce the serial run.
     import numpy as np
 
-    np.testing.assert_array_equal(result.fields["V_mean"],
-                                  granular.load(serial / "stochastic_wall.h5").fields["V_mean"])
+    np.testing.assert_array_equal(
+        result.fields["V_mean"], granular.load(serial / "stochastic_wall.h5").fields["V_mean"]
+    )
 
 
 def check_vertical_chute_output(out: Path, stdout: str):
@@ -156,11 +177,11 @@ def check_vertical_chute_output(out: Path, stdout: str):
     assert r["u"][-1] == pytest.approx(g["slip_velocity"]) and r["u"][0] == pytest.approx(g["plug_velocity"])
     # Coulomb wall: p = tau_w/mu_w whatever the flow rate, which only adds a
     # uniform slip velocity: u - u_w, hence the shear band, is the same at 10 Q.
-    chute = granular.VerticalChute("glass_beads", half_width=0.02, wall="coulomb",
-                                   wall_friction=scene["wall"]["mu_w"])
+    chute = granular.VerticalChute("glass_beads", half_width=0.02, wall="coulomb", wall_friction=scene["wall"]["mu_w"])
     other = chute.solve(flow_rate=10.0 * g["flow_rate"])
-    np.testing.assert_allclose(other["u"] - other.diagnostics["slip_velocity"], r["u"] - g["slip_velocity"],
-                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        other["u"] - other.diagnostics["slip_velocity"], r["u"] - g["slip_velocity"], rtol=1e-9, atol=1e-12
+    )
     tables = json.loads((out / "sweeps.json").read_text())
     coulomb = tables["flow_rate"]["coulomb"]
     assert len(coulomb["flow_rate"]) >= 3 and min(coulomb["flow_rate_over_min"]) > 1
@@ -190,6 +211,7 @@ def test_vertical_chute_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_vertical_chute_example_mpi(tmp_path, tmp_path_factory):
     _, serial, r, out = serial_then_mpi("vertical_chute.py", tmp_path, tmp_path_factory)
     result, tables = check_vertical_chute_output(out, r.stdout)
@@ -256,6 +278,7 @@ def test_shear_cell_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_shear_cell_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("shear_cell_regimes.py", tmp_path, tmp_path_factory)
     results = check_shear_cell_output(out, r.stdout)
@@ -295,6 +318,7 @@ def test_hysteresis_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_hysteresis_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("inclined_chute_hysteresis.py", tmp_path, tmp_path_factory)
     check_hysteresis_output(out, r.stdout)
@@ -311,7 +335,7 @@ def test_stability_map_example_serial(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stability_map.json", "stability_map.png"]
     assert (tmp_path / "stability_map.png").stat().st_size > 20_000
     maps = json.loads((tmp_path / "stability_map.json").read_text())
-    (lo, hi), = granular.materials.get("glass_beads").mu_i().well_posed_window()
+    ((lo, hi),) = granular.materials.get("glass_beads").mu_i().well_posed_window()
     assert [c["theory"] for c in maps["mu_i"]["comparison"]] == pytest.approx([lo, hi])
     assert all(c["steps"] <= 1 for c in maps["mu_i"]["comparison"])
     assert maps["partially_regularised"]["numeric_edges"] == []
@@ -348,13 +372,18 @@ def check_moving_bed_output(out: Path, stdout: str):
 
     import numpy as np
 
-    assert sorted(p.name for p in out.iterdir()) == ["moving_bed_maps.json", "moving_bed_maps.png",
-                                                     "moving_bed_sweep.h5"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "moving_bed_maps.json",
+        "moving_bed_maps.png",
+        "moving_bed_sweep.h5",
+    ]
     assert (out / "moving_bed_maps.png").stat().st_size > 50_000
     data = json.loads((out / "moving_bed_maps.json").read_text())
-    for name, axis, unit in (("slot_pressure_gradient", "pressure_gradient", "gradient"),
-                             ("slot_reynolds", "reynolds", "reynolds"),
-                             ("pipe_pressure_gradient", "pressure_gradient", "gradient")):
+    for name, axis, unit in (
+        ("slot_pressure_gradient", "pressure_gradient", "gradient"),
+        ("slot_reynolds", "reynolds", "reynolds"),
+        ("pipe_pressure_gradient", "pressure_gradient", "gradient"),
+    ):
         mp = data[name]
         B = np.array([[np.nan if v is None else v for v in row] for row in mp["bypass"]], dtype=float)
         state = np.array(mp["state"])
@@ -373,8 +402,9 @@ def check_moving_bed_output(out: Path, stdout: str):
             np.testing.assert_array_equal(refused, Y >= (-np.inf if top is None else top))
             zero = bounds[f"zero_centre_{unit}"][k]
             below = ~refused
-            np.testing.assert_array_equal(state[k][below] == "reverses",
-                                          np.ones(below.sum(), bool) if zero is None else Y[below] < zero)
+            np.testing.assert_array_equal(
+                state[k][below] == "reverses", np.ones(below.sum(), bool) if zero is None else Y[below] < zero
+            )
     # Maldistribution grows with wall friction (the RTD runs of (f)).
     rtd = data["rtd"]
     walls = rtd["wall_friction"]["curves"]
@@ -391,11 +421,13 @@ def check_moving_bed_output(out: Path, stdout: str):
     # Narrow channels: at a Coulomb wall the band scales with b and the wall
     # porosity does not depend on b.
     for entry in data["narrow_channels"]["walls"].values():
-        over_b = [y / w for y, w in zip(entry["yield_band_width_d"], data["narrow_channels"]["widths_d"])
-                  if y is not None]
+        over_b = [
+            y / w for y, w in zip(entry["yield_band_width_d"], data["narrow_channels"]["widths_d"]) if y is not None
+        ]
         assert len(over_b) >= 3 and max(over_b) == pytest.approx(min(over_b), rel=1e-9)
         assert [p for p in entry["porosity_wall"] if p is not None] == pytest.approx(
-            [entry["porosity_wall_closed_form"]] * len(over_b), rel=1e-9)
+            [entry["porosity_wall_closed_form"]] * len(over_b), rel=1e-9
+        )
     # The printed wall law admits only fast beds, never slower than its slowest plug.
     assert len(data["printed_wall_law"]) == 4
     for p in data["printed_wall_law"]:
@@ -415,6 +447,7 @@ def test_moving_bed_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_moving_bed_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("moving_bed_maps.py", tmp_path, tmp_path_factory)
     check_moving_bed_output(out, r.stdout)
@@ -450,6 +483,7 @@ def test_silo_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, to the digits printed."""
     s, serial, r, out = serial_then_mpi("silo_discharge.py", tmp_path, tmp_path_factory)
@@ -462,8 +496,12 @@ def check_flat_bottom_silo_output(out: Path, stdout: str):
 
     import numpy as np
 
-    assert sorted(p.name for p in out.iterdir()) == ["flat_bottom_silo.h5", "flat_bottom_silo.json",
-                                                     "flat_bottom_silo.png", "flat_bottom_silo.xdmf"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "flat_bottom_silo.h5",
+        "flat_bottom_silo.json",
+        "flat_bottom_silo.png",
+        "flat_bottom_silo.xdmf",
+    ]
     assert (out / "flat_bottom_silo.png").stat().st_size > 30_000
     rep = json.loads((out / "flat_bottom_silo.json").read_text())
     d = rep["diagnostics"]
@@ -493,6 +531,7 @@ def test_flat_bottom_silo_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.mpi
 def test_flat_bottom_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, stagnant zone and wall
     stress, to the digits printed."""

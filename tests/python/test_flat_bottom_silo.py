@@ -27,6 +27,7 @@ def test_geometry_defaults():
     assert np.min(np.abs(silo.grid.vertices[0, :, 0] - silo.orifice_radius)) < 1e-15
 
 
+@pytest.mark.slow
 def test_mass_balance(solved):
     """What leaves through the orifice enters through the free surface."""
     silo, r = solved
@@ -34,12 +35,12 @@ def test_mass_balance(solved):
     _, normal, area = silo.grid.side_geometry("north")
     inflow = -np.sum((top["u"] * normal[:, 0] + top["v"] * normal[:, 1]) * area)
     assert inflow == pytest.approx(silo.flow.side_flux("south"), rel=1e-6)
-    assert r.diagnostics["discharge_rate"] == pytest.approx(RHO * 0.05 * math.pi * silo.orifice_radius**2,
-                                                            rel=1e-12)
+    assert r.diagnostics["discharge_rate"] == pytest.approx(RHO * 0.05 * math.pi * silo.orifice_radius**2, rel=1e-12)
     # The material descends everywhere above the bottom layers.
     assert (r["v"][r["y"] > 0.2 * silo.height] < 0).all()
 
 
+@pytest.mark.slow
 def test_force_balance_and_wall_load(solved):
     """The weight is carried by the wall friction and the bottom; in a tall
     silo the walls carry most of it (Janssen), and the mean bottom stress is
@@ -52,6 +53,7 @@ def test_force_balance_and_wall_load(solved):
     assert d["bottom_mean_normal_stress"] < 0.25 * RHO * G * silo.height
 
 
+@pytest.mark.slow
 def test_stagnant_corner(solved):
     """The bottom corner at the wall barely moves: far slower than the flow
     above the orifice, a zone between the orifice and the wall."""
@@ -72,6 +74,7 @@ def test_stagnant_corner(solved):
     assert r["speed"][0, 0] > 0.5 * silo.orifice_velocity
 
 
+@pytest.mark.slow
 def test_theta_hot_above_the_orifice(solved):
     """Shear heats the converging flow above the orifice; the stagnant
     corner stays cold (near the inflow theta)."""
@@ -82,6 +85,7 @@ def test_theta_hot_above_the_orifice(solved):
     assert 0.8 * silo.inflow_theta < d["corner_theta"] < 1.5 * silo.inflow_theta
 
 
+@pytest.mark.slow
 def test_wall_stress_saturates_like_janssen(solved):
     """The wall normal stress grows with depth below the surface and
     saturates: over the upper half it rises monotonically, over the lower
@@ -113,8 +117,10 @@ def test_continuation_plan():
     assert all(cap == 1e8 for f, cap in plan if f < 0.1)
     assert [cap for f, cap in plan if f == 0.1] == [1e8, 1e7, 1e6]
     assert all(cap == 1e6 for f, cap in plan if f > 0.1)
-    assert FlatBottomSilo(cells=(2, 4, 8), ramp_viscosity_max=1e5).continuation_plan([0.5, 1.0]) == \
-        [(0.5, 1e6), (1.0, 1e6)]
+    assert FlatBottomSilo(cells=(2, 4, 8), ramp_viscosity_max=1e5).continuation_plan([0.5, 1.0]) == [
+        (0.5, 1e6),
+        (1.0, 1e6),
+    ]
 
 
 def test_bad_input():
@@ -139,6 +145,7 @@ def test_bad_input():
         silo.solve(ramp=[0.5, 0.1, 1.0])
 
 
+@pytest.mark.slow
 def test_grid_sequencing():
     """With even cell counts the continuation runs on the nested coarser grid
     and Newton finishes on the fine one from its prolongation, in a few

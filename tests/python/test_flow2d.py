@@ -8,14 +8,25 @@ import pytest
 from mpi4py import MPI
 
 import granular
-from granular.flow2d import (Bingham, HerschelBulkley, Newtonian, NoSlip, StokesFlow2D, StressFree,
-                             StructuredGrid2D, Symmetry, Traction, Velocity)
+from granular.flow2d import (
+    Bingham,
+    HerschelBulkley,
+    Newtonian,
+    NoSlip,
+    StokesFlow2D,
+    StressFree,
+    StructuredGrid2D,
+    Symmetry,
+    Traction,
+    Velocity,
+)
 from manufactured2d import Axisymmetric, Planar, skewed
 
 
 def channel(ny, nx=10, height=1.0, grading=0.0, comm=None):
-    return StructuredGrid2D.rectangle(0.5, height, nx, ny, grading_y=grading, cluster_y="both" if grading else "none",
-                                      periodic_x=True)
+    return StructuredGrid2D.rectangle(
+        0.5, height, nx, ny, grading_y=grading, cluster_y="both" if grading else "none", periodic_x=True
+    )
 
 
 def pipe_grid(nr, nz=10, R=1.0, length=0.5):
@@ -50,14 +61,16 @@ def bingham_channel_exact(y, G, tau_y, eta_p, h=0.5):
     return u, yp
 
 
+@pytest.mark.slow
 def test_bingham_channel_against_closed_form():
     """Plug half-width tau_y / G and plug velocity G (h - y_p)^2 / (2 eta_p)
     recovered as the regularisation vanishes (continuation in gd_min)."""
     G, tau_y, eta_p = 4.0, 1.0, 1.0
     errs = []
     for gd_min in (1e-1, 1e-2, 1e-3):
-        f = StokesFlow2D(channel(64), Bingham(eta_p, tau_y, gd_min), {"south": NoSlip(), "north": NoSlip()},
-                         body_force=(G, 0.0))
+        f = StokesFlow2D(
+            channel(64), Bingham(eta_p, tau_y, gd_min), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0)
+        )
         r = f.solve(continuation=[1.0, 0.3, 0.1, 0.03, 0.01, 3e-3][: [1e-1, 1e-2, 1e-3].index(gd_min) * 2 + 2])
         u = r["u"][:, 0]
         y = r["y"][:, 0]
@@ -73,12 +86,14 @@ def test_bingham_channel_against_closed_form():
     assert width == pytest.approx(2 * yp, abs=2.5 / 64)
 
 
+@pytest.mark.slow
 def test_bingham_pipe_against_closed_form():
     """u(r) = G (R^2 - r^2) / (4 eta_p) - tau_y (R - r) / eta_p outside the
     plug r_p = 2 tau_y / G (axisymmetric, periodic along the axis)."""
     G, tau_y, eta_p, R = 4.0, 0.5, 1.0, 1.0
-    f = StokesFlow2D(pipe_grid(64), Bingham(eta_p, tau_y, 1e-3), {"south": NoSlip(), "north": Symmetry()},
-                     body_force=(0.0, G))
+    f = StokesFlow2D(
+        pipe_grid(64), Bingham(eta_p, tau_y, 1e-3), {"south": NoSlip(), "north": Symmetry()}, body_force=(0.0, G)
+    )
     r = f.solve(continuation=[1.0, 0.1, 0.01])
     rr, w = r["x"][:, 0], r["v"][:, 0]
     rp = 2 * tau_y / G
@@ -92,8 +107,9 @@ def test_herschel_bulkley_power_law_channel():
     """Power-law fluid (no yield stress), n = 0.5: u(s) = n/(n+1) (G/K)^(1/n)
     (h^(1+1/n) - s^(1+1/n)), s the distance from the centre."""
     K, n, G, h = 1.0, 0.5, 2.0, 0.5
-    f = StokesFlow2D(channel(64), HerschelBulkley(K, n, 0.0, 1e-6), {"south": NoSlip(), "north": NoSlip()},
-                     body_force=(G, 0.0))
+    f = StokesFlow2D(
+        channel(64), HerschelBulkley(K, n, 0.0, 1e-6), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0)
+    )
     r = f.solve(continuation=[1.0, 0.1, 0.01, 1e-3])
     s = np.abs(r["y"][:, 0] - h)
     exact = n / (n + 1) * (G / K) ** (1 / n) * (h ** (1 + 1 / n) - s ** (1 + 1 / n))
@@ -104,9 +120,14 @@ def solve_manufactured(case, n, amplitude=0.05, comm=None):
     g = StructuredGrid2D.mapped(n, n, skewed(amplitude), axisymmetric=case.axisymmetric)
     vel = Velocity(lambda x, y: case.velocity(x, y)[0], lambda x, y: case.velocity(x, y)[1])
     tr = Traction(lambda x, y: case.traction_north(x, y)[0], lambda x, y: case.traction_north(x, y)[1])
-    f = StokesFlow2D(g, Newtonian(case.eta0), {"west": Symmetry() if case.axisymmetric else vel, "east": vel,
-                                                "south": vel, "north": tr},
-                     body_force=case.body_force, viscosity_factor=case.factor, comm=comm)
+    f = StokesFlow2D(
+        g,
+        Newtonian(case.eta0),
+        {"west": Symmetry() if case.axisymmetric else vel, "east": vel, "south": vel, "north": tr},
+        body_force=case.body_force,
+        viscosity_factor=case.factor,
+        comm=comm,
+    )
     return f.solve()
 
 
@@ -114,8 +135,10 @@ def manufactured_errors(case, n):
     r = solve_manufactured(case, n)
     ue, ve = case.velocity(r["x"], r["y"])
     V = r["volume"]
-    return (np.sqrt(np.sum(V * ((r["u"] - ue) ** 2 + (r["v"] - ve) ** 2)) / V.sum()),
-            l2(r["p"] - case.pressure(r["x"], r["y"]), V))
+    return (
+        np.sqrt(np.sum(V * ((r["u"] - ue) ** 2 + (r["v"] - ve) ** 2)) / V.sum()),
+        l2(r["p"] - case.pressure(r["x"], r["y"]), V),
+    )
 
 
 @pytest.mark.parametrize("case", [Planar(contrast=8.0), Axisymmetric(contrast=6.0)], ids=["planar", "axisymmetric"])
@@ -154,8 +177,9 @@ def test_viscosity_contrast_1e6_converges():
     g = StructuredGrid2D.rectangle(1.0, 1.0, n, n)
     disc = lambda x, y: np.where((x - 0.5) ** 2 + (y - 0.5) ** 2 < 0.2**2, 1e6, 1.0)  # noqa: E731
     shear = Velocity(lambda x, y: y - 0.5, 0.0)
-    f = StokesFlow2D(g, Newtonian(1.0), {"west": shear, "east": shear, "south": shear, "north": shear},
-                     viscosity_factor=disc)
+    f = StokesFlow2D(
+        g, Newtonian(1.0), {"west": shear, "east": shear, "south": shear, "north": shear}, viscosity_factor=disc
+    )
     r = f.solve()
     # Finite-difference Jacobian entries of the unit-viscosity faces next to
     # the disc carry round-off of the 1e6 ones: Newton converges linearly.
@@ -175,8 +199,12 @@ def test_traction_free_surface_hydrostatic():
     """A box of fluid at rest under gravity with a stress-free top: the
     pressure is hydrostatic, p = rho g (H - y), exactly."""
     g = StructuredGrid2D.mapped(12, 16, skewed(0.04))
-    f = StokesFlow2D(g, Newtonian(1.0), {"west": NoSlip(), "east": NoSlip(), "south": NoSlip(), "north": StressFree()},
-                     body_force=(0.0, -9.81 * 1000))
+    f = StokesFlow2D(
+        g,
+        Newtonian(1.0),
+        {"west": NoSlip(), "east": NoSlip(), "south": NoSlip(), "north": StressFree()},
+        body_force=(0.0, -9.81 * 1000),
+    )
     r = f.solve()
     np.testing.assert_allclose(r["p"], 9810 * (1.0 - r["y"]), atol=1e-6 * 9810)
     assert np.abs(r["speed"]).max() < 1e-8
@@ -198,14 +226,20 @@ def test_bad_input():
         StokesFlow2D(channel(8), Newtonian(1.0), {"west": NoSlip(), "south": NoSlip(), "north": NoSlip()})
 
 
+@pytest.mark.slow
 def test_failure_keeps_last_good_state():
     """A solve that cannot converge (one Newton step allowed on a strongly
     nonlinear law) raises SolverError with the reason, and the state goes
     back to the last converged one."""
     granular.set_options({"snes_max_it": 1}, prefix="fail2d_")
     try:
-        f = StokesFlow2D(channel(16), Bingham(1.0, 1.0, 1e-4), {"south": NoSlip(), "north": NoSlip()},
-                         body_force=(4.0, 0.0), options_prefix="fail2d_")
+        f = StokesFlow2D(
+            channel(16),
+            Bingham(1.0, 1.0, 1e-4),
+            {"south": NoSlip(), "north": NoSlip()},
+            body_force=(4.0, 0.0),
+            options_prefix="fail2d_",
+        )
         before = f.state()
         with pytest.raises(granular.SolverError, match="did not converge") as err:
             f.solve()
@@ -226,6 +260,7 @@ def test_same_answer_on_all_ranks_and_alone():
 
 
 @pytest.mark.parametrize("theta_wall", [0.5, 1.0])
+@pytest.mark.slow
 def test_temperature_model_chute_matches_1d(theta_wall):
     """A vertical slot, periodic along the flow, with the granular-temperature
     model (MODELS 2.5), Navier walls at a fixed theta and the pressure
@@ -235,17 +270,30 @@ def test_temperature_model_chute_matches_1d(theta_wall):
     from granular.rheology import Regularization
 
     b, d, p0, eta_max = 0.02, 3e-3, 2000.0, 1e5
-    chute = granular.VerticalChute("silo_hopper", half_width=b, model="granular_temperature", wall="navier",
-                                   slip_length_factor=1.0, wall_temperature=theta_wall,
-                                   regularization=Regularization(eta_max=eta_max, cap_form="smooth"), cells=400)
+    chute = granular.VerticalChute(
+        "silo_hopper",
+        half_width=b,
+        model="granular_temperature",
+        wall="navier",
+        slip_length_factor=1.0,
+        wall_temperature=theta_wall,
+        regularization=Regularization(eta_max=eta_max, cap_form="smooth"),
+        cells=400,
+    )
     ref = chute.solve(pressure=p0)
     errors = []
     for ny in (32, 64):
         g = StructuredGrid2D.rectangle(0.01, 2 * b, 5, ny, grading_y=1.5, cluster_y="both", periodic_x=True)
         model = GranularTemperatureModel(viscosity_max=eta_max, shear_rate_min=1e-9)
-        f = StokesFlow2D(g, model, {"south": NavierSlip(d), "north": NavierSlip(d)}, body_force=(-1000 * 9.81, 0.0),
-                         pressure_reference=p0, theta_boundary={"south": theta_wall, "north": theta_wall},
-                         initial_theta=theta_wall)
+        f = StokesFlow2D(
+            g,
+            model,
+            {"south": NavierSlip(d), "north": NavierSlip(d)},
+            body_force=(-1000 * 9.81, 0.0),
+            pressure_reference=p0,
+            theta_boundary={"south": theta_wall, "north": theta_wall},
+            initial_theta=theta_wall,
+        )
         r = f.solve()
         s = np.abs(r["y"][:, 0] - b)
         u1 = np.interp(s, ref["y"], ref["u"])
@@ -269,8 +317,14 @@ def test_mu_i_chute_approaches_1d_as_regularisation_vanishes():
     m = granular.materials.get("glass_beads")
     ref = granular.VerticalChute(m, half_width=b, model="mu_i", wall="no_slip", cells=400).solve(pressure=p0)
     g = StructuredGrid2D.rectangle(0.01, 2 * b, 5, 32, grading_y=1.5, cluster_y="both", periodic_x=True)
-    f = StokesFlow2D(g, MuIViscosity(m.mu_i(), m.d, m.rho_p, shear_rate_min=10.0), {"south": NoSlip(), "north": NoSlip()},
-                     body_force=(-m.rho_p * 0.6 * 9.81, 0.0), pressure_reference=p0, options_prefix="mu_i_chute_")
+    f = StokesFlow2D(
+        g,
+        MuIViscosity(m.mu_i(), m.d, m.rho_p, shear_rate_min=10.0),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(-m.rho_p * 0.6 * 9.81, 0.0),
+        pressure_reference=p0,
+        options_prefix="mu_i_chute_",
+    )
     errors = []
     for gd in (10.0, 3.0, 1.0, 0.3, 0.1):
         f.viscosity = MuIViscosity(m.mu_i(), m.d, m.rho_p, shear_rate_min=gd)
@@ -295,15 +349,28 @@ def test_friction_walls_coulomb_sticks_and_a_wall_law_sets_the_slip():
     grid = channel(32)
     y = grid.centroids[:, 0, 1]
     parabola = G / (2 * eta) * y * (1 - y)
-    stick = StokesFlow2D(grid, Newtonian(eta), {"south": FrictionWall(0.5), "north": FrictionWall(0.5)},
-                         body_force=(G, 0.0), pressure_reference=p0, options_prefix="coulomb2d_").solve()
-    noslip = StokesFlow2D(grid, Newtonian(eta), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0),
-                          pressure_reference=p0).solve()
+    stick = StokesFlow2D(
+        grid,
+        Newtonian(eta),
+        {"south": FrictionWall(0.5), "north": FrictionWall(0.5)},
+        body_force=(G, 0.0),
+        pressure_reference=p0,
+        options_prefix="coulomb2d_",
+    ).solve()
+    noslip = StokesFlow2D(
+        grid, Newtonian(eta), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0), pressure_reference=p0
+    ).solve()
     np.testing.assert_allclose(stick["u"], noslip["u"], atol=1e-5 * parabola.max())
     law = SaturatingWallFriction(0.5, 1.0, 1.0)
     walls = FrictionWall(law=law, rho_p=rho_p)
-    f = StokesFlow2D(grid, Newtonian(eta), {"south": walls, "north": walls}, body_force=(G, 0.0),
-                     pressure_reference=p0, options_prefix="walllaw2d_")
+    f = StokesFlow2D(
+        grid,
+        Newtonian(eta),
+        {"south": walls, "north": walls},
+        body_force=(G, 0.0),
+        pressure_reference=p0,
+        options_prefix="walllaw2d_",
+    )
     r = f.solve()
     q = (G * 0.5 / p0) / 0.5  # mu_w / mu_inf = v' / (1 + v')
     slip = q / (1 - q) * np.sqrt(p0 / rho_p)
@@ -330,9 +397,16 @@ def test_theta_from_the_wall_law():
     walls = FrictionWall(law=law, rho_p=rho_p)
 
     def slot(theta_wall, prefix, wall=walls):
-        return StokesFlow2D(grid, model, {"south": wall, "north": wall}, body_force=(-rho * g0, 0.0),
-                            pressure_reference=p0, theta_boundary={"south": theta_wall, "north": theta_wall},
-                            initial_theta=1.0, options_prefix=prefix)
+        return StokesFlow2D(
+            grid,
+            model,
+            {"south": wall, "north": wall},
+            body_force=(-rho * g0, 0.0),
+            pressure_reference=p0,
+            theta_boundary={"south": theta_wall, "north": theta_wall},
+            initial_theta=1.0,
+            options_prefix=prefix,
+        )
 
     # Both start from the Navier-wall slot at theta 1 (from rest Newton
     # does not find the cold friction-wall state).
@@ -357,12 +431,24 @@ def test_theta_from_the_wall_law():
     from granular.flow2d import NoSlip as _NoSlip
 
     with pytest.raises(ValueError, match="wall law"):
-        StokesFlow2D(grid, model, {"south": _NoSlip(), "north": walls}, body_force=(-rho * g0, 0.0),
-                     pressure_reference=p0, theta_boundary={"south": "wall_law"})
+        StokesFlow2D(
+            grid,
+            model,
+            {"south": _NoSlip(), "north": walls},
+            body_force=(-rho * g0, 0.0),
+            pressure_reference=p0,
+            theta_boundary={"south": "wall_law"},
+        )
     plain = FrictionWall(law=SaturatingWallFriction(0.5, 1.0, 1.0), rho_p=rho_p)
     with pytest.raises(ValueError, match="no wall temperature"):
-        StokesFlow2D(grid, model, {"south": plain, "north": plain}, body_force=(-rho * g0, 0.0),
-                     pressure_reference=p0, theta_boundary={"south": "wall_law"})
+        StokesFlow2D(
+            grid,
+            model,
+            {"south": plain, "north": plain},
+            body_force=(-rho * g0, 0.0),
+            pressure_reference=p0,
+            theta_boundary={"south": "wall_law"},
+        )
     with pytest.raises(ValueError, match="theta_boundary"):
         slot("hot", "theta_law_bad_")
 
@@ -371,17 +457,31 @@ def test_masked_cells_are_walls():
     """Masking the top quarter of a channel gives, cell for cell, the
     channel of three quarters the height (an obstacle face is a wall face);
     a masked disc in the flow conserves mass through every column."""
-    full = StokesFlow2D(channel(32), Newtonian(2.0), {"south": NoSlip(), "north": NoSlip()}, body_force=(3.0, 0.0),
-                        mask=lambda x, y: y > 0.75).solve()
-    short = StokesFlow2D(StructuredGrid2D.rectangle(0.5, 0.75, 10, 24, periodic_x=True), Newtonian(2.0),
-                         {"south": NoSlip(), "north": NoSlip()}, body_force=(3.0, 0.0)).solve()
+    full = StokesFlow2D(
+        channel(32),
+        Newtonian(2.0),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(3.0, 0.0),
+        mask=lambda x, y: y > 0.75,
+    ).solve()
+    short = StokesFlow2D(
+        StructuredGrid2D.rectangle(0.5, 0.75, 10, 24, periodic_x=True),
+        Newtonian(2.0),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(3.0, 0.0),
+    ).solve()
     np.testing.assert_allclose(full["u"][:24], short["u"], rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(full["p"][:24], short["p"], atol=1e-10)
     assert (full["u"][24:] == 0).all() and full["mask"][24:].all()
     # A disc: the flux through each column of cells is the same.
     g = StructuredGrid2D.rectangle(2.0, 1.0, 40, 20, periodic_x=True)
-    r = StokesFlow2D(g, Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}, body_force=(1.0, 0.0),
-                     mask=lambda x, y: (x - 1.0) ** 2 + (y - 0.5) ** 2 < 0.2**2).solve()
+    r = StokesFlow2D(
+        g,
+        Newtonian(1.0),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(1.0, 0.0),
+        mask=lambda x, y: (x - 1.0) ** 2 + (y - 0.5) ** 2 < 0.2**2,
+    ).solve()
     flux = np.sum(r["u"] * (1.0 / 20), axis=0)
     np.testing.assert_allclose(flux, flux.mean(), rtol=2e-2)
     assert flux.mean() < 1.0 / 12 * 0.95  # the disc obstructs the Poiseuille flux G H^3 / (12 eta)
@@ -392,15 +492,29 @@ def startup_exact(y, t, G, eta, rho, H=1.0, terms=200):
     nu = eta / rho
     u = G / (2 * eta) * y * (H - y)
     for n in range(1, 2 * terms, 2):
-        u -= 4 * G * H**2 / (eta * np.pi**3 * n**3) * np.sin(n * np.pi * y / H) * np.exp(-(n * np.pi / H) ** 2 * nu * t)
+        u -= (
+            4
+            * G
+            * H**2
+            / (eta * np.pi**3 * n**3)
+            * np.sin(n * np.pi * y / H)
+            * np.exp(-((n * np.pi / H) ** 2) * nu * t)
+        )
     return u
 
 
 def startup_flow(cells=64, prefix="startup_"):
-    return StokesFlow2D(channel(cells), Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}, body_force=(4.0, 0.0),
-                        density=1.0, options_prefix=prefix)
+    return StokesFlow2D(
+        channel(cells),
+        Newtonian(1.0),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(4.0, 0.0),
+        density=1.0,
+        options_prefix=prefix,
+    )
 
 
+@pytest.mark.slow
 def test_transient_startup_first_order_in_time():
     """Backward-Euler steps (step(dt), PETSc TS) of the channel started from
     rest by a body force: against the series solution, first order in dt
@@ -422,6 +536,7 @@ def test_transient_startup_first_order_in_time():
         StokesFlow2D(channel(8), Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}).step(0.1)
 
 
+@pytest.mark.slow
 def test_transient_bdf2_second_order_in_time():
     """advance(..., "bdf2") (PETSc TSBDF): the time error against a run of 640
     steps on the same grid falls as dt^2; backward Euler's as dt; the
@@ -457,6 +572,7 @@ def test_transient_bdf2_second_order_in_time():
         f.advance(-0.1, 0.01)
 
 
+@pytest.mark.slow
 def test_transient_temperature_model_reaches_the_steady_state():
     """The granular-temperature slot of test_temperature_model_chute_matches_1d
     started from rest at the wall theta, integrated by adaptive BDF2 (PETSc
@@ -470,9 +586,16 @@ def test_transient_temperature_model_reaches_the_steady_state():
     model = GranularTemperatureModel(viscosity_max=1e5, shear_rate_min=1e-9)
 
     def slot(prefix):
-        return StokesFlow2D(g, model, {"south": NavierSlip(d), "north": NavierSlip(d)}, body_force=(-1000 * 9.81, 0.0),
-                            pressure_reference=p0, theta_boundary={"south": th, "north": th}, initial_theta=th,
-                            options_prefix=prefix)
+        return StokesFlow2D(
+            g,
+            model,
+            {"south": NavierSlip(d), "north": NavierSlip(d)},
+            body_force=(-1000 * 9.81, 0.0),
+            pressure_reference=p0,
+            theta_boundary={"south": th, "north": th},
+            initial_theta=th,
+            options_prefix=prefix,
+        )
 
     steady = slot("slot_steady_").solve()
     granular.set_options({"ts_adapt_type": "basic", "ts_rtol": 1e-3, "ts_atol": 1e-6}, prefix="slot_transient_")
@@ -520,11 +643,22 @@ def test_solvers_may_be_freed_at_different_times_on_different_ranks():
 
 # Ghia, Ghia & Shin (1982), lid-driven cavity at Re = 100: u along the
 # vertical centre line x = 1/2 (lid velocity 1 at y = 1).
-GHIA_RE100 = [(0.9766, 0.84123), (0.9531, 0.68717), (0.8516, 0.23151), (0.7344, 0.00332), (0.6172, -0.13641),
-              (0.5000, -0.20581), (0.4531, -0.21090), (0.2813, -0.15662), (0.1719, -0.10150), (0.1016, -0.06434),
-              (0.0547, -0.03717)]
+GHIA_RE100 = [
+    (0.9766, 0.84123),
+    (0.9531, 0.68717),
+    (0.8516, 0.23151),
+    (0.7344, 0.00332),
+    (0.6172, -0.13641),
+    (0.5000, -0.20581),
+    (0.4531, -0.21090),
+    (0.2813, -0.15662),
+    (0.1719, -0.10150),
+    (0.1016, -0.06434),
+    (0.0547, -0.03717),
+]
 
 
+@pytest.mark.slow
 def test_inertia_lid_driven_cavity_against_ghia():
     """Navier-Stokes (inertia on) in the lid-driven cavity at Re = 100
     against the benchmark of Ghia, Ghia & Shin (their 129^2 grid's values

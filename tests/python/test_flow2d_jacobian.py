@@ -7,9 +7,22 @@ through Newton's counts on a linear problem."""
 import numpy as np
 import pytest
 
-from granular.flow2d import (Bingham, FrictionWall, GranularTemperatureModel, HerschelBulkley, MuIViscosity,
-                             NavierSlip, Newtonian, NoSlip, StokesFlow2D, StressFree, StructuredGrid2D, Symmetry,
-                             Traction, Velocity)
+from granular.flow2d import (
+    Bingham,
+    FrictionWall,
+    GranularTemperatureModel,
+    HerschelBulkley,
+    MuIViscosity,
+    NavierSlip,
+    Newtonian,
+    NoSlip,
+    StokesFlow2D,
+    StressFree,
+    StructuredGrid2D,
+    Symmetry,
+    Traction,
+    Velocity,
+)
 
 # Finite differences carry errors of about sqrt(machine epsilon) relative to
 # the row; a wrong derivative anywhere shows as O(1e-3) or more.
@@ -40,25 +53,33 @@ def smooth_state(flow, p0=50.0, theta0=None):
 
 
 def box_flow(viscosity, south, north=None, west=None, east=None, axisymmetric=False, **kw):
-    boundary = {"south": south, "north": north or StressFree(),
-                "west": west or (Symmetry() if axisymmetric else Velocity(1.0, 0.5)), "east": east or StressFree()}
+    boundary = {
+        "south": south,
+        "north": north or StressFree(),
+        "west": west or (Symmetry() if axisymmetric else Velocity(1.0, 0.5)),
+        "east": east or StressFree(),
+    }
     return StokesFlow2D(skewed_box(axisymmetric=axisymmetric), viscosity, boundary, body_force=(0.3, -2.0), **kw)
 
 
-@pytest.mark.parametrize("name, viscosity", [
-    ("newtonian", Newtonian(2.0)),
-    ("bingham", Bingham(1.0, 0.5, 0.05)),
-    ("herschel_bulkley", HerschelBulkley(1.5, 0.6, 0.3, 0.05)),
-    ("mu_i", None),
-])
+@pytest.mark.parametrize(
+    "name, viscosity",
+    [
+        ("newtonian", Newtonian(2.0)),
+        ("bingham", Bingham(1.0, 0.5, 0.05)),
+        ("herschel_bulkley", HerschelBulkley(1.5, 0.6, 0.3, 0.05)),
+        ("mu_i", None),
+    ],
+)
 @pytest.mark.parametrize("axisymmetric", [False, True])
 def test_exact_jacobian_every_viscosity(name, viscosity, axisymmetric):
     if viscosity is None:
         from granular.rheology import MuI
 
         viscosity = MuIViscosity(MuI(0.38, 0.64, 0.28), 1e-3, 2500.0, shear_rate_min=0.5, viscosity_max=1e3)
-    flow = smooth_state(box_flow(viscosity, NoSlip(), axisymmetric=axisymmetric,
-                                 options_prefix=f"jac_{name}_{int(axisymmetric)}_"))
+    flow = smooth_state(
+        box_flow(viscosity, NoSlip(), axisymmetric=axisymmetric, options_prefix=f"jac_{name}_{int(axisymmetric)}_")
+    )
     assert flow._solver.exact_jacobian
     assert flow.check_jacobian() < TOL
 
@@ -68,12 +89,18 @@ def test_exact_jacobian_every_boundary(wall):
     from granular.rheology import SaturatingWallFriction
 
     law = SaturatingWallFriction(0.5, 0.3, 1.0)
-    south = {"navier": NavierSlip(0.05, u=0.2), "coulomb": FrictionWall(0.05),
-             "wall_law": FrictionWall(law=law, rho_p=2500.0),
-             "wall_law_I": FrictionWall(law=law, rho_p=2500.0, d=1e-3), "symmetry": Symmetry(),
-             "traction": Traction(0.5, -3.0), "moving": Velocity(0.4, 0.1)}[wall]
-    flow = smooth_state(box_flow(Bingham(1.0, 0.3, 0.1), south, north=NavierSlip(0.1),
-                                 options_prefix=f"jac_wall_{wall}_"))
+    south = {
+        "navier": NavierSlip(0.05, u=0.2),
+        "coulomb": FrictionWall(0.05),
+        "wall_law": FrictionWall(law=law, rho_p=2500.0),
+        "wall_law_I": FrictionWall(law=law, rho_p=2500.0, d=1e-3),
+        "symmetry": Symmetry(),
+        "traction": Traction(0.5, -3.0),
+        "moving": Velocity(0.4, 0.1),
+    }[wall]
+    flow = smooth_state(
+        box_flow(Bingham(1.0, 0.3, 0.1), south, north=NavierSlip(0.1), options_prefix=f"jac_wall_{wall}_")
+    )
     assert flow.check_jacobian() < TOL
 
 
@@ -85,8 +112,9 @@ def test_exact_jacobian_temperature_model(theta_wall):
     model = GranularTemperatureModel(d=3e-3, viscosity_max=1e4, shear_rate_min=1e-2)
     south = FrictionWall(law=law, rho_p=1000.0) if theta_wall == "wall_law" else NavierSlip(3e-3)
     theta = {"fixed": {"south": 0.5}, "insulated": {}, "wall_law": {"south": "wall_law"}}[theta_wall]
-    flow = smooth_state(box_flow(model, south, theta_boundary=theta, options_prefix=f"jac_theta_{theta_wall}_"),
-                        p0=500.0, theta0=0.8)
+    flow = smooth_state(
+        box_flow(model, south, theta_boundary=theta, options_prefix=f"jac_theta_{theta_wall}_"), p0=500.0, theta0=0.8
+    )
     assert flow.check_jacobian() < TOL
 
 
@@ -94,9 +122,15 @@ def test_exact_jacobian_masked_cells_and_periodic_grid():
     # nx = 12 is not a multiple of the stencil's five colours: the
     # comparison colours the matrix graph instead of the DMDA.
     g = StructuredGrid2D.rectangle(2.0, 1.0, 12, 10, periodic_x=True)
-    flow = StokesFlow2D(g, Bingham(1.0, 0.2, 0.1), {"south": NoSlip(), "north": FrictionWall(0.3)},
-                        body_force=(1.0, 0.0), mask=lambda x, y: (x - 1.0) ** 2 + (y - 0.5) ** 2 < 0.25**2,
-                        pressure_reference=20.0, options_prefix="jac_mask_")
+    flow = StokesFlow2D(
+        g,
+        Bingham(1.0, 0.2, 0.1),
+        {"south": NoSlip(), "north": FrictionWall(0.3)},
+        body_force=(1.0, 0.0),
+        mask=lambda x, y: (x - 1.0) ** 2 + (y - 0.5) ** 2 < 0.25**2,
+        pressure_reference=20.0,
+        options_prefix="jac_mask_",
+    )
     smooth_state(flow, p0=20.0)
     s = flow.state()
     s[flow.mask] = 0.0
@@ -115,8 +149,14 @@ def test_exact_jacobian_gives_one_newton_step_on_linear_problems():
     counts = {}
     for kind in ("exact", "fd"):
         granular.set_options({"jacobian": kind}, prefix=f"jac_linear_{kind}_")
-        flow = StokesFlow2D(g, Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}, body_force=(4.0, 0.0),
-                            density=1.0, options_prefix=f"jac_linear_{kind}_")
+        flow = StokesFlow2D(
+            g,
+            Newtonian(1.0),
+            {"south": NoSlip(), "north": NoSlip()},
+            body_force=(4.0, 0.0),
+            density=1.0,
+            options_prefix=f"jac_linear_{kind}_",
+        )
         steps = [flow.step(0.01)["newton_iterations"] for _ in range(3)]
         counts[kind] = steps + [flow.solve().diagnostics["newton_iterations"]]
     assert counts["exact"] == [1, 1, 1, 1]
@@ -127,12 +167,14 @@ def test_exact_jacobian_gives_one_newton_step_on_linear_problems():
 def test_exact_jacobian_with_inertia(thermal):
     if thermal:
         model = GranularTemperatureModel(d=3e-3, viscosity_max=1e4, shear_rate_min=1e-2)
-        flow = box_flow(model, NavierSlip(3e-3), theta_boundary={"south": 0.5}, inertia=True,
-                        options_prefix="jac_inertia_theta_")
+        flow = box_flow(
+            model, NavierSlip(3e-3), theta_boundary={"south": 0.5}, inertia=True, options_prefix="jac_inertia_theta_"
+        )
         smooth_state(flow, p0=500.0, theta0=0.8)
     else:
-        flow = smooth_state(box_flow(Newtonian(0.05), NoSlip(), density=2.0, inertia=True,
-                                     options_prefix="jac_inertia_"))
+        flow = smooth_state(
+            box_flow(Newtonian(0.05), NoSlip(), density=2.0, inertia=True, options_prefix="jac_inertia_")
+        )
     assert flow.check_jacobian() < TOL
 
 
@@ -155,8 +197,9 @@ def test_merged_directions_fewer_than_the_box_colouring():
         runs.append((silo.flow.jacobian_directions, silo.solve()))
     (merged, a), (unmerged, b) = runs
     assert merged <= 70 and unmerged == 100
-    assert [lv["newton_iterations"] for lv in a.meta["solver_statistics"]["levels"]] == \
-        [lv["newton_iterations"] for lv in b.meta["solver_statistics"]["levels"]]
+    assert [lv["newton_iterations"] for lv in a.meta["solver_statistics"]["levels"]] == [
+        lv["newton_iterations"] for lv in b.meta["solver_statistics"]["levels"]
+    ]
     for name in ("u", "v", "p"):
         scale = np.abs(b[name]).max()
         np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-9 * scale)
@@ -168,7 +211,13 @@ def test_exact_jacobian_periodic_grid_narrower_or_off_the_periods(nx):
     # nx cells that none divides, or narrower than the stencil (cells
     # reached both ways round), must still give every entry.
     g = StructuredGrid2D.rectangle(0.5 * nx, 1.0, nx, 6, periodic_x=True)
-    flow = StokesFlow2D(g, Bingham(1.0, 0.2, 0.1), {"south": NoSlip(), "north": FrictionWall(0.3)},
-                        body_force=(1.0, -0.5), pressure_reference=20.0, options_prefix=f"jac_periodic_{nx}_")
+    flow = StokesFlow2D(
+        g,
+        Bingham(1.0, 0.2, 0.1),
+        {"south": NoSlip(), "north": FrictionWall(0.3)},
+        body_force=(1.0, -0.5),
+        pressure_reference=20.0,
+        options_prefix=f"jac_periodic_{nx}_",
+    )
     smooth_state(flow, p0=20.0)
     assert flow.check_jacobian() < TOL

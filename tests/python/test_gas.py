@@ -50,12 +50,21 @@ def test_derivatives_by_finite_differences():
     law = rh.ErgunLaw(d=2e-3, **AIR)
     U, eps, h = 0.3, 0.42, 1e-6
     dU, deps = law.pressure_gradient_derivatives(U, eps)
-    assert float(dU) == pytest.approx(float(law.pressure_gradient(U + h, eps) - law.pressure_gradient(U - h, eps)) / (2 * h), rel=1e-7)
-    assert float(deps) == pytest.approx(float(law.pressure_gradient(U, eps + h) - law.pressure_gradient(U, eps - h)) / (2 * h), rel=1e-6)
+    assert float(dU) == pytest.approx(
+        float(law.pressure_gradient(U + h, eps) - law.pressure_gradient(U - h, eps)) / (2 * h), rel=1e-7
+    )
+    assert float(deps) == pytest.approx(
+        float(law.pressure_gradient(U, eps + h) - law.pressure_gradient(U, eps - h)) / (2 * h), rel=1e-6
+    )
     G = float(law.pressure_gradient(U, eps))
     dG, de = law.superficial_velocity_derivatives(G, eps)
-    assert float(dG) == pytest.approx(float(law.superficial_velocity(G * (1 + h), eps) - law.superficial_velocity(G * (1 - h), eps)) / (2 * h * G), rel=1e-6)
-    assert float(de) == pytest.approx(float(law.superficial_velocity(G, eps + h) - law.superficial_velocity(G, eps - h)) / (2 * h), rel=1e-6)
+    assert float(dG) == pytest.approx(
+        float(law.superficial_velocity(G * (1 + h), eps) - law.superficial_velocity(G * (1 - h), eps)) / (2 * h * G),
+        rel=1e-6,
+    )
+    assert float(de) == pytest.approx(
+        float(law.superficial_velocity(G, eps + h) - law.superficial_velocity(G, eps - h)) / (2 * h), rel=1e-6
+    )
 
 
 def test_fluidisation_and_dispersion():

@@ -12,8 +12,9 @@ from granular.flow2d.sequence import coarsened, hierarchy, prolong
 
 
 def test_coarser_grids_are_nested():
-    g = StructuredGrid2D.mapped(8, 12, lambda xi, eta: (xi + 0.1 * eta**2, eta + 0.05 * np.sin(3 * xi)),
-                                axisymmetric=True)
+    g = StructuredGrid2D.mapped(
+        8, 12, lambda xi, eta: (xi + 0.1 * eta**2, eta + 0.05 * np.sin(3 * xi)), axisymmetric=True
+    )
     c = coarsened(g)
     assert (c.nx, c.ny) == (4, 6) and c.axisymmetric
     np.testing.assert_array_equal(c.vertices, g.vertices[::2, ::2])
@@ -42,6 +43,7 @@ def test_prolongation_is_exact_for_linear_fields_inside():
     assert periodic.mean() == pytest.approx(0.0, abs=1e-14)
 
 
+@pytest.mark.slow
 def test_silo_by_grid_sequencing():
     """16 x 80 cells by default in two levels: the outlet ramp on 8 x 40,
     then Newton on 16 x 80 from the prolongated state, in a few
@@ -58,8 +60,7 @@ def test_silo_by_grid_sequencing():
     assert r.meta["solver_statistics"]["linear_solver"] == "lu"
     residual = np.linalg.norm(silo.flow._solver.residual())
     assert residual < 1e-6 * r.diagnostics["newton_iterations"] and residual < 1e-6
-    assert r.diagnostics["discharge_rate"] == pytest.approx(
-        1000.0 * 0.05 * np.pi * silo.outlet_radius**2, rel=1e-3)
+    assert r.diagnostics["discharge_rate"] == pytest.approx(1000.0 * 0.05 * np.pi * silo.outlet_radius**2, rel=1e-3)
     # Grids with no coarser one of at least Silo.COARSEST keep one level (the ramp on the grid itself).
     for cells in ((8, 40), (12, 60)):
         assert len(hierarchy(granular.Silo(cells=cells).grid, 64, min_cells=granular.Silo.COARSEST)) == 1
@@ -67,6 +68,7 @@ def test_silo_by_grid_sequencing():
         silo.solve(levels=0)
 
 
+@pytest.mark.slow
 def test_a_failed_step_does_not_poison_the_next_solves():
     """A step far too large for Newton (the silo's velocities scaled by
     1e5 at once) ends in a failed factorisation; the next solve, from the

@@ -27,22 +27,22 @@ def run_python(code):
 
 
 def test_import_loads_no_heavy_module():
-    out = run_python("import granular; import sys; "
-                     f"print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
+    out = run_python(f"import granular; import sys; print(sorted(m for m in {HEAVY!r} if m in sys.modules))")
     assert out == "[]", f"import granular loaded {out}: import them inside the functions that use them"
 
 
 def test_import_loads_no_optional_io_module():
-    out = run_python("import granular; import sys; "
-                     f"print(sorted(m for m in {OPTIONAL!r} if m in sys.modules))")
+    out = run_python(f"import granular; import sys; print(sorted(m for m in {OPTIONAL!r} if m in sys.modules))")
     assert out == "[]", f"import granular loaded {out}: import them inside the functions that use them"
 
 
 def test_io_and_study_are_attributes_loaded_on_first_use():
-    out = run_python("import sys, granular; "
-                     "before = [m for m in ('granular.io', 'granular.study') if m in sys.modules]; "
-                     "granular.io.save_xdmf; granular.io.read_scene; granular.study.Sweep; "
-                     "print(before, 'io' in dir(granular))")
+    out = run_python(
+        "import sys, granular; "
+        "before = [m for m in ('granular.io', 'granular.study') if m in sys.modules]; "
+        "granular.io.save_xdmf; granular.io.read_scene; granular.study.Sweep; "
+        "print(before, 'io' in dir(granular))"
+    )
     assert out == "[] True"
 
 

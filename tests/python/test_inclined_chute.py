@@ -15,8 +15,7 @@ PHI, G = 0.6, 9.81
 def bagnold(z, H, angle_deg):
     t = math.tan(math.radians(angle_deg))
     I = beads.mu_i().inertial_number(t)
-    return 2.0 / 3.0 * I / beads.d * math.sqrt(PHI * G * math.cos(math.radians(angle_deg))) * (
-        H**1.5 - (H - z) ** 1.5)
+    return 2.0 / 3.0 * I / beads.d * math.sqrt(PHI * G * math.cos(math.radians(angle_deg))) * (H**1.5 - (H - z) ** 1.5)
 
 
 def test_bagnold_profile_and_observed_order():
@@ -57,7 +56,8 @@ def test_surface_plug_with_z0_and_navier_base():
     assert nav.diagnostics["slip_velocity"] == pytest.approx(1.5 * beads.d * nav["shear_rate"][0], rel=1e-12)
     noslip = granular.InclinedChute(beads, depth=H, angle=25.0).solve()
     assert nav.diagnostics["surface_velocity"] == pytest.approx(
-        noslip.diagnostics["surface_velocity"] + nav.diagnostics["slip_velocity"], rel=1e-12)
+        noslip.diagnostics["surface_velocity"] + nav.diagnostics["slip_velocity"], rel=1e-12
+    )
 
 
 def test_phi_closure_uniform_without_surface_shift():
@@ -94,6 +94,5 @@ def test_phi_closure_balances_with_surface_shift():
     # Vanishing dilatancy: the incompressible layer at phi_max.
     stiff = beads.replace(phi_min=beads.phi_max - 1e-7)
     near = granular.InclinedChute(stiff, model="phi_closure", depth=H, angle=angle, z0=z0, cells=800).solve()
-    dense = granular.InclinedChute(beads, depth=H, angle=angle, z0=z0, solid_fraction=beads.phi_max,
-                                   cells=800).solve()
+    dense = granular.InclinedChute(beads, depth=H, angle=angle, z0=z0, solid_fraction=beads.phi_max, cells=800).solve()
     np.testing.assert_allclose(near["u"], dense["u"], rtol=1e-5, atol=1e-9)

@@ -31,33 +31,45 @@ def curved(shift: float = 0.0) -> Result:
     """A curved 3 x 2 grid (nx != ny: a transposition shows) with fields of
     every kind the writer meets."""
     s, t = np.meshgrid(np.linspace(0, 1, 4), np.linspace(0, 1, 3))
-    vertices = np.stack([s + 0.3 * t, 0.5 * t + 0.1 * s ** 2], axis=-1)
+    vertices = np.stack([s + 0.3 * t, 0.5 * t + 0.1 * s**2], axis=-1)
     ny, nx = 2, 3
     rng = np.random.default_rng(7)
     centres = 0.25 * (vertices[:-1, :-1] + vertices[1:, :-1] + vertices[:-1, 1:] + vertices[1:, 1:])
     return Result(
-        fields={"u": rng.standard_normal((ny, nx)) + shift, "v": rng.standard_normal((ny, nx)),
-                "p": np.arange(6.0).reshape(ny, nx), "phi": rng.random((ny + 1, nx + 1)),
-                "traction": rng.random((ny, nx, 2)), "stress": rng.random((ny, nx, 3)),
-                "label": np.arange(6, dtype=np.int16).reshape(ny, nx), "mask": np.eye(2, 3, dtype=bool),
-                "small": np.full((ny, nx), 0.5, np.float32), "wall_z": np.linspace(0, 1, 7)},
+        fields={
+            "u": rng.standard_normal((ny, nx)) + shift,
+            "v": rng.standard_normal((ny, nx)),
+            "p": np.arange(6.0).reshape(ny, nx),
+            "phi": rng.random((ny + 1, nx + 1)),
+            "traction": rng.random((ny, nx, 2)),
+            "stress": rng.random((ny, nx, 3)),
+            "label": np.arange(6, dtype=np.int16).reshape(ny, nx),
+            "mask": np.eye(2, 3, dtype=bool),
+            "small": np.full((ny, nx), 0.5, np.float32),
+            "wall_z": np.linspace(0, 1, 7),
+        },
         grid={"vertices": vertices, "x": centres[..., 0], "y": centres[..., 1], "volume": np.ones((ny, nx))},
-        diagnostics={"converged": True, "cells": ny * nx, "flux": 0.25, "profile": np.arange(3.0)})
+        diagnostics={"converged": True, "cells": ny * nx, "flux": 0.25, "profile": np.arange(3.0)},
+    )
 
 
 @pytest.fixture(scope="module")
 def stokes():
     grid = StructuredGrid2D.rectangle(1.0, 0.5, 4, 3)
-    flow = StokesFlow2D(grid, Newtonian(1.0), {s: NoSlip() for s in ("west", "east", "south", "north")},
-                        body_force=(1.0, -2.0))
+    flow = StokesFlow2D(
+        grid, Newtonian(1.0), {s: NoSlip() for s in ("west", "east", "south", "north")}, body_force=(1.0, -2.0)
+    )
     return flow.solve()
 
 
 def profile() -> Result:
     y = np.linspace(0.0, 1.0, 6)
-    return Result(fields={"u": 1 - y ** 2, "tau": 2 * y, "p": np.full(6, 3.0), "I": 0.1 * y, "phase": np.arange(6)},
-                  grid={"y": y}, diagnostics={"flow_rate": 0.5, "static": False},
-                  history={"residual": np.array([1.0, 1e-9])})
+    return Result(
+        fields={"u": 1 - y**2, "tau": 2 * y, "p": np.full(6, 3.0), "I": 0.1 * y, "phase": np.arange(6)},
+        grid={"y": y},
+        diagnostics={"flow_rate": 0.5, "static": False},
+        history={"residual": np.array([1.0, 1e-9])},
+    )
 
 
 def cells_of(vertices):
@@ -79,8 +91,7 @@ def test_meshio_reads_a_stokes_solution(shared_dir, stokes):
     np.testing.assert_array_equal(mesh.points[:, :2], vertices.reshape(-1, 2))
     assert not mesh.points[:, 2].any()
     # Cell k is the grid cell (j, i) = divmod(k, nx): its corners and its values.
-    np.testing.assert_array_equal(mesh.points[mesh.cells[0].data][..., :2],
-                                  cells_of(vertices).reshape(-1, 4, 2))
+    np.testing.assert_array_equal(mesh.points[mesh.cells[0].data][..., :2], cells_of(vertices).reshape(-1, 4, 2))
     for name in ("u", "v", "p", "speed", "viscosity", "x", "y", "volume"):
         np.testing.assert_array_equal(mesh.cell_data[name][0], stokes[name].ravel(), err_msg=name)
     velocity = mesh.cell_data["velocity"][0]
@@ -106,16 +117,16 @@ def test_meshio_reads_every_kind_of_array(shared_dir):
     np.testing.assert_array_equal(mesh.points[:, :2], result.grid["vertices"].reshape(-1, 2))
     cd, pd = mesh.cell_data, mesh.point_data
     np.testing.assert_array_equal(cd["p"][0], np.arange(6.0))
-    np.testing.assert_array_equal(pd["phi"], result["phi"].ravel())           # node-centred
+    np.testing.assert_array_equal(pd["phi"], result["phi"].ravel())  # node-centred
     np.testing.assert_array_equal(cd["stress"][0], result["stress"].reshape(6, 3))
-    traction = cd["traction"][0]                                               # 2 components -> 3
+    traction = cd["traction"][0]  # 2 components -> 3
     assert traction.shape == (6, 3) and not traction[:, 2].any()
     np.testing.assert_array_equal(traction[:, :2], result["traction"].reshape(6, 2))
     assert cd["small"][0].dtype == np.float32
     assert cd["label"][0].dtype == np.int32 and list(cd["label"][0]) == list(range(6))
-    np.testing.assert_array_equal(cd["mask"][0], np.eye(2, 3).ravel())        # booleans as 0/1
-    assert "wall_z" not in cd and "wall_z" not in pd                           # a 1-D profile: not on the mesh
-    assert "/fields/wall_z" in xdmf_path.read_text()                           # but named in a comment
+    np.testing.assert_array_equal(cd["mask"][0], np.eye(2, 3).ravel())  # booleans as 0/1
+    assert "wall_z" not in cd and "wall_z" not in pd  # a 1-D profile: not on the mesh
+    assert "/fields/wall_z" in xdmf_path.read_text()  # but named in a comment
 
 
 def test_plain_xdmf(shared_dir):
@@ -130,7 +141,7 @@ def test_plain_xdmf(shared_dir):
     assert (topology.get("TopologyType"), topology.get("NumberOfElements")) == ("Quadrilateral", "6")
     assert geometry.get("GeometryType") == "XYZ"
     items = root.findall(".//DataItem")
-    assert len(items) == 2 + len(grid.findall("Attribute"))   # topology, geometry, one per attribute
+    assert len(items) == 2 + len(grid.findall("Attribute"))  # topology, geometry, one per attribute
     numpy_type = {("Float", "4"): "float32", ("Float", "8"): "float64", ("Int", "4"): "int32", ("Int", "8"): "int64"}
     with h5py.File(shared_dir / "plain.h5", "r") as f:
         for item in items:
@@ -149,9 +160,9 @@ def test_write_xdmf_on_a_saved_file_and_moved(shared_dir):
     result = curved()
     h5_path = result.save(shared_dir / "data" / "run.h5")
     with h5py.File(h5_path, "r") as f:
-        assert "xdmf" not in f                       # Result.save alone writes no XDMF view
+        assert "xdmf" not in f  # Result.save alone writes no XDMF view
     view = write_xdmf(h5_path, shared_dir / "views" / "run.xdmf")
-    again = write_xdmf(h5_path, shared_dir / "views" / "run.xdmf")   # renews the view: same file
+    again = write_xdmf(h5_path, shared_dir / "views" / "run.xdmf")  # renews the view: same file
     assert view == again
     # The pair moves together: the reference is relative.
     moved = shared_dir / "moved"
@@ -195,7 +206,7 @@ def test_vtk_legacy_xdmf_reader(shared_dir, stokes):
     out = reader.GetOutputDataObject(0)
     ny, nx = stokes["u"].shape
     assert (out.GetNumberOfCells(), out.GetNumberOfPoints()) == (nx * ny, (nx + 1) * (ny + 1))
-    assert {out.GetCellType(k) for k in range(out.GetNumberOfCells())} == {9}   # VTK_QUAD
+    assert {out.GetCellType(k) for k in range(out.GetNumberOfCells())} == {9}  # VTK_QUAD
     array = lambda name: numpy_support.vtk_to_numpy(out.GetCellData().GetArray(name))  # noqa: E731
     np.testing.assert_array_equal(array("u"), stokes["u"].ravel())
     np.testing.assert_array_equal(array("velocity")[:, 1], stokes["v"].ravel())
@@ -224,7 +235,7 @@ def test_datasets_carry_units(shared_dir, stokes):
     assert units["fields/u"] == units["fields/v"] == units["fields/speed"] == "m/s"
     assert units["fields/p"] == "Pa" and units["fields/viscosity"] == "Pa s"
     assert units["grid/vertices"] == units["grid/x"] == units["grid/y"] == "m"
-    assert units["grid/volume"] is None            # m^2 or m^3/rad: not known from the name
+    assert units["grid/volume"] is None  # m^2 or m^3/rad: not known from the name
     h5_path, _ = save_xdmf(stokes, shared_dir / "units_view")
     with h5py.File(h5_path, "r") as f:
         assert f["xdmf/cell/u"].attrs["units"] == "m/s" and f["xdmf/cell/velocity"].attrs["units"] == "m/s"
@@ -237,7 +248,7 @@ def test_units_of_a_profile_file(shared_dir):
         assert f["grid/y"].attrs["units"] == "m" and f["fields/tau"].attrs["units"] == "Pa"
         assert f["fields/I"].attrs["units"] == "1" and "units" not in f["fields/phase"].attrs
     back = load(path)
-    assert set(back.fields) == set(profile().fields)   # the attributes load as nothing else
+    assert set(back.fields) == set(profile().fields)  # the attributes load as nothing else
 
 
 # -- xarray and pandas -------------------------------------------------------------------------
@@ -252,8 +263,8 @@ def test_to_xarray_profile():
         assert ds[name].dims == ("y",)
         np.testing.assert_array_equal(ds[name].values, r[name])
     assert ds["u"].attrs["units"] == "m/s" and ds["y"].attrs["units"] == "m" and "units" not in ds["phase"].attrs
-    assert ds.attrs["flow_rate"] == 0.5 and ds.attrs["static"] == 0      # booleans as 0/1
-    assert "residual" not in ds                                           # histories stay in the Result
+    assert ds.attrs["flow_rate"] == 0.5 and ds.attrs["static"] == 0  # booleans as 0/1
+    assert "residual" not in ds  # histories stay in the Result
     np.testing.assert_array_equal(ds["u"].sel(y=1.0).values, 0.0)
 
 
@@ -278,12 +289,12 @@ def test_to_xarray_curved_keeps_every_array():
     ds = r.to_xarray()
     assert ds["phi"].dims == ("j_node", "i_node")
     assert ds["stress"].dims == ("j", "i", "stress_dim_2")
-    assert ds["wall_z"].dims == ("wall_z_dim_0",)                   # not on the grid: a dimension of its own
+    assert ds["wall_z"].dims == ("wall_z_dim_0",)  # not on the grid: a dimension of its own
     np.testing.assert_array_equal(ds["mask"].values, r["mask"])
 
 
 def test_to_xarray_without_xarray(monkeypatch):
-    monkeypatch.setitem(sys.modules, "xarray", None)                # import xarray now raises ImportError
+    monkeypatch.setitem(sys.modules, "xarray", None)  # import xarray now raises ImportError
     with pytest.raises(ImportError, match="'xarray'.*pip install xarray"):
         profile().to_xarray()
 

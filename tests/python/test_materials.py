@@ -9,8 +9,17 @@ import granular.materials as gm
 
 def test_all_materials_listed_and_build_what_they_can():
     names = gm.names()
-    for required in ("glass_beads", "silo_hopper", "silo_flat_bottom", "steel_grit", "zinc_grit",
-                     "iron_beads", "glass_beads_shear_cell", "moving_bed", "dem_yield_stress"):
+    for required in (
+        "glass_beads",
+        "silo_hopper",
+        "silo_flat_bottom",
+        "steel_grit",
+        "zinc_grit",
+        "iron_beads",
+        "glass_beads_shear_cell",
+        "moving_bed",
+        "dem_yield_stress",
+    ):
         assert required in names
     g = gm.get("glass_beads")
     assert g.mu_i().mu(0.0) == pytest.approx(math.tan(math.radians(20.9)))

@@ -45,8 +45,10 @@ def test_balances_and_ergun_everywhere():
 
 
 def test_maldistribution_grows_with_wall_friction():
-    bypass = [bed(wall=mw).solve(froude=0.5, pressure_gradient=2000.0).diagnostics["bypass_fraction"]
-              for mw in (0.9, 1.02, 1.05, 1.1)]
+    bypass = [
+        bed(wall=mw).solve(froude=0.5, pressure_gradient=2000.0).diagnostics["bypass_fraction"]
+        for mw in (0.9, 1.02, 1.05, 1.1)
+    ]
     # Below mu_0 = 1 the bed slides as a plug: uniform porosity, no bypass.
     assert bypass[0] == pytest.approx(0.0, abs=1e-12)
     assert bypass[1] < bypass[2] < bypass[3]
@@ -234,8 +236,9 @@ def test_coulomb_wall_band_scales_with_width(mu_w):
         assert abs(band - frac * b_d * D) <= y[k] - y[k - 1]
         bands.append(band / (b_d * D))
         # The wall porosity: I_wall = (mu_w - mu_0)/b_mu whatever b.
-        assert r.diagnostics["porosity_wall"] == pytest.approx(1 - m.phi_max + m.dilatancy_slope * (mu_w - 1) / 2,
-                                                               rel=1e-12)
+        assert r.diagnostics["porosity_wall"] == pytest.approx(
+            1 - m.phi_max + m.dilatancy_slope * (mu_w - 1) / 2, rel=1e-12
+        )
     # Self-similar in x/b: the band is thinner than one grain for
     # b/d < 1/frac, and the model still dilates it as a continuum.
     assert max(bands) == pytest.approx(min(bands), rel=1e-9)
@@ -282,16 +285,19 @@ def test_constant_wall_law_is_a_coulomb_wall():
 
 
 # -- bad operating points --------------------------------------------------------
-@pytest.mark.parametrize("kw, name", [
-    (dict(froude=-1.0, pressure_gradient=1000.0), "froude"),
-    (dict(froude=float("nan"), pressure_gradient=1000.0), "froude"),
-    (dict(solids_flow_rate=-1.0, pressure_gradient=1000.0), "solids_flow_rate"),
-    (dict(solids_flow_rate=0.0, pressure_gradient=1000.0), "solids_flow_rate"),
-    (dict(froude=0.5, gas_flow_rate=-1e-3), "gas_flow_rate"),
-    (dict(froude=0.5, gas_flow_rate=0.0), "gas_flow_rate"),
-    (dict(froude=0.5, pressure_gradient=-1.0), "pressure_gradient"),
-    (dict(froude=0.5, pressure_gradient=float("inf")), "pressure_gradient"),
-])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        (dict(froude=-1.0, pressure_gradient=1000.0), "froude"),
+        (dict(froude=float("nan"), pressure_gradient=1000.0), "froude"),
+        (dict(solids_flow_rate=-1.0, pressure_gradient=1000.0), "solids_flow_rate"),
+        (dict(solids_flow_rate=0.0, pressure_gradient=1000.0), "solids_flow_rate"),
+        (dict(froude=0.5, gas_flow_rate=-1e-3), "gas_flow_rate"),
+        (dict(froude=0.5, gas_flow_rate=0.0), "gas_flow_rate"),
+        (dict(froude=0.5, pressure_gradient=-1.0), "pressure_gradient"),
+        (dict(froude=0.5, pressure_gradient=float("inf")), "pressure_gradient"),
+    ],
+)
 def test_bad_rates_name_their_parameter(kw, name):
     with pytest.raises(ValueError, match=name):
         bed().solve(**kw)
@@ -311,13 +317,15 @@ def test_above_fluidisation_is_refused():
         b.solve(froude=0.5, gas_flow_rate=1.01 * most)
 
 
-@pytest.mark.parametrize("phi_max, name", [(1.2, "phi_max"), (0.0, "phi_max"), (-0.1, "phi_max"),
-                                           (float("nan"), "phi_max"), (1.0, "eps")])
+@pytest.mark.parametrize(
+    "phi_max, name", [(1.2, "phi_max"), (0.0, "phi_max"), (-0.1, "phi_max"), (float("nan"), "phi_max"), (1.0, "eps")]
+)
 def test_porosity_outside_the_unit_interval_is_refused(phi_max, name):
     # eps_min = 1 - phi_max outside (0, 1): a grain fraction above one, none,
-    # or no pores for the gas.
-    material = granular.materials.get("moving_bed").replace(phi_max=phi_max)
+    # or no pores for the gas. A solid fraction outside (0, 1] is refused by
+    # the material itself, no pores by the bed.
     with pytest.raises(ValueError, match=name):
+        material = granular.materials.get("moving_bed").replace(phi_max=phi_max)
         granular.MovingBed(material=material, half_width=0.02).solve(froude=0.5, pressure_gradient=1000.0)
 
 

@@ -59,7 +59,8 @@ def both(geometry, froude, G, mu_w, cells, **kw):
     bed = ref.Bed(geometry=geometry, half_width=B, mu_w=mu_w, cells=cells)
     r_ref = ref.solve(bed, froude, G, **kw)
     r = granular.MovingBed(half_width=B, wall=mu_w, geometry=geometry, cells=cells).solve(
-        froude=froude, pressure_gradient=G)
+        froude=froude, pressure_gradient=G
+    )
     return bed, r_ref, r
 
 
@@ -91,16 +92,19 @@ def test_agrees_with_the_independent_implementation(geometry, froude, G, mu_w, w
     def field(a, b):
         return np.max(np.abs(a - b)) / np.max(np.abs(b))
 
-    diff = {"porosity": field(r["porosity"], e["eps"]),
-            "solids velocity": field(r["solids_velocity"], e["u"]),
-            "gas flux": field(r["gas_superficial_velocity"], e["q"]),
-            "relative gas flux U": field(r["gas_relative_superficial_velocity"], e["U"]) if G > 0 else 0.0,
-            "pressure": abs(d["pressure"] / e["p"] - 1),
-            "slip (over max velocity)": abs(d["slip_velocity"] - e["slip"]) / umax,
-            "bypass": abs(d["bypass_fraction"] - e["bypass"]) / max(e["bypass"], 1e-300)
-            if e["bypass"] > 1e-12 else abs(d["bypass_fraction"]),
-            "gas flow rate": abs(d["gas_flow_rate"] / e["gas_flow"] - 1),
-            "solids flow rate": abs(d["solids_flow_rate"] / e["solids_flow"] - 1)}
+    diff = {
+        "porosity": field(r["porosity"], e["eps"]),
+        "solids velocity": field(r["solids_velocity"], e["u"]),
+        "gas flux": field(r["gas_superficial_velocity"], e["q"]),
+        "relative gas flux U": field(r["gas_relative_superficial_velocity"], e["U"]) if G > 0 else 0.0,
+        "pressure": abs(d["pressure"] / e["p"] - 1),
+        "slip (over max velocity)": abs(d["slip_velocity"] - e["slip"]) / umax,
+        "bypass": abs(d["bypass_fraction"] - e["bypass"]) / max(e["bypass"], 1e-300)
+        if e["bypass"] > 1e-12
+        else abs(d["bypass_fraction"]),
+        "gas flow rate": abs(d["gas_flow_rate"] / e["gas_flow"] - 1),
+        "solids flow rate": abs(d["solids_flow_rate"] / e["solids_flow"] - 1),
+    }
     bad = {name: v for name, v in diff.items() if not v <= tol}
     assert not bad, f"{what}: differences beyond 0.5 theta = {tol:.2e}: {bad}"
     assert d["gas_reverses_at_centre"] == e["gas_reverses_at_centre"]
@@ -147,7 +151,8 @@ def test_both_refuse_the_same_points(geometry, froude, G, kind):
     assert info.value.kind == kind
     with pytest.raises((granular.SolverError, ValueError)):
         granular.MovingBed(half_width=B, wall=1.1, geometry=geometry, cells=200).solve(
-            froude=froude, pressure_gradient=G)
+            froude=froude, pressure_gradient=G
+        )
 
 
 def test_wall_friction_beyond_the_closure_is_refused():

@@ -64,14 +64,30 @@ def run_script(code: str, tmp_path: Path, ranks: int = 1, args=()) -> subprocess
 def make_result() -> Result:
     y = np.linspace(0.0, 1.0, 6)
     return Result(
-        fields={"u": np.outer(y, np.arange(1.0, 4.0)), "p": 1e3 * (1.0 - y), "phase": np.array([0, 1, 1, 2, 0, 1]),
-                "mask": y > 0.5},
+        fields={
+            "u": np.outer(y, np.arange(1.0, 4.0)),
+            "p": 1e3 * (1.0 - y),
+            "phase": np.array([0, 1, 1, 2, 0, 1]),
+            "mask": y > 0.5,
+        },
         grid={"y": y},
-        diagnostics={"flow_rate": 0.25, "iterations": 12, "regime": "dense", "converged": True,
-                     "slip_length": math.inf, "wall_stress": np.array([1.5, 2.5]), "peak": np.array(3.0)},
+        diagnostics={
+            "flow_rate": 0.25,
+            "iterations": 12,
+            "regime": "dense",
+            "converged": True,
+            "slip_length": math.inf,
+            "wall_stress": np.array([1.5, 2.5]),
+            "peak": np.array(3.0),
+        },
         history={"residual": np.array([1.0, 1e-3, 1e-8])},
-        meta={"scene": {"kind": "chute", "angle": 24.0}, "parameters": {"mu_s": 0.38, "I0": 0.279},
-              "model_level": "mu(I)", "solver_statistics": {"newton_its": 7}})
+        meta={
+            "scene": {"kind": "chute", "angle": 24.0},
+            "parameters": {"mu_s": 0.38, "I0": 0.279},
+            "model_level": "mu(I)",
+            "solver_statistics": {"newton_its": 7},
+        },
+    )
 
 
 def same(a: Result, b: Result, created: bool = True) -> bool:
@@ -97,6 +113,7 @@ def same(a: Result, b: Result, created: bool = True) -> bool:
 
     def meta(r: Result) -> dict:
         return r.meta if created else {k: v for k, v in r.meta.items() if k != "created"}
+
     return meta(a) == meta(b)
 
 
@@ -120,9 +137,11 @@ def test_result_keeps_infinite_scalar_diagnostics_nan_entries_and_histories():
 
     diag = wall_diagnostics(np.linspace(0.0, 1.0, 5), np.full(5, 0.3), wall_shear_rate=0.0)
     assert diag["slip_length"] == math.inf
-    r = Result({"u": np.full(5, 0.3)}, diagnostics=dict(diag, margin=-math.inf, fit_error=math.nan,
-                                                        stderr=np.array([0.1, math.nan])),
-               history={"residual": np.array([1.0, math.inf, math.nan])})
+    r = Result(
+        {"u": np.full(5, 0.3)},
+        diagnostics=dict(diag, margin=-math.inf, fit_error=math.nan, stderr=np.array([0.1, math.nan])),
+        history={"residual": np.array([1.0, math.inf, math.nan])},
+    )
     assert r.diagnostics["slip_length"] == math.inf and r.diagnostics["margin"] == -math.inf
 
 
@@ -244,11 +263,11 @@ def _heap_object_size_offsets(data: bytes) -> list:
     collection ("GCOL") of an HDF5 file with 8-byte lengths."""
     out, at = [], data.find(b"GCOL\x01\x00\x00\x00")
     while at >= 0:
-        end = at + int.from_bytes(data[at + 8:at + 16], "little")
+        end = at + int.from_bytes(data[at + 8 : at + 16], "little")
         p = at + 16
         while p + 16 <= end:
-            index = int.from_bytes(data[p:p + 2], "little")
-            size = int.from_bytes(data[p + 8:p + 16], "little")
+            index = int.from_bytes(data[p : p + 2], "little")
+            size = int.from_bytes(data[p + 8 : p + 16], "little")
             out.append(p + 8)
             if index == 0 or size == 0:
                 break  # the free space: the rest of the collection
@@ -257,7 +276,7 @@ def _heap_object_size_offsets(data: bytes) -> list:
     return out
 
 
-_LOAD_FLIPPED = r'''
+_LOAD_FLIPPED = r"""
 import json, sys
 import numpy as np
 import granular
@@ -279,10 +298,11 @@ for offset, value in json.loads(open(sys.argv[2] + "/flips.json").read()):
         outcome = {"kind": "error", "type": type(err).__name__, "value_error": isinstance(err, ValueError),
                    "named": target in str(err), "message": str(err)[:300]}
     print(json.dumps(dict(outcome, offset=offset)), flush=True)
-'''
+"""
 
 
 @serial_only
+@pytest.mark.slow
 def test_load_of_byte_flipped_files_returns_the_data_or_raises(tmp_path):
     """About 150 copies of a result file, each with one byte changed: at
     evenly spaced offsets over the whole file (every byte value inverted),
@@ -305,17 +325,23 @@ def test_load_of_byte_flipped_files_returns_the_data_or_raises(tmp_path):
     assert 100 <= len(flips) <= 170
     (tmp_path / "flips.json").write_text(json.dumps(flips))
     try:
-        run = subprocess.run([sys.executable, "-c", _LOAD_FLIPPED, str(path), str(tmp_path),
-                              str(Path(__file__).parent)], capture_output=True, text=True, env=clean_env(),
-                             timeout=HANG_DETECTOR_S)
+        run = subprocess.run(
+            [sys.executable, "-c", _LOAD_FLIPPED, str(path), str(tmp_path), str(Path(__file__).parent)],
+            capture_output=True,
+            text=True,
+            env=clean_env(),
+            timeout=HANG_DETECTOR_S,
+        )
     except subprocess.TimeoutExpired as err:
         out = err.stdout or b""
         lines = (out.decode() if isinstance(out, bytes) else out).splitlines()
         pytest.fail(f"a load hung: the last one started was {lines[-1] if lines else 'the first'}")
     lines = [json.loads(line) for line in run.stdout.splitlines()]
     outcomes = [o for o in lines if "start" not in o]
-    assert run.returncode == 0, (f"the child died (rc {run.returncode}) loading the file flipped at "
-                                 f"{lines[-1] if lines else None}: {run.stderr[-2000:]}")
+    assert run.returncode == 0, (
+        f"the child died (rc {run.returncode}) loading the file flipped at "
+        f"{lines[-1] if lines else None}: {run.stderr[-2000:]}"
+    )
     assert len(outcomes) == len(flips)
     wrong = [o for o in outcomes if o["kind"] == "different"]
     assert not wrong, f"loads returned altered data without an error: {wrong}"
@@ -336,7 +362,7 @@ def test_excepthook_only_on_several_ranks():
     assert getattr(sys.excepthook, "_granular_abort", False) == installed
 
 
-_RAISE_ON_RANK_ONE = '''
+_RAISE_ON_RANK_ONE = """
 import sys
 import granular
 from mpi4py import MPI
@@ -355,12 +381,13 @@ elif where == "solve":
         raise RuntimeError("rank one fails before the solve")
     flow.solve()
 print("rank", comm.rank, "went on", flush=True)
-'''
+"""
 
 
 @serial_only
 @needs_mpirun
 @pytest.mark.parametrize("where", ["barrier", "solve"])
+@pytest.mark.mpi
 def test_exception_on_one_rank_aborts_the_job(tmp_path, where):
     r = run_script(_RAISE_ON_RANK_ONE, tmp_path, ranks=2, args=[where])
     assert r.returncode != 0
@@ -392,9 +419,11 @@ def test_canonical_hash_compares_values():
         h(object())
 
 
-json_values = st.recursive(st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
-                           lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=4), inner,
-                                                                                       max_size=4), max_leaves=20)
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=4), inner, max_size=4),
+    max_leaves=20,
+)
 
 
 @settings(max_examples=80, deadline=None)
@@ -413,19 +442,24 @@ def test_require_same_on_all_ranks_in_process():
     if COMM.Get_size() == 1:
         require_same_on_all_ranks(COMM, "cells", (10 + COMM.rank, 20))
         return
-    with pytest.raises(ValueError, match=r"^the \d+ ranks of the communicator were given different values of cells: "
-                                         r".* \(rank \d+ has cells = \(1\d, 20\)\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"^the \d+ ranks of the communicator were given different values of cells: "
+        r".* \(rank \d+ has cells = \(1\d, 20\)\)",
+    ):
         require_same_on_all_ranks(COMM, "cells", (10 + COMM.rank, 20))
     with pytest.raises(ValueError, match=r"different values of outlet_velocity, ramp: "):
-        require_all_same(COMM, {"cells": (10, 20), "outlet_velocity": 0.05 * (1 + COMM.rank),
-                                "ramp": [0.1, 1.0] if COMM.rank else [1.0]})
+        require_all_same(
+            COMM,
+            {"cells": (10, 20), "outlet_velocity": 0.05 * (1 + COMM.rank), "ramp": [0.1, 1.0] if COMM.rank else [1.0]},
+        )
     # A value one rank cannot encode: every rank raises (none is left waiting).
     with pytest.raises(TypeError, match="cannot be compared"):
         require_same_on_all_ranks(COMM, "solver", object() if COMM.rank == 0 else 1.0)
     COMM.Barrier()
 
 
-_DISAGREE = '''
+_DISAGREE = """
 import json
 import granular
 from mpi4py import MPI
@@ -449,19 +483,27 @@ except ValueError as err:
     outcomes.append("refused: " + str(err))
 with open(f"outcomes-{comm.rank}.json", "w") as out:  # not stdout: mpirun interleaves the ranks' output
     json.dump(outcomes, out)
-'''
+"""
 
 
 @serial_only
 @needs_mpirun
+@pytest.mark.mpi
 def test_ranks_given_different_parameters_refuse_instead_of_hanging(tmp_path):
-    r = subprocess.run(["mpirun", "-n", "2", sys.executable, "-c", textwrap.dedent(_DISAGREE)], cwd=tmp_path,
-                       capture_output=True, text=True, env=clean_env(), timeout=HANG_DETECTOR_S)
+    r = subprocess.run(
+        ["mpirun", "-n", "2", sys.executable, "-c", textwrap.dedent(_DISAGREE)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=clean_env(),
+        timeout=HANG_DETECTOR_S,
+    )
     assert r.returncode == 0, r.stderr
     for rank in range(2):
         cells, sweep = json.loads((tmp_path / f"outcomes-{rank}.json").read_text())
         assert cells.startswith("refused: the 2 ranks of the communicator were given different values of cells:")
         assert cells.endswith(f"(rank {rank} has cells = (8, {12 + 4 * rank}))")
-        assert sweep.startswith("refused: the 2 ranks of the communicator were given different values of the "
-                                "sweep's cases:")
+        assert sweep.startswith(
+            "refused: the 2 ranks of the communicator were given different values of the sweep's cases:"
+        )
     assert not (tmp_path / "sweep.h5").exists()  # refused before anything was written

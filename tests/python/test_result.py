@@ -27,13 +27,22 @@ def make_result(**overrides) -> Result:
     parts = dict(
         fields={"u": np.outer(y, np.arange(3.0)), "phase": np.array([0, 1, 1, 2, 0])},
         grid={"y": y},
-        diagnostics={"flow_rate": 0.25, "iterations": 12, "regime": "dense", "converged": True,
-                     "wall_stress": np.array([1.5, 2.5])},
+        diagnostics={
+            "flow_rate": 0.25,
+            "iterations": 12,
+            "regime": "dense",
+            "converged": True,
+            "wall_stress": np.array([1.5, 2.5]),
+        },
         history={"residual": np.array([1.0, 1e-3, 1e-8])},
-        meta={"scene": {"kind": "chute", "geometry": {"angle": 24.0, "walls": [0.0, 1.0]}},
-              "parameters": {"mu_s": 0.38, "mu_2": 0.64, "I0": 0.279},
-              "model_level": "mu(I)", "regularization": {"kind": "bercovier", "eps": 1e-6},
-              "solver_options": {"snes_rtol": 1e-10}, "solver_statistics": {"newton_its": 7}},
+        meta={
+            "scene": {"kind": "chute", "geometry": {"angle": 24.0, "walls": [0.0, 1.0]}},
+            "parameters": {"mu_s": 0.38, "mu_2": 0.64, "I0": 0.279},
+            "model_level": "mu(I)",
+            "regularization": {"kind": "bercovier", "eps": 1e-6},
+            "solver_options": {"snes_rtol": 1e-10},
+            "solver_statistics": {"newton_its": 7},
+        },
     )
     parts.update(overrides)
     return Result(**parts)
@@ -73,9 +82,17 @@ def test_file_layout(shared_dir):
     with h5py.File(path, "r") as f:
         assert f.attrs["format"] == "granular.result" and f.attrs["format_version"] == 1
         assert set(f) == {"meta", "grid", "fields", "diagnostics", "history"}
-        assert set(f["meta"].attrs) == {"version", "created", "scene", "parameters", "model_level",
-                                        "regularization", "solver_options", "solver_statistics",
-                                        "model_selection"}
+        assert set(f["meta"].attrs) == {
+            "version",
+            "created",
+            "scene",
+            "parameters",
+            "model_level",
+            "regularization",
+            "solver_options",
+            "solver_statistics",
+            "model_selection",
+        }
         assert json.loads(f["meta"].attrs["model_level"]) == "mu(I)"
         assert f["diagnostics"].attrs["flow_rate"] == 0.25
         assert f["diagnostics/wall_stress"].shape == (2,)
@@ -177,22 +194,41 @@ def test_every_1d_scene_reports_the_wall_diagnostics():
     # The diagnostics every 1D solve carries (issue: 1D fully developed flows).
     from granular import rheology
 
-    need = {"shear_band_width", "shear_band_width_95", "slip_velocity", "slip_length", "flow_rate",
-            "wall_shear_stress", "wall_normal_stress", "I_min", "I_max"}
+    need = {
+        "shear_band_width",
+        "shear_band_width_95",
+        "slip_velocity",
+        "slip_length",
+        "flow_rate",
+        "wall_shear_stress",
+        "wall_normal_stress",
+        "I_min",
+        "I_max",
+    }
     d = 4e-3
     beads = granular.materials.get("glass_beads_shear_cell").replace(
-        mu_s=0.38, mu_2=0.64, I_0=0.279,
-        temperature={"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4})
+        mu_s=0.38,
+        mu_2=0.64,
+        I_0=0.279,
+        temperature={"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4},
+    )
     side = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
     cell = dict(height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=side)
     results = [
         granular.VerticalChute(wall_friction=0.5).solve(flow_rate=30.0),
         granular.VerticalChute(model="phi_closure", wall_friction=0.5).solve(flow_rate=80.0),
-        granular.VerticalChute("silo_hopper", half_width=0.05, model="granular_temperature", wall="no_slip",
-                               wall_temperature=1.0, cells=100).solve(pressure=0.95 * 1000 * 9.81 * 0.05 / 0.3),
+        granular.VerticalChute(
+            "silo_hopper",
+            half_width=0.05,
+            model="granular_temperature",
+            wall="no_slip",
+            wall_temperature=1.0,
+            cells=100,
+        ).solve(pressure=0.95 * 1000 * 9.81 * 0.05 / 0.3),
         granular.InclinedChute().solve(),
-        granular.InclinedChute("dem_yield_stress", depth=0.02, angle=25.5, z0=1e-3, model="yield_stress",
-                               cells=60).solve(),
+        granular.InclinedChute(
+            "dem_yield_stress", depth=0.02, angle=25.5, z0=1e-3, model="yield_stress", cells=60
+        ).solve(),
         granular.ShearCellProfile(beads, **cell).solve(),
         granular.ShearCellProfile(beads, model="granular_temperature", cells=200, **cell).solve(),
     ]

@@ -45,7 +45,7 @@ def test_mui_entry_points(jop):
 
 
 def test_jop_well_posed_window_matches_independent_criterion(jop):
-    (lo, hi), = jop.well_posed_window()
+    ((lo, hi),) = jop.well_posed_window()
     ref = well_posed_edges(lambda x: mu_jop(x, MU_S, MU_2, I_0))
     assert len(ref) == 2
     assert lo == pytest.approx(ref[0], rel=1e-6)
@@ -54,9 +54,9 @@ def test_jop_well_posed_window_matches_independent_criterion(jop):
     assert 0 < lo < I_0 < hi < math.inf
     I = np.geomspace(1e-5, 1e2, 400)
     np.testing.assert_array_equal(jop.is_well_posed(I), (I > lo) & (I < hi))
-    np.testing.assert_allclose(jop.ill_posedness_indicator(I),
-                               indicator(lambda x: mu_jop(x, MU_S, MU_2, I_0), I),
-                               rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        jop.ill_posedness_indicator(I), indicator(lambda x: mu_jop(x, MU_S, MU_2, I_0), I), rtol=1e-6, atol=1e-9
+    )
 
 
 def test_partially_regularized_threshold_and_window():
@@ -69,7 +69,7 @@ def test_partially_regularized_threshold_and_window():
     assert pr.mu(t * (1 - 1e-10)) == pytest.approx(pr.mu(t), rel=1e-8)
     I = np.geomspace(1e-10, 0.99 * t, 30)
     np.testing.assert_allclose(pr.mu(I), np.sqrt(1.9 / (pr.log_A - np.log(I))), rtol=1e-13)
-    (lo, hi), = pr.well_posed_window()
+    ((lo, hi),) = pr.well_posed_window()
     assert lo == 0.0 and hi > 10 * rh.MuI(MU_S, MU_2, I_0).well_posed_window()[0][1]
     assert np.all(pr.is_well_posed(np.geomspace(1e-12, 0.9 * hi, 200)))
     np.testing.assert_allclose(pr.inertial_number(pr.mu(I)), I, rtol=1e-9)
@@ -162,20 +162,23 @@ def test_yield_stress_model_and_pluggable_f():
         rh.YieldStressModel(mu_y=0.4, mu=0.3)
 
 
-@pytest.mark.parametrize("make, name", [
-    (lambda: rh.MuI(0.5, 0.4, 0.3), "mu_2"),
-    (lambda: rh.MuI(0.5, 0.5, 0.3), "mu_2"),
-    (lambda: rh.MuI(0.3, 0.5, -1.0), "I_0"),
-    (lambda: rh.LinearMuI(1.0, -2.0), "b_mu"),
-    (lambda: rh.InertialRheology(rh.MuI(0.3, 0.5, 0.3), 0.0, 2500.0), "d"),
-    (lambda: rh.InertialRheology(rh.MuI(0.3, 0.5, 0.3), -1e-3, 2500.0), "d"),
-    (lambda: rh.LinearDilatancy(0.6, 0.7), "phi_min"),
-    (lambda: rh.LinearDilatancy(0.6, 0.6), "phi_min"),
-    (lambda: rh.PhiClosure(rh.MuI(0.3, 0.5, 0.3), 0.6, 0.65, 1e-3, 2500.0), "phi_min"),
-    (lambda: rh.Regularization(gd_min=-1.0), "gd_min"),
-    (lambda: rh.Regularization(cap_form="soft"), "cap_form"),
-    (lambda: rh.PartiallyRegularizedMuI(0.3, 0.5, 0.3, alpha=-1.0), "alpha"),
-])
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: rh.MuI(0.5, 0.4, 0.3), "mu_2"),
+        (lambda: rh.MuI(0.5, 0.5, 0.3), "mu_2"),
+        (lambda: rh.MuI(0.3, 0.5, -1.0), "I_0"),
+        (lambda: rh.LinearMuI(1.0, -2.0), "b_mu"),
+        (lambda: rh.InertialRheology(rh.MuI(0.3, 0.5, 0.3), 0.0, 2500.0), "d"),
+        (lambda: rh.InertialRheology(rh.MuI(0.3, 0.5, 0.3), -1e-3, 2500.0), "d"),
+        (lambda: rh.LinearDilatancy(0.6, 0.7), "phi_min"),
+        (lambda: rh.LinearDilatancy(0.6, 0.6), "phi_min"),
+        (lambda: rh.PhiClosure(rh.MuI(0.3, 0.5, 0.3), 0.6, 0.65, 1e-3, 2500.0), "phi_min"),
+        (lambda: rh.Regularization(gd_min=-1.0), "gd_min"),
+        (lambda: rh.Regularization(cap_form="soft"), "cap_form"),
+        (lambda: rh.PartiallyRegularizedMuI(0.3, 0.5, 0.3, alpha=-1.0), "alpha"),
+    ],
+)
 def test_invalid_parameters_named(make, name):
     with pytest.raises(ValueError, match=name):
         make()

@@ -18,8 +18,7 @@ def run_python(code, *args):
     for k in list(env):
         if k.startswith(("OMPI_COMM_WORLD", "PMIX_", "OMPI_MCA_orte", "OMPI_MCA_ess")):
             env.pop(k)
-    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                          env=env, timeout=None)
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=env, timeout=None)
 
 
 def test_info_keys():
@@ -64,8 +63,7 @@ def test_petsc_error_carries_petsc_message():
 
 @pytest.mark.skipif(MPI.COMM_WORLD.Get_size() > 1, reason="spawns a serial interpreter")
 def test_import_without_mpirun_and_command_line_options():
-    r = run_python("import granular; print(granular.get_option('test_cli_value', type=int))",
-                   "-test_cli_value", "42")
+    r = run_python("import granular; print(granular.get_option('test_cli_value', type=int))", "-test_cli_value", "42")
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "42"
 

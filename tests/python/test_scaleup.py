@@ -23,6 +23,7 @@ def worked(a=1.0, **changes):
 
 # -- the definitions, evaluated here independently -------------------------------
 
+
 def band_state(s):
     """I_band, g', chi and the porosities of a design from T6.3-6.14: a
     linear velocity profile in the band, Janssen's pressure with the section
@@ -54,10 +55,22 @@ def band_state(s):
             break
         I = new
     chi = s.pressure_gradient / ((s.rho_s - s.rho_g) * s.g * (1 - eps_mean))
-    printed = (1 - s.slip_fraction) * u_max * (s.d / s.shear_band_width) * math.sqrt(
-        janssen * s.wall_friction / (g_eff * s.D))
-    return {"I": new, "I_printed": printed, "g_eff": g_eff, "chi": chi, "eps_mean": eps_mean,
-            "eps_band": s.eps_min + s.dilatancy_slope * new, "u_max": u_max, "p": p}
+    printed = (
+        (1 - s.slip_fraction)
+        * u_max
+        * (s.d / s.shear_band_width)
+        * math.sqrt(janssen * s.wall_friction / (g_eff * s.D))
+    )
+    return {
+        "I": new,
+        "I_printed": printed,
+        "g_eff": g_eff,
+        "chi": chi,
+        "eps_mean": eps_mean,
+        "eps_band": s.eps_min + s.dilatancy_slope * new,
+        "u_max": u_max,
+        "p": p,
+    }
 
 
 def ergun_plug(s):
@@ -77,6 +90,7 @@ def rows(report):
 
 # -- the kept groups -------------------------------------------------------------
 
+
 @pytest.mark.parametrize("geometry", ["pipe", "slot"])
 def test_froude_rule_without_gas(geometry):
     full = worked(pressure_gradient=0.0, geometry=geometry)
@@ -89,8 +103,10 @@ def test_froude_rule_without_gas(geometry):
     assert scaleup.model_operating_point(full, 1e-3).D == pytest.approx(0.1, rel=1e-14)
 
 
-@pytest.mark.parametrize("a, geometry, model_gas", [(1.0, "pipe", {}), (5.0, "pipe", {}), (3.0, "slot", {}),
-                                                    (1.0, "pipe", {"rho_g": 20.0, "eta_g": 3e-5})])
+@pytest.mark.parametrize(
+    "a, geometry, model_gas",
+    [(1.0, "pipe", {}), (5.0, "pipe", {}), (3.0, "slot", {}), (1.0, "pipe", {"rho_g": 20.0, "eta_g": 3e-5})],
+)
 def test_chi_and_band_inertial_number_are_kept(a, geometry, model_gas):
     full = worked(a, geometry=geometry)
     model = scaleup.model_operating_point(full, 1e-3, 0.1, **model_gas)
@@ -108,15 +124,17 @@ def test_chi_and_band_inertial_number_are_kept(a, geometry, model_gas):
     # The solids velocity follows sqrt(g' D): with a denser model gas g'
     # differs between the scales, and chi sets DP/L by (rho_s - rho_g).
     assert model.solids_velocity / full.solids_velocity == pytest.approx(
-        math.sqrt(m["g_eff"] * model.D / (f["g_eff"] * full.D)), rel=1e-9)
+        math.sqrt(m["g_eff"] * model.D / (f["g_eff"] * full.D)), rel=1e-9
+    )
     assert model.pressure_gradient / full.pressure_gradient == pytest.approx(
-        (model.rho_s - model.rho_g) * (1 - m["eps_mean"]) / ((full.rho_s - full.rho_g) * (1 - f["eps_mean"])),
-        rel=1e-12)
+        (model.rho_s - model.rho_g) * (1 - m["eps_mean"]) / ((full.rho_s - full.rho_g) * (1 - f["eps_mean"])), rel=1e-12
+    )
     if model_gas:
         assert abs(m["g_eff"] / f["g_eff"] - 1) > 0.01  # the case tests something
 
 
 # -- the worked example ------------------------------------------------------------
+
 
 def test_worked_example_flags_the_ergun_regime_change():
     full = worked()
@@ -139,16 +157,23 @@ def test_worked_example_flags_the_ergun_regime_change():
     assert rep.regime_change and "inertial-dominated at full scale" in rep.regime_message
     assert "viscous-dominated at model scale" in rep.regime_message
     # The solids scale alike: band width in d, slip, porosities, Froude.
-    for q in ("shear band width (solve) / d", "slip fraction (solve)", "porosity band mean (solve)",
-              "porosity wall (solve)", "band inertial number I (solve, uniform equivalent)",
-              "effective gravity g' (solve)", "fluidisation margin (solve)"):
+    for q in (
+        "shear band width (solve) / d",
+        "slip fraction (solve)",
+        "porosity band mean (solve)",
+        "porosity wall (solve)",
+        "band inertial number I (solve, uniform equivalent)",
+        "effective gravity g' (solve)",
+        "fluidisation margin (solve)",
+    ):
         assert t[q].ratio == pytest.approx(1.0, rel=1e-6), q
     assert rep.model_result.diagnostics["froude"] == pytest.approx(rep.model.state.froude_d, rel=1e-9)
     # b_mu was calibrated on the design's slip fraction; the solve then has
     # the design's band inertial number to within the profile shape.
     assert t["slip fraction (solve)"].full == pytest.approx(full.slip_fraction, abs=1e-6)
     assert t["band inertial number I (solve, uniform equivalent)"].full == pytest.approx(
-        full.state.band_inertial_number, rel=0.1)
+        full.state.band_inertial_number, rel=0.1
+    )
     # The gas does not scale alike: the maldistribution grows at model scale.
     assert t["bypass fraction (solve)"].ratio > 1.5
     assert "regime change: YES" in str(rep)
@@ -188,12 +213,33 @@ def test_warnings_when_the_model_breaks_similarity():
 
 # -- bad input -----------------------------------------------------------------------
 
-@pytest.mark.parametrize("field, value", [
-    ("solids_velocity", -0.1), ("solids_velocity", 0.0), ("D", -2.0), ("d", 0.0), ("d", 3.0),
-    ("eps_min", 0.0), ("eps_min", 1.0), ("eps_min", 1.2), ("slip_fraction", 1.0), ("slip_fraction", -0.1),
-    ("pressure_gradient", -1.0), ("pressure_gradient", 7000.0), ("pressure_gradient", math.nan),
-    ("rho_g", 1000.0), ("rho_g", -1.0), ("eta_g", 0.0), ("wall_friction", -0.6), ("dilatancy_slope", -1.0),
-    ("shear_band_width", 1.0), ("shear_band_width", -0.2), ("geometry", "annulus")])
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("solids_velocity", -0.1),
+        ("solids_velocity", 0.0),
+        ("D", -2.0),
+        ("d", 0.0),
+        ("d", 3.0),
+        ("eps_min", 0.0),
+        ("eps_min", 1.0),
+        ("eps_min", 1.2),
+        ("slip_fraction", 1.0),
+        ("slip_fraction", -0.1),
+        ("pressure_gradient", -1.0),
+        ("pressure_gradient", 7000.0),
+        ("pressure_gradient", math.nan),
+        ("rho_g", 1000.0),
+        ("rho_g", -1.0),
+        ("eta_g", 0.0),
+        ("wall_friction", -0.6),
+        ("dilatancy_slope", -1.0),
+        ("shear_band_width", 1.0),
+        ("shear_band_width", -0.2),
+        ("geometry", "annulus"),
+    ],
+)
 def test_bad_design_raises_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"^{field} = "):
         worked(**{field: value})
@@ -223,6 +269,7 @@ def test_bad_model_scale():
 
 # -- files -----------------------------------------------------------------------------
 
+
 def same(a, b):
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a):
         return math.isnan(b)
@@ -230,8 +277,9 @@ def same(a, b):
 
 
 def test_csv_and_hdf5_round_trip(shared_dir):
-    reports = {name: scaleup.compare(worked(a), d_model=1e-3, cells=60, name=name)
-               for name, a in (("a1", 1.0), ("a3", 3.0))}
+    reports = {
+        name: scaleup.compare(worked(a), d_model=1e-3, cells=60, name=name) for name, a in (("a1", 1.0), ("a3", 3.0))
+    }
     csv_path = scaleup.write_csv(shared_dir / "out" / "scaleup.csv", reports)
     h5_path = scaleup.write_hdf5(shared_dir / "out" / "scaleup.h5", reports)
     # Every rank reads after the collective write; no temporary is left.
@@ -280,6 +328,7 @@ def test_as_dict_is_plain():
 
 # -- the example ------------------------------------------------------------------------
 
+
 def check_example_output(out, stdout):
     assert sorted(p.name for p in out.iterdir()) == ["scaleup.csv", "scaleup.h5", "scaleup.png"]
     assert (out / "scaleup.png").stat().st_size > 10_000
@@ -301,6 +350,7 @@ def check_example_output(out, stdout):
 
 
 @serial_only
+@pytest.mark.slow
 def test_scaleup_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("scaleup.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -309,6 +359,8 @@ def test_scaleup_example_serial(tmp_path_factory):
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
+@pytest.mark.slow
+@pytest.mark.mpi
 def test_scaleup_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("scaleup.py", tmp_path, tmp_path_factory)
     check_example_output(out, r.stdout)

@@ -53,8 +53,9 @@ def same_result(a: granular.Result, b: granular.Result) -> None:
     for name in a.keys():
         np.testing.assert_array_equal(a[name], b[name])
     timing = {"solve_time"}
-    assert {k: v for k, v in a.diagnostics.items() if k not in timing} == \
-           {k: v for k, v in b.diagnostics.items() if k not in timing}
+    assert {k: v for k, v in a.diagnostics.items() if k not in timing} == {
+        k: v for k, v in b.diagnostics.items() if k not in timing
+    }
     assert a.meta["scene"] == b.meta["scene"]
 
 
@@ -62,13 +63,21 @@ def same_result(a: granular.Result, b: granular.Result) -> None:
 SHEAR_BEADS = granular.materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2=0.64, I_0=0.279)
 EXAMPLES = {
     "vertical_chute.toml": lambda: granular.VerticalChute(
-        "glass_beads", half_width=0.02, geometry="slot", model="mu_i", wall="coulomb", wall_friction=0.53,
-        cells=400).solve(flow_rate=80.0),
+        "glass_beads", half_width=0.02, geometry="slot", model="mu_i", wall="coulomb", wall_friction=0.53, cells=400
+    ).solve(flow_rate=80.0),
     "inclined_chute.toml": lambda: granular.InclinedChute(
-        "glass_beads", depth=0.01, angle=25.0, base="no_slip", cells=400).solve(),
+        "glass_beads", depth=0.01, angle=25.0, base="no_slip", cells=400
+    ).solve(),
     "shear_cell.toml": lambda: granular.ShearCellProfile(
-        SHEAR_BEADS, height=0.18, gap=0.04, velocity=0.1, pressure=500.0, lateral_ratio=1.0, cells=1600,
-        sidewall=rh.SaturatingWallFriction(0.5, 0.01, 1.0)).solve(),
+        SHEAR_BEADS,
+        height=0.18,
+        gap=0.04,
+        velocity=0.1,
+        pressure=500.0,
+        lateral_ratio=1.0,
+        cells=1600,
+        sidewall=rh.SaturatingWallFriction(0.5, 0.01, 1.0),
+    ).solve(),
 }
 
 
@@ -81,32 +90,54 @@ def test_example_scene_files_match_the_python_call(name):
 
 P_HOT = 0.95 * 1000.0 * 9.81 * 0.05 / 0.3  # silo_hopper slot with a wall band (test_temperature_chute)
 VARIANTS = [
-    ('scene = "VerticalChute"\n[parameters]\nhalf_width = 0.02\ngeometry = "pipe"\nmodel = "phi_closure"\n'
-     'wall = "navier"\nslip_length_factor = 2\n[solve]\nflow_rate = 0.1\n',
-     lambda: granular.VerticalChute("glass_beads", half_width=0.02, geometry="pipe", model="phi_closure",
-                                    wall="navier", slip_length_factor=2.0).solve(flow_rate=0.1)),
-    ('scene = "VerticalChute"\n[parameters]\nwall = "no_slip"\n[solve]\nplug_velocity = 0.5\n',
-     lambda: granular.VerticalChute(wall="no_slip").solve(plug_velocity=0.5)),
-    ('scene = "VerticalChute"\nparameters = {wall = {law = "TabulatedWallLaw", v = [0, 0.1, 1], '
-     'mu = [0.4, 0.5, 0.6]}}\nsolve = {flow_rate = 80}\n',
-     lambda: granular.VerticalChute(wall=rh.TabulatedWallLaw([0, 0.1, 1.0], [0.4, 0.5, 0.6])).solve(flow_rate=80.0)),
-    ('scene = "VerticalChute"\n[parameters]\nwall = {law = "GeneralizedWallLaw", mu_pw = 0.6}\n'
-     '[solve]\nflow_rate = 80.0\n',
-     lambda: granular.VerticalChute(wall=rh.GeneralizedWallLaw(0.6)).solve(flow_rate=80.0)),
-    ('scene = "VerticalChute"\n[parameters]\nmaterial = "silo_hopper"\nhalf_width = 0.05\n'
-     'model = "granular_temperature"\nwall = "navier"\nwall_temperature = 1.0\ncells = 100\n'
-     '[parameters.regularization]\neta_max = 9e7\ncap_form = "hard"\n'
-     f'[solve]\npressure = {P_HOT!r}\n',
-     lambda: granular.VerticalChute("silo_hopper", half_width=0.05, model="granular_temperature", wall="navier",
-                                    wall_temperature=1.0, cells=100,
-                                    regularization=rh.Regularization(eta_max=9e7)).solve(pressure=P_HOT)),
-    ('scene = "InclinedChute"\n[parameters]\nangle = 24\nz0 = 0.001\nbase = "navier"\n'
-     '[parameters.material]\nname = "glass_beads"\nd = 1e-3\n',
-     lambda: granular.InclinedChute(granular.materials.get("glass_beads").replace(d=1e-3), angle=24.0, z0=0.001,
-                                    base="navier").solve()),
-    ('scene = "ShearCellProfile"\n[parameters]\npressure = 50.0\ncells = 400\n'
-     'material = {name = "glass_beads_shear_cell", mu_s = 0.38, mu_2 = 0.64, I_0 = 0.279}\n',
-     lambda: granular.ShearCellProfile(SHEAR_BEADS, pressure=50.0, cells=400).solve()),
+    (
+        'scene = "VerticalChute"\n[parameters]\nhalf_width = 0.02\ngeometry = "pipe"\nmodel = "phi_closure"\n'
+        'wall = "navier"\nslip_length_factor = 2\n[solve]\nflow_rate = 0.1\n',
+        lambda: granular.VerticalChute(
+            "glass_beads", half_width=0.02, geometry="pipe", model="phi_closure", wall="navier", slip_length_factor=2.0
+        ).solve(flow_rate=0.1),
+    ),
+    (
+        'scene = "VerticalChute"\n[parameters]\nwall = "no_slip"\n[solve]\nplug_velocity = 0.5\n',
+        lambda: granular.VerticalChute(wall="no_slip").solve(plug_velocity=0.5),
+    ),
+    (
+        'scene = "VerticalChute"\nparameters = {wall = {law = "TabulatedWallLaw", v = [0, 0.1, 1], '
+        "mu = [0.4, 0.5, 0.6]}}\nsolve = {flow_rate = 80}\n",
+        lambda: granular.VerticalChute(wall=rh.TabulatedWallLaw([0, 0.1, 1.0], [0.4, 0.5, 0.6])).solve(flow_rate=80.0),
+    ),
+    (
+        'scene = "VerticalChute"\n[parameters]\nwall = {law = "GeneralizedWallLaw", mu_pw = 0.6}\n'
+        "[solve]\nflow_rate = 80.0\n",
+        lambda: granular.VerticalChute(wall=rh.GeneralizedWallLaw(0.6)).solve(flow_rate=80.0),
+    ),
+    (
+        'scene = "VerticalChute"\n[parameters]\nmaterial = "silo_hopper"\nhalf_width = 0.05\n'
+        'model = "granular_temperature"\nwall = "navier"\nwall_temperature = 1.0\ncells = 100\n'
+        '[parameters.regularization]\neta_max = 9e7\ncap_form = "hard"\n'
+        f"[solve]\npressure = {P_HOT!r}\n",
+        lambda: granular.VerticalChute(
+            "silo_hopper",
+            half_width=0.05,
+            model="granular_temperature",
+            wall="navier",
+            wall_temperature=1.0,
+            cells=100,
+            regularization=rh.Regularization(eta_max=9e7),
+        ).solve(pressure=P_HOT),
+    ),
+    (
+        'scene = "InclinedChute"\n[parameters]\nangle = 24\nz0 = 0.001\nbase = "navier"\n'
+        '[parameters.material]\nname = "glass_beads"\nd = 1e-3\n',
+        lambda: granular.InclinedChute(
+            granular.materials.get("glass_beads").replace(d=1e-3), angle=24.0, z0=0.001, base="navier"
+        ).solve(),
+    ),
+    (
+        'scene = "ShearCellProfile"\n[parameters]\npressure = 50.0\ncells = 400\n'
+        'material = {name = "glass_beads_shear_cell", mu_s = 0.38, mu_2 = 0.64, I_0 = 0.279}\n',
+        lambda: granular.ShearCellProfile(SHEAR_BEADS, pressure=50.0, cells=400).solve(),
+    ),
 ]
 
 
@@ -116,8 +147,10 @@ def test_scene_file_variants_match_the_python_call(text, direct):
 
 
 def test_spec_values_are_converted_and_nothing_is_built():
-    spec = io.parse_scene('scene = "VerticalChute"\n[parameters]\nhalf_width = 1\ncells = 50\nwall_friction = 0.5\n'
-                          '[solve]\nflow_rate = 3\n[output]\nfile = "a.h5"\n')
+    spec = io.parse_scene(
+        'scene = "VerticalChute"\n[parameters]\nhalf_width = 1\ncells = 50\nwall_friction = 0.5\n'
+        '[solve]\nflow_rate = 3\n[output]\nfile = "a.h5"\n'
+    )
     assert spec.parameters == {"half_width": 1.0, "cells": 50, "wall_friction": 0.5}
     assert isinstance(spec.parameters["half_width"], float)
     assert spec.solve == {"flow_rate": 3.0} and spec.output == "a.h5" and spec.plot is None
@@ -140,41 +173,64 @@ def test_schema_follows_the_scene_signatures():
 # -- each kind of mistake ---------------------------------------------------
 VC = 'scene = "VerticalChute"\n'
 ERRORS = {
-    "unknown top-level key": (VC + "foo = 1\n", ["unknown key 'foo'", "at the top level",
-                                                 "allowed keys: scene, parameters, solve, output"]),
-    "unknown parameters key": (VC + "[parameters]\nwalll = 'coulomb'\n",
-                               ["unknown key 'walll'", "[parameters]", "did you mean 'wall'", "half_width"]),
+    "unknown top-level key": (
+        VC + "foo = 1\n",
+        ["unknown key 'foo'", "at the top level", "allowed keys: scene, parameters, solve, output"],
+    ),
+    "unknown parameters key": (
+        VC + "[parameters]\nwalll = 'coulomb'\n",
+        ["unknown key 'walll'", "[parameters]", "did you mean 'wall'", "half_width"],
+    ),
     "unknown solve key": (VC + "[solve]\nflowrate = 1.0\n", ["unknown key 'flowrate'", "[solve]", "flow_rate"]),
-    "unknown output key": (VC + "[solve]\nflow_rate = 80.0\n[output]\nfil = 'a.h5'\n",
-                           ["unknown key 'fil'", "[output]", "allowed keys: file, plot"]),
-    "unknown wall-law key": ('scene = "ShearCellProfile"\n[parameters.sidewall]\nlaw = "ConstantWallFriction"\n'
-                             'mu_w = 0.3\nmu = 1\n', ["unknown key 'mu'", "[parameters.sidewall]", "mu_w"]),
-    "unknown material key": ('scene = "InclinedChute"\n[parameters.material]\nname = "glass_beads"\n'
-                             'diameter = 1e-3\n', ["unknown key 'diameter'", "[parameters.material]", "rho_p"]),
-    "wrong type": (VC + "[parameters]\nhalf_width = 'wide'\n",
-                   ["[parameters] half_width", "expected a number in (0, inf) m", "got str 'wide'"]),
+    "unknown output key": (
+        VC + "[solve]\nflow_rate = 80.0\n[output]\nfil = 'a.h5'\n",
+        ["unknown key 'fil'", "[output]", "allowed keys: file, plot"],
+    ),
+    "unknown wall-law key": (
+        'scene = "ShearCellProfile"\n[parameters.sidewall]\nlaw = "ConstantWallFriction"\nmu_w = 0.3\nmu = 1\n',
+        ["unknown key 'mu'", "[parameters.sidewall]", "mu_w"],
+    ),
+    "unknown material key": (
+        'scene = "InclinedChute"\n[parameters.material]\nname = "glass_beads"\ndiameter = 1e-3\n',
+        ["unknown key 'diameter'", "[parameters.material]", "rho_p"],
+    ),
+    "wrong type": (
+        VC + "[parameters]\nhalf_width = 'wide'\n",
+        ["[parameters] half_width", "expected a number in (0, inf) m", "got str 'wide'"],
+    ),
     "boolean for a number": (VC + "[parameters]\nhalf_width = true\n", ["half_width", "got bool True"]),
     "float for an integer": (VC + "[parameters]\ncells = 400.0\n", ["cells", "expected an integer", "400.0"]),
     "table for a number": (VC + "[parameters.g]\nx = 1\n", ["[parameters] g", "expected a number", "dict"]),
     "out of range": ('scene = "InclinedChute"\n[parameters]\nangle = 95\n', ["angle = 95", "(0, 90) deg"]),
     "not finite": ('scene = "InclinedChute"\n[parameters]\ndepth = nan\n', ["depth = nan", "(0, inf)"]),
-    "bad wall": (VC + "[parameters]\nwall = 'slippery'\n",
-                 ["wall = 'slippery'", "'coulomb', 'no_slip', 'navier'"]),
+    "bad wall": (VC + "[parameters]\nwall = 'slippery'\n", ["wall = 'slippery'", "'coulomb', 'no_slip', 'navier'"]),
     "bad model": (VC + "[parameters]\nmodel = 'bingham'\n", ["model = 'bingham'", "'phi_closure'"]),
     "bad material": (VC + "[parameters]\nmaterial = 'sand'\n", ["material = 'sand'", "'glass_beads'"]),
-    "bad scene": ('scene = "Silo"\n', ["scene = 'Silo'", "'VerticalChute', 'InclinedChute', 'ShearCellProfile'"]),
-    "bad wall law": ('scene = "ShearCellProfile"\n[parameters]\nsidewall = {law = "Magic"}\n',
-                     ["[parameters.sidewall] law = 'Magic'", "'SaturatingWallFriction'"]),
-    "wall law without its constant": ('scene = "ShearCellProfile"\n[parameters]\n'
-                                      'sidewall = {law = "SaturatingWallFriction", mu_inf = 0.5, zeta = 1}\n',
-                                      ["missing key 'c'", "[parameters.sidewall]"]),
+    "bad scene": (
+        'scene = "Hopper"\n',
+        [
+            "scene = 'Hopper'",
+            "'VerticalChute', 'InclinedChute', 'ShearCellProfile', "
+            "'MovingBed', 'Silo', 'FlatBottomSilo', 'VerticalChute2D'",
+        ],
+    ),
+    "bad wall law": (
+        'scene = "ShearCellProfile"\n[parameters]\nsidewall = {law = "Magic"}\n',
+        ["[parameters.sidewall] law = 'Magic'", "'SaturatingWallFriction'"],
+    ),
+    "wall law without its constant": (
+        'scene = "ShearCellProfile"\n[parameters]\n'
+        'sidewall = {law = "SaturatingWallFriction", mu_inf = 0.5, zeta = 1}\n',
+        ["missing key 'c'", "[parameters.sidewall]"],
+    ),
     "bad TOML syntax": (VC + "[parameters\nhalf_width = 0.02\n", ["invalid TOML", "line 2"]),
     "duplicate key": (VC + "[parameters]\ncells = 4\ncells = 5\n", ["invalid TOML", "line 4"]),
     "missing scene": ("[parameters]\nhalf_width = 0.02\n", ["missing key 'scene'", "at the top level"]),
     "parameters not a table": (VC + "parameters = 3\n", ["[parameters] must be a table", "int 3"]),
-    "two imposed quantities": (VC + "[solve]\nflow_rate = 1.0\npressure = 2.0\n",
-                               ["[solve]", "exactly one of flow_rate, plug_velocity, pressure",
-                                "got flow_rate, pressure"]),
+    "two imposed quantities": (
+        VC + "[solve]\nflow_rate = 1.0\npressure = 2.0\n",
+        ["[solve]", "exactly one of flow_rate, plug_velocity, pressure", "got flow_rate, pressure"],
+    ),
     "no imposed quantity": (VC, ["[solve]", "exactly one of", "got none"]),
     "empty output file": (VC + "[solve]\nflow_rate = 1.0\n[output]\nfile = ''\n", ["[output] file"]),
     "a sweep file": ('[sweep]\nscene = "VerticalChute"\n', ["sweep file", "granular sweep"]),
@@ -213,8 +269,9 @@ def test_values_the_scene_rejects_name_the_file(tmp_path):
     with pytest.raises(io.SceneFileError, match=r"scene.toml: VerticalChute: material 'iron_beads' has no rho_p"):
         io.build(spec)
     # a constant-friction base is a Coulomb base, which an incline refuses
-    spec = io.read_scene(write(tmp_path, 'scene = "InclinedChute"\n[parameters]\n'
-                                         'base = {law = "ConstantWallFriction", mu_w = 0.3}\n'))
+    spec = io.read_scene(
+        write(tmp_path, 'scene = "InclinedChute"\n[parameters]\nbase = {law = "ConstantWallFriction", mu_w = 0.3}\n')
+    )
     with pytest.raises(io.SceneFileError, match=r"scene.toml: InclinedChute.solve: base = 'coulomb'"):
         io.run(spec)
     # below the flow rate the wall band carries alone: the solve refuses it
@@ -265,9 +322,11 @@ def test_sweep_file_runs_like_the_python_sweep(tmp_path, shared_dir):
 
 def test_sweep_file_cases(tmp_path, shared_dir):
     out = shared(shared_dir) / "cases.h5"
-    text = (f'[sweep]\nscene = "VerticalChute"\noutput = "{out}"\n[sweep.parameters]\nwall_friction = 0.53\n'
-            "[[sweep.cases]]\nhalf_width = 0.01\nflow_rate = 150\n"
-            "[[sweep.cases]]\nhalf_width = 0.02\nflow_rate = 60.0\n")
+    text = (
+        f'[sweep]\nscene = "VerticalChute"\noutput = "{out}"\n[sweep.parameters]\nwall_friction = 0.53\n'
+        "[[sweep.cases]]\nhalf_width = 0.01\nflow_rate = 150\n"
+        "[[sweep.cases]]\nhalf_width = 0.02\nflow_rate = 60.0\n"
+    )
     spec = io.read_sweep(write(tmp_path, text, "sweep.toml"))
     assert spec.grid is None and spec.names == ["half_width", "flow_rate"]
     assert spec.cases == [{"half_width": 0.01, "flow_rate": 150.0}, {"half_width": 0.02, "flow_rate": 60.0}]
@@ -278,30 +337,43 @@ def test_sweep_file_cases(tmp_path, shared_dir):
 
 
 SWEEP_ERRORS = {
-    "unknown key in [sweep]": (sweep_text() + "[sweep.extra]\n", ["unknown key 'extra'", "[sweep]",
-                                                                 ", ".join(SWEEP_KEYS)]),
+    "unknown key in [sweep]": (
+        sweep_text() + "[sweep.extra]\n",
+        ["unknown key 'extra'", "[sweep]", ", ".join(SWEEP_KEYS)],
+    ),
     "unknown top-level key": (sweep_text() + "[other]\n", ["unknown key 'other'", "at the top level"]),
-    "unknown swept key": (sweep_text(grid="width = [1.0]"), ["unknown key 'width'", "[sweep.grid]",
-                                                              "half_width"]),
+    "unknown swept key": (sweep_text(grid="width = [1.0]"), ["unknown key 'width'", "[sweep.grid]", "half_width"]),
     "unknown fixed key": (sweep_text(solve="rate = 1.0"), ["unknown key 'rate'", "[sweep.solve]"]),
-    "swept and fixed": (sweep_text(grid="wall_friction = [0.5, 0.6]\nflow_rate = [80.0]"),
-                        ["[sweep.grid] wall_friction is swept and also fixed"]),
-    "bad swept value": (sweep_text(grid="half_width = [0.01, -1]\nflow_rate = [80.0]"),
-                        ["[sweep.grid] half_width[1] = -1", "(0, inf)"]),
-    "table swept": (sweep_text(grid="material = [{name = 'glass_beads'}]\nflow_rate = [80.0]"),
-                    ["[sweep.grid] material[0]", "tables and arrays cannot be swept"]),
-    "not an array": (sweep_text(grid="half_width = 0.01\nflow_rate = [80.0]"),
-                     ["[sweep.grid] half_width", "non-empty array"]),
+    "swept and fixed": (
+        sweep_text(grid="wall_friction = [0.5, 0.6]\nflow_rate = [80.0]"),
+        ["[sweep.grid] wall_friction is swept and also fixed"],
+    ),
+    "bad swept value": (
+        sweep_text(grid="half_width = [0.01, -1]\nflow_rate = [80.0]"),
+        ["[sweep.grid] half_width[1] = -1", "(0, inf)"],
+    ),
+    "table swept": (
+        sweep_text(grid="material = [{name = 'glass_beads'}]\nflow_rate = [80.0]"),
+        ["[sweep.grid] material[0]", "tables and arrays cannot be swept"],
+    ),
+    "not an array": (
+        sweep_text(grid="half_width = 0.01\nflow_rate = [80.0]"),
+        ["[sweep.grid] half_width", "non-empty array"],
+    ),
     "empty array": (sweep_text(grid="half_width = []\nflow_rate = [80.0]"), ["[sweep.grid] half_width"]),
-    "repeated value": (sweep_text(grid="half_width = [0.01, 0.01]\nflow_rate = [80.0]"),
-                       ["[sweep.grid] half_width[1]", "more than once"]),
+    "repeated value": (
+        sweep_text(grid="half_width = [0.01, 0.01]\nflow_rate = [80.0]"),
+        ["[sweep.grid] half_width[1]", "more than once"],
+    ),
     "empty grid": (sweep_text(solve="flow_rate = 1.0", grid=""), ["[sweep.grid] is empty"]),
     "two imposed quantities": (sweep_text(solve="pressure = 1.0"), ["exactly one of", "got flow_rate, pressure"]),
     "grid and cases": (sweep_text() + "[[sweep.cases]]\nhalf_width = 0.01\n", ["not both"]),
     "missing output": (sweep_text().replace('output = "s.h5"', ""), ["missing key 'output'", "[sweep]"]),
     "missing scene": (sweep_text().replace('scene = "VerticalChute"', ""), ["missing key 'scene'", "[sweep]"]),
-    "bad retry": (sweep_text().replace('output = "s.h5"', 'output = "s.h5"\nretry_failed = 1'),
-                  ["[sweep] retry_failed", "boolean"]),
+    "bad retry": (
+        sweep_text().replace('output = "s.h5"', 'output = "s.h5"\nretry_failed = 1'),
+        ["[sweep] retry_failed", "boolean"],
+    ),
     "a scene file": (VC, ["missing table [sweep]", "granular run"]),
 }
 
@@ -319,8 +391,10 @@ def test_sweep_file_errors_name_the_key(case, tmp_path):
 
 
 def test_sweep_cases_need_the_same_keys(tmp_path):
-    text = ('[sweep]\nscene = "InclinedChute"\noutput = "s.h5"\n[[sweep.cases]]\nangle = 24\n'
-            '[[sweep.cases]]\nangle = 25\ndepth = 0.02\n')
+    text = (
+        '[sweep]\nscene = "InclinedChute"\noutput = "s.h5"\n[[sweep.cases]]\nangle = 24\n'
+        "[[sweep.cases]]\nangle = 25\ndepth = 0.02\n"
+    )
     with pytest.raises(io.SceneFileError, match="case 2 has keys angle, depth; case 1 has angle"):
         io.parse_sweep(text)
     with pytest.raises(io.SceneFileError, match="case 2 repeats an earlier case"):
@@ -352,8 +426,9 @@ def test_cli_run_examples(name, shared_dir, monkeypatch, capsys):
 
 def test_cli_run_output_options_and_check(tmp_path, shared_dir, capsys):
     out = shared(shared_dir)
-    scene = write(tmp_path, VC + "[parameters]\nwall_friction = 0.53\n[solve]\nflow_rate = 80.0\n"
-                                 "[output]\nplot = 'never.png'\n")
+    scene = write(
+        tmp_path, VC + "[parameters]\nwall_friction = 0.53\n[solve]\nflow_rate = 80.0\n[output]\nplot = 'never.png'\n"
+    )
     code, stdout, err = run_cli(capsys, "run", scene, "--output", out / "r.h5", "--plot", out / "r.png")
     assert code == 0, err
     assert (out / "r.h5").is_file() and (out / "r.png").is_file() and not Path("never.png").exists()
@@ -374,8 +449,9 @@ def test_cli_run_errors(tmp_path, capsys, monkeypatch):
     # values the scene refuses, at build and at solve, are bad input too
     code, _, err = run_cli(capsys, "run", write(tmp_path, VC + "[solve]\nflow_rate = 1.0\n"))
     assert code == 2 and (COMM.rank or "a Coulomb wall needs mu_w" in err)
-    code, _, err = run_cli(capsys, "run", write(tmp_path, VC + "[parameters]\nwall_friction = 0.53\n"
-                                                               "[solve]\nflow_rate = 1.0\n"))
+    code, _, err = run_cli(
+        capsys, "run", write(tmp_path, VC + "[parameters]\nwall_friction = 0.53\n[solve]\nflow_rate = 1.0\n")
+    )
     assert code == 2 and (COMM.rank or "negative slip velocity" in err)
     # a solver failure on valid input is not bad input: status 1
 
@@ -483,26 +559,45 @@ KEYS, CHOICES = schema_keys()
 SECTIONS = ["scene", "parameters", "solve", "output", "sweep", "grid", "cases", "file", "plot", "retry_failed"]
 key = st.one_of(st.sampled_from(KEYS + SECTIONS), st.text(max_size=8))
 scalar = st.one_of(
-    st.sampled_from(CHOICES), st.text(max_size=10), st.booleans(),
-    st.integers(min_value=-(2**63), max_value=2**63 - 1), st.integers(min_value=-(10**30), max_value=10**30),
-    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0, 1, 4, 0.02, 25.0, -1.0, 1e300]))
-value = st.recursive(scalar, lambda inner: st.one_of(st.lists(inner, max_size=4),
-                                                     st.dictionaries(key, inner, max_size=5)), max_leaves=12)
+    st.sampled_from(CHOICES),
+    st.text(max_size=10),
+    st.booleans(),
+    st.integers(min_value=-(2**63), max_value=2**63 - 1),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, 1, 4, 0.02, 25.0, -1.0, 1e300]),
+)
+value = st.recursive(
+    scalar, lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(key, inner, max_size=5)), max_leaves=12
+)
 # Documents shaped like scene and sweep files: the sections, then junk.
 scene_like = st.fixed_dictionaries(
-    {}, optional={"scene": st.one_of(st.sampled_from(sorted(SCENES)), scalar),
-                  "parameters": st.dictionaries(key, value, max_size=6),
-                  "solve": st.dictionaries(key, value, max_size=3),
-                  "output": st.dictionaries(key, value, max_size=3)})
+    {},
+    optional={
+        "scene": st.one_of(st.sampled_from(sorted(SCENES)), scalar),
+        "parameters": st.dictionaries(key, value, max_size=6),
+        "solve": st.dictionaries(key, value, max_size=3),
+        "output": st.dictionaries(key, value, max_size=3),
+    },
+)
 documents = st.one_of(
     scene_like,
     st.builds(lambda d, junk: {**d, **junk}, scene_like, st.dictionaries(key, value, max_size=2)),
-    st.builds(lambda d, extra: {"sweep": {**d, **extra}}, scene_like,
-              st.fixed_dictionaries({}, optional={"grid": st.dictionaries(key, value, max_size=3),
-                                                  "cases": st.lists(st.dictionaries(key, value, max_size=3),
-                                                                    max_size=3),
-                                                  "output": value, "retry_failed": value})),
-    st.dictionaries(key, value, max_size=4))
+    st.builds(
+        lambda d, extra: {"sweep": {**d, **extra}},
+        scene_like,
+        st.fixed_dictionaries(
+            {},
+            optional={
+                "grid": st.dictionaries(key, value, max_size=3),
+                "cases": st.lists(st.dictionaries(key, value, max_size=3), max_size=3),
+                "output": value,
+                "retry_failed": value,
+            },
+        ),
+    ),
+    st.dictionaries(key, value, max_size=4),
+)
 _settings = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 # Reading a file involves no MPI: one process fuzzes, not every rank.
 _serial = pytest.mark.skipif(COMM.Get_size() > 1, reason="pure Python, no MPI: fuzzed serially")
@@ -549,9 +644,14 @@ def test_fuzz_structured_documents(data):
 def valid(kind):
     """Values the kind accepts (drawn from its own description)."""
     if isinstance(kind, Number):
-        return st.floats(None if kind.lo == -math.inf else kind.lo, None if kind.hi == math.inf else kind.hi,
-                         exclude_min=kind.lo_open and kind.lo > -math.inf,
-                         exclude_max=kind.hi_open and kind.hi < math.inf, allow_nan=False, allow_infinity=False)
+        return st.floats(
+            None if kind.lo == -math.inf else kind.lo,
+            None if kind.hi == math.inf else kind.hi,
+            exclude_min=kind.lo_open and kind.lo > -math.inf,
+            exclude_max=kind.hi_open and kind.hi < math.inf,
+            allow_nan=False,
+            allow_infinity=False,
+        )
     if isinstance(kind, Integer):
         return st.integers(kind.lo, kind.hi)
     if isinstance(kind, Choice):
@@ -565,17 +665,25 @@ def valid(kind):
     if isinstance(kind, Table):
         return fields_of(kind.fields)
     if isinstance(kind, Tagged):
-        return st.one_of([st.builds(lambda d, n=name: {kind.tag: n, **d}, fields_of(fields))
-                          for name, fields in kind.variants.items()])
+        return st.one_of(
+            [
+                st.builds(lambda d, n=name: {kind.tag: n, **d}, fields_of(fields))
+                for name, fields in kind.variants.items()
+            ]
+        )
     raise AssertionError(f"no strategy for {kind}")
 
 
 def fields_of(fields, junk=False):
     """Tables of these fields: the required ones and some optional ones."""
+
     def plausible(kind):
         return st.one_of(valid(kind), value) if junk else valid(kind)
-    table = st.fixed_dictionaries({k: plausible(f.kind) for k, f in fields.items() if f.required},
-                                  optional={k: plausible(f.kind) for k, f in fields.items() if not f.required})
+
+    table = st.fixed_dictionaries(
+        {k: plausible(f.kind) for k, f in fields.items() if f.required},
+        optional={k: plausible(f.kind) for k, f in fields.items() if not f.required},
+    )
     if junk:
         return st.builds(lambda d, extra: {**extra, **d}, table, st.dictionaries(key, value, max_size=1))
     return table
@@ -587,9 +695,9 @@ def scene_documents(draw, junk=False):
     name = draw(st.sampled_from(sorted(SCENES)))
     schema = SCENES[name]
     doc = {"scene": name, "parameters": draw(fields_of(schema.parameters, junk))}
-    if schema.one_of:
-        imposed = draw(st.sampled_from(schema.one_of))
-        doc["solve"] = draw(fields_of({imposed: Field(schema.solve[imposed].kind, required=True)}, junk))
+    if schema.groups:  # one key of each group of which exactly one is imposed
+        imposed = [draw(st.sampled_from(group)) for group in schema.groups]
+        doc["solve"] = draw(fields_of({k: Field(schema.solve[k].kind, required=True) for k in imposed}, junk))
     if draw(st.booleans()):
         doc["output"] = {"file": draw(st.text(min_size=1, max_size=8).filter(lambda t: "\0" not in t))}
     return doc
@@ -603,11 +711,19 @@ def sweep_documents(draw):
     scalar_keys = [k for k, f in schema.parameters.items() if not isinstance(f.kind, (Table, Tagged))]
     swept = draw(st.lists(st.sampled_from(scalar_keys), min_size=1, max_size=2, unique=True))
     scalar_value = {k: valid(schema.parameters[k].kind).filter(lambda v: not isinstance(v, dict)) for k in swept}
-    grid = {k: draw(st.lists(scalar_value[k], min_size=1, max_size=3, unique_by=lambda v: json.dumps(v)))
-            for k in swept}
+    grid = {
+        k: draw(st.lists(scalar_value[k], min_size=1, max_size=3, unique_by=lambda v: json.dumps(v))) for k in swept
+    }
     fixed = {k: v for k, v in doc["parameters"].items() if k not in swept}
-    return {"sweep": {"scene": doc["scene"], "parameters": fixed, "solve": doc.get("solve", {}), "grid": grid,
-                      "output": "sweep.h5"}}
+    return {
+        "sweep": {
+            "scene": doc["scene"],
+            "parameters": fixed,
+            "solve": doc.get("solve", {}),
+            "grid": grid,
+            "output": "sweep.h5",
+        }
+    }
 
 
 @FUZZ

@@ -16,8 +16,7 @@ def cell(P, sidewall):
     return granular.ShearCellProfile(beads, height=H, gap=W, velocity=V, pressure=P, sidewall=sidewall).solve()
 
 
-@pytest.mark.parametrize("P, sidewall", [(500.0, rh.SaturatingWallFriction(0.5, 0.01, 1.0)), (50.0, None),
-                                         (1e5, None)])
+@pytest.mark.parametrize("P, sidewall", [(500.0, rh.SaturatingWallFriction(0.5, 0.01, 1.0)), (50.0, None), (1e5, None)])
 def test_balances_and_boundary_values(P, sidewall):
     r = cell(P, sidewall)
     z, szx, szz = r["z"], r["sigma_zx"], r["sigma_zz"]
@@ -66,11 +65,18 @@ def test_bad_input():
 def test_phi_closure_profile():
     from granular import rheology
 
-    beads = granular.materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2=0.64, I_0=0.279,
-                                                                     phi_max=0.62, phi_min=0.55)
+    beads = granular.materials.get("glass_beads_shear_cell").replace(
+        mu_s=0.38, mu_2=0.64, I_0=0.279, phi_max=0.62, phi_min=0.55
+    )
     d = beads.d
-    cell = dict(height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0,
-                sidewall=rheology.SaturatingWallFriction(0.5, 0.01, 1.0), cells=800)
+    cell = dict(
+        height=45 * d,
+        gap=10 * d,
+        velocity=0.1,
+        pressure=500.0,
+        sidewall=rheology.SaturatingWallFriction(0.5, 0.01, 1.0),
+        cells=800,
+    )
     r = granular.ShearCellProfile(beads, model="phi_closure", **cell).solve()
     z, phi, szz = r["z"], r["phi"], r["sigma_zz"]
     assert r.diagnostics["closure_iterations"] > 1

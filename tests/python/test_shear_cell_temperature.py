@@ -11,14 +11,24 @@ from granular import rheology
 D = 4e-3
 TEMPERATURE = {"rho": 1500.0, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}
 BEADS = granular.materials.get("glass_beads_shear_cell").replace(
-    mu_s=0.38, mu_2=0.64, I_0=0.279, temperature=TEMPERATURE)
+    mu_s=0.38, mu_2=0.64, I_0=0.279, temperature=TEMPERATURE
+)
 SIDEWALL = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
 H, W, V = 45 * D, 10 * D, 0.1
 
 
 def cell(pressure=500.0, sidewall=SIDEWALL, cells=200, **kw):
-    return granular.ShearCellProfile(BEADS, height=H, gap=W, velocity=V, pressure=pressure, sidewall=sidewall,
-                                     model="granular_temperature", cells=cells, **kw)
+    return granular.ShearCellProfile(
+        BEADS,
+        height=H,
+        gap=W,
+        velocity=V,
+        pressure=pressure,
+        sidewall=sidewall,
+        model="granular_temperature",
+        cells=cells,
+        **kw,
+    )
 
 
 def test_frictionless_sidewalls_against_an_independent_bvp():

@@ -17,6 +17,7 @@ def solved():
     return silo, silo.solve()
 
 
+@pytest.mark.slow
 def test_mass_balance(solved):
     """What leaves through the outlet enters through the free surface."""
     silo, r = solved
@@ -27,6 +28,7 @@ def test_mass_balance(solved):
     assert r.diagnostics["discharge_rate"] == pytest.approx(1000 * 0.05 * math.pi * 0.02**2, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_plug_flow_with_a_wall_band(solved):
     """Mid-cylinder: the core descends as a plug, the velocity falls in a
     band at the wall (Navier slip: not to zero) and theta is highest there."""
@@ -43,6 +45,7 @@ def test_plug_flow_with_a_wall_band(solved):
     assert (r["v"][r["y"] > silo.hopper_height] < 0).all()
 
 
+@pytest.mark.slow
 def test_wall_stress_janssen_switch_walker(solved):
     silo, r = solved
     z, s = r["wall_z"], r["wall_normal_stress"]
@@ -76,6 +79,7 @@ def test_bad_input():
         Silo(cells=(4, 8)).solve(ramp=[0.5])
 
 
+@pytest.mark.slow
 def test_discharge_onset_transient():
     """The onset of discharge (backward Euler, outlet velocity ramped): at
     rest the wall carries the hydrostatic pressure (the pseudo-fluid holds

@@ -21,6 +21,7 @@ def solved():
     return silo, r, caught
 
 
+@pytest.mark.slow
 def test_janssen_with_k_one_reads_the_walls_friction(solved):
     """The continuum model has no normal-stress difference (K = 1): with K
     held, the fitted mu_w is the wall's own mean tau / sigma_n within a few
@@ -35,6 +36,7 @@ def test_janssen_with_k_one_reads_the_walls_friction(solved):
     assert d["janssen_points"] > 10
 
 
+@pytest.mark.slow
 def test_boundary_tension_is_reported_and_warned(solved):
     """The imposed outlet velocity pulls on the material at the outlet: the
     least normal stress of each side is in the diagnostics (on every rank)
@@ -52,6 +54,7 @@ def test_boundary_tension_is_reported_and_warned(solved):
     assert bool(warned) == (tensile and silo.flow.comm.rank == 0)  # warned once, by rank 0
 
 
+@pytest.mark.slow
 def test_shear_band_along_the_height(solved):
     """One band width per cell row, in grains: between zero and the radius,
     the 99 % band wider than the 95 % one; in mid-cylinder the band is
@@ -66,6 +69,7 @@ def test_shear_band_along_the_height(solved):
     assert w95[mid] * d_grain < 0.8 * silo.radius
 
 
+@pytest.mark.slow
 def test_a_failed_fit_keeps_the_solution():
     """At slip length 30 d the cylinder's wall stress does not saturate like
     Janssen's: the fits record what they found (or why they failed) and the
@@ -80,6 +84,7 @@ def test_a_failed_fit_keeps_the_solution():
     assert d["janssen_k1_wall_friction"] == pytest.approx(d["janssen_wall_mean_friction"], rel=0.15)
 
 
+@pytest.mark.slow
 def test_flat_bottom_silo_reports_the_same():
     silo = FlatBottomSilo(cells=(3, 6, 40))
     with warnings.catch_warnings():

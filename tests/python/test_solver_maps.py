@@ -13,8 +13,9 @@ RHO, G, K = 1000.0, 9.81, 1000.0 * (3e-3) ** 2  # silo_hopper: k = rho d^2 k_0
 
 @pytest.fixture(scope="module")
 def chute_map():
-    return sm.chute_newton_map(half_width=0.06, cells=50, contrasts=(1e5, 1e6, 1e8, 1e12),
-                               alphas=(0.6, 0.8, 0.917, 1.0, 1.5, 2.0))
+    return sm.chute_newton_map(
+        half_width=0.06, cells=50, contrasts=(1e5, 1e6, 1e8, 1e12), alphas=(0.6, 0.8, 0.917, 1.0, 1.5, 2.0)
+    )
 
 
 def test_newton_map_same_root_and_theory(chute_map):
@@ -119,17 +120,19 @@ def steps():
     return sm.time_step_map(cells=(25, 50, 100), march_cells=25, history_cells=50)
 
 
+@pytest.mark.slow
 def test_explicit_step_scales_like_h_squared_near_the_bound(steps):
     m = steps
     assert 1.9 < m["slope_dt_vs_h_min"] < 2.2
     for g, r_vn, r_lin in zip(m["grids"], m["ratio_to_von_neumann"], m["ratio_to_linear_bound"]):
         assert g["stable_steady_state"] and g["residual_check"] < 1e-10
-        assert 0.5 < r_vn < 2.0                      # within a factor 2 of von Neumann
-        assert abs(r_lin - 1.0) < 5e-3               # and on the linearised operator's bound
+        assert 0.5 < r_vn < 2.0  # within a factor 2 of von Neumann
+        assert abs(r_lin - 1.0) < 5e-3  # and on the linearised operator's bound
         # The source (cooling: dQ/dtheta < 0) can only lower the bound.
         assert g["linear_bound"] <= g["linear_bound_diffusion"] * (1 + 1e-12)
 
 
+@pytest.mark.slow
 def test_beyond_the_step_grid_scale_growth(steps):
     h = steps["history"]
     assert h["stable_history"][-1] < 1.0 < h["unstable_history"][-1]
@@ -138,6 +141,7 @@ def test_beyond_the_step_grid_scale_growth(steps):
     assert h["sign_change_fraction"] > 0.8
 
 
+@pytest.mark.slow
 def test_explicit_and_implicit_reach_newtons_state(steps):
     mr = steps["march"]
     assert mr["explicit_converged"] and mr["explicit_steps"] > 1e4

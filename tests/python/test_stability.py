@@ -39,8 +39,15 @@ def pr_map(pr):
 
 
 # ---------------------------------------------------------------- theory
-@pytest.mark.parametrize("law", [rh.MuI(0.38, 0.64, 0.279), rh.MuI(0.38, 0.64, 0.279, 0.05),
-                                 rh.PartiallyRegularizedMuI(0.38, 0.64, 0.279), rh.LinearMuI(0.3, 0.4)])
+@pytest.mark.parametrize(
+    "law",
+    [
+        rh.MuI(0.38, 0.64, 0.279),
+        rh.MuI(0.38, 0.64, 0.279, 0.05),
+        rh.PartiallyRegularizedMuI(0.38, 0.64, 0.279),
+        rh.LinearMuI(0.3, 0.4),
+    ],
+)
 def test_linearisation_reproduces_the_criterion(law):
     I = np.geomspace(1e-4, 0.9 if isinstance(law, rh.LinearMuI) else 10.0, 300)
     nu, m = st.base_coefficients(law, I)
@@ -81,10 +88,15 @@ def test_discrete_boundary_converges_to_the_criterion(jop):
     """The discretisation is ill posed exactly where the law is: 3 % inside
     either edge the largest discrete growth rate quadruples when N doubles,
     3 % outside it converges."""
-    (lo, hi), = jop.well_posed_window()
+    ((lo, hi),) = jop.well_posed_window()
     ill, well = np.array([lo / 1.03, hi * 1.03]), np.array([lo * 1.03, hi / 1.03])
-    top = {N: (np.nanmax(st.grid_growth(jop, ill, st.Box(N)), axis=(1, 2)),
-               np.nanmax(st.grid_growth(jop, well, st.Box(N)), axis=(1, 2))) for N in (256, 512)}
+    top = {
+        N: (
+            np.nanmax(st.grid_growth(jop, ill, st.Box(N)), axis=(1, 2)),
+            np.nanmax(st.grid_growth(jop, well, st.Box(N)), axis=(1, 2)),
+        )
+        for N in (256, 512)
+    }
     assert np.all(top[512][0] > 3.5 * top[256][0]) and np.all(top[256][0] > 1)
     assert np.all(top[512][1] < 0) and np.all(np.abs(top[512][1] - top[256][1]) < 0.02)
 
@@ -139,14 +151,16 @@ def nearest(smap, I):
 
 
 @pytest.mark.parametrize("I", [1e-3, 2.0])
+@pytest.mark.slow
 def test_ill_posed_growth_rises_like_N_squared(jop_map, I):
     g = jop_map.growth[nearest(jop_map, I)]
     assert jop_map.Q[nearest(jop_map, I)] > 0.1
     assert np.all(np.diff(g) > 0) and g[0] > 0
-    assert g[-1] > 1.5 * 4 * g[0]          # 16 -> 64: far more than 1.5, about 16
-    assert 3.0 < g[-1] / g[-2] < 5.0        # 32 -> 64: N^2 gives 4
+    assert g[-1] > 1.5 * 4 * g[0]  # 16 -> 64: far more than 1.5, about 16
+    assert 3.0 < g[-1] / g[-2] < 5.0  # 32 -> 64: N^2 gives 4
 
 
+@pytest.mark.slow
 def test_well_posed_growth_is_bounded(jop_map):
     inside = jop_map.Q < -0.03
     assert inside.sum() >= 4
@@ -154,6 +168,7 @@ def test_well_posed_growth_is_bounded(jop_map):
     assert np.all(np.abs(jop_map.growth[inside, -1] - jop_map.growth[inside, -2]) < 0.1)
 
 
+@pytest.mark.slow
 def test_runs_agree_with_the_dispersion_relation(jop_map, pr_map):
     for smap in (jop_map, pr_map):
         # A norm is a sum of exponentials: its slope cannot beat the top mode.
@@ -165,8 +180,9 @@ def test_runs_agree_with_the_dispersion_relation(jop_map, pr_map):
     np.testing.assert_allclose(jop_map.growth[fast], jop_map.dispersion[fast], rtol=0.05)
 
 
+@pytest.mark.slow
 def test_boundary_matches_the_criterion(jop, jop_map):
-    (lo, hi), = jop.well_posed_window()
+    ((lo, hi),) = jop.well_posed_window()
     found = jop_map.comparison()
     assert [c["theory"] for c in found] == pytest.approx([lo, hi])
     assert all(c["steps"] <= 1.0 for c in found), found
@@ -179,6 +195,7 @@ def test_boundary_matches_the_criterion(jop, jop_map):
     assert np.all(~jop_map.ill_posed[jop_map.Q < 0])  # no false alarm anywhere
 
 
+@pytest.mark.slow
 def test_partial_regularisation_stops_the_growth(pr, jop_map, pr_map):
     assert not pr_map.ill_posed.any() and pr_map.numeric_edges() == []
     low = (jop_map.I < pr.threshold) & jop_map.ill_posed
@@ -188,6 +205,7 @@ def test_partial_regularisation_stops_the_growth(pr, jop_map, pr_map):
     assert np.all(np.abs(pr_map.refinement[low]) < 0.1)
 
 
+@pytest.mark.slow
 def test_outputs(tmp_path, jop_map, pr_map):
     maps = {"mu_i": jop_map, "pr": pr_map}
     path = st.save_json(maps, tmp_path / "map.json")

@@ -97,8 +97,7 @@ def test_resume(shared_dir):
     more = Counting(chute)
     df = Sweep(more, dict(GRID, Q=GRID["Q"] + [100.0]), path, progress=False).run()
     assert more.total() == 2 and len(df) == 8  # only the new flow rate, for both widths
-    assert df[df["Q"] != 100.0].reset_index(drop=True).drop(columns="time").equals(
-        first.drop(columns="time"))
+    assert df[df["Q"] != 100.0].reset_index(drop=True).drop(columns="time").equals(first.drop(columns="time"))
     retry = Counting(chute)
     Sweep(retry, GRID, path, progress=False, retry_failed=True).run()
     assert retry.total() == 1  # the failed case only

@@ -16,8 +16,12 @@ from mpi4py import MPI
 from test_examples import clean_env
 
 WORKER = Path(__file__).with_name("sweep_worker.py")
-pytestmark = [pytest.mark.skipif(MPI.COMM_WORLD.Get_size() > 1, reason="launches its own mpirun"),
-              pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")]
+pytestmark = [
+    pytest.mark.skipif(MPI.COMM_WORLD.Get_size() > 1, reason="launches its own mpirun"),
+    pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found"),
+    pytest.mark.slow,
+    pytest.mark.mpi,
+]
 
 
 def kill_all(marker: str) -> int:
@@ -41,8 +45,14 @@ def kill_all(marker: str) -> int:
 
 
 def launch(folder: Path) -> subprocess.Popen:
-    return subprocess.Popen(["mpirun", "-n", "2", sys.executable, str(WORKER), str(folder)], env=clean_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(
+        ["mpirun", "-n", "2", sys.executable, str(WORKER), str(folder)],
+        env=clean_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def test_killed_and_resumed(tmp_path):

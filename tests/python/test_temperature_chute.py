@@ -10,7 +10,7 @@ from granular import rheology as rh
 
 B = 0.05
 RHO, G, MU = 1000.0, 9.81, 0.3  # silo_hopper (thesis Table 3.1)
-P = 0.95 * RHO * G * B / MU     # mu p just below the wall stress: a wall band
+P = 0.95 * RHO * G * B / MU  # mu p just below the wall stress: a wall band
 
 
 def chute(**kw):
@@ -31,8 +31,8 @@ def test_hot_wall_band_cold_core_and_creep():
     d = r.diagnostics
     assert d["state"] == "cold"
     theta, u, gd, y = r["theta"], r["u"], r["shear_rate"], r["y"]
-    assert theta.argmax() == theta.size - 1          # theta largest at the wall
-    assert theta[0] < theta[-1]                      # cooler core
+    assert theta.argmax() == theta.size - 1  # theta largest at the wall
+    assert theta[0] < theta[-1]  # cooler core
     assert np.all(np.diff(u) <= 0) and u[-1] == 0.0  # no slip, monotone
     # Creep: the core is not rigid, but it shears far less than the band.
     core = y < 0.5 * B
@@ -53,8 +53,10 @@ def test_slip_length_raises_the_plug_velocity():
 
 def test_results_converge_as_the_cap_stops_binding():
     hot = RHO * 9e-6
-    u = {c: chute(regularization=rh.Regularization(eta_max=c * hot)).solve(pressure=P).diagnostics["plug_velocity"]
-         for c in (1e6, 1e7, 1e9, 1e12)}
+    u = {
+        c: chute(regularization=rh.Regularization(eta_max=c * hot)).solve(pressure=P).diagnostics["plug_velocity"]
+        for c in (1e6, 1e7, 1e9, 1e12)
+    }
     assert abs(u[1e7] - u[1e12]) < abs(u[1e6] - u[1e12])
     assert u[1e9] == u[1e12]  # the cap no longer binds anywhere
     # Too soft a cap lets the creeping core cool without bound: no steady state.
@@ -159,8 +161,22 @@ def test_newton_failure_carries_the_last_iterate():
     # Plain Newton (no continuation) from the wall value at a low load fails;
     # the error names the reason and carries where it stopped.
     with pytest.raises(granular.SolverError, match="no continuation allowed") as err:
-        _cpp.fv.solve_temperature_chute("slot", B, c.eyring._cpp, G, 0.5 * RHO * G * B / MU, "fixed", 1.0, 0.0,
-                                        50, 2.0, 0.0, 1e-10, 200, max_continuation_steps=0)
+        _cpp.fv.solve_temperature_chute(
+            "slot",
+            B,
+            c.eyring._cpp,
+            G,
+            0.5 * RHO * G * B / MU,
+            "fixed",
+            1.0,
+            0.0,
+            50,
+            2.0,
+            0.0,
+            1e-10,
+            200,
+            max_continuation_steps=0,
+        )
     last = err.value.last_iterate
     assert set(last) == {"y_centres", "theta"}
     assert last["theta"].shape == (50,) and np.all(np.isfinite(last["theta"])) and np.all(last["theta"] > 0)

@@ -31,7 +31,7 @@ def closed_form_slot(b, mu_w, Q):
         return -s - K / a * np.log(MU_2 - a * s)
 
     def F2(s):  # int s I(a s) ds / I0
-        return -s**2 / 2 + K * (-s / a - MU_2 / a**2 * np.log(MU_2 - a * s))
+        return -(s**2) / 2 + K * (-s / a - MU_2 / a**2 * np.log(MU_2 - a * s))
 
     def u_shear(y):  # int_y^b gd
         lo = np.maximum(y, y_s)
@@ -69,7 +69,9 @@ def test_closed_form_converges_with_grid():
 
 def test_pipe_against_independent_quadrature():
     R, Q = 0.03, 20.0
-    r = granular.VerticalChute(beads, half_width=R, geometry="pipe", wall="coulomb", wall_friction=MU_W).solve(flow_rate=Q)
+    r = granular.VerticalChute(beads, half_width=R, geometry="pipe", wall="coulomb", wall_friction=MU_W).solve(
+        flow_rate=Q
+    )
     rho = RHO_P * PHI
     p = rho * G * R / (2 * MU_W)
     law = rh.MuI(MU_S, MU_2, I0)

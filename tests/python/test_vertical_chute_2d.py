@@ -17,6 +17,7 @@ def runs():
     return out
 
 
+@pytest.mark.slow
 def test_develops_into_the_1d_state(runs):
     coarse, fine = runs[16].diagnostics, runs[32].diagnostics
     assert fine["developed_velocity_error"] < 1e-3 and fine["developed_theta_error"] < 1e-4
@@ -26,6 +27,7 @@ def test_develops_into_the_1d_state(runs):
     assert fine["development_length"] < 2 * 0.04
 
 
+@pytest.mark.slow
 def test_mass_and_pressure(runs):
     r = runs[32]
     d = r.diagnostics

@@ -23,8 +23,9 @@ def synthetic_run(T, c1, gamma, c2, beta, rel_err=0.01, seed=0):
     th = c2 * V**beta
     Vn = V * (1 + rel_err * rng.standard_normal(T.size))
     thn = th * (1 + rel_err * rng.standard_normal(T.size))
-    return Result(fields={"V_mean": Vn, "V_mean_err": rel_err * V, "V_var": thn, "V_var_err": rel_err * th},
-                  grid={"T_prime": T})
+    return Result(
+        fields={"V_mean": Vn, "V_mean_err": rel_err * V, "V_var": thn, "V_var_err": rel_err * th}, grid={"T_prime": T}
+    )
 
 
 def test_fit_recovers_known_parameters():
@@ -70,6 +71,7 @@ def test_navier_slip_factor_recovers_k_lambda():
     V = dem.navier_curve(T, law, mu_pw, k_lambda=2.5)
     assert np.all(V[T * mu_pw <= law.mu_s] == 0.0)  # yield-stress-like
     from granular.result import Result
+
     fake = Result(fields={"V_mean": V + 1e-12, "V_mean_err": 0.01 * V + 1e-9}, grid={"T_prime": T})
     assert dem.navier_slip_factor(fake, beads, mu_pw=mu_pw) == pytest.approx(2.5, rel=1e-6)
     with pytest.raises(ValueError, match="no wall friction"):

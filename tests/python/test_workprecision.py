@@ -29,6 +29,7 @@ def above_floor(errors):
     return [e for e in errors if e is not None and e > wp.FLOOR]
 
 
+@pytest.mark.slow
 def test_files_and_record(quick):
     out, record = quick
     on_disk = json.loads((out / "workprecision.json").read_text())
@@ -44,6 +45,7 @@ def test_files_and_record(quick):
     assert on_disk["quick"] is True
 
 
+@pytest.mark.slow
 def test_errors_decrease_with_resolution(quick):
     _, record = quick
     # Closed forms: every line, down to the round-off floor.
@@ -65,23 +67,28 @@ def test_errors_decrease_with_resolution(quick):
     assert np.all(np.diff(default["force_intervals"]) > 0)
 
 
-@pytest.mark.parametrize("case, line, band", [
-    ("vertical_chute_mu_i", "graded grid (2, default)", (7.5, 11.0)),    # 5-point Gauss-Legendre: 10
-    ("vertical_chute_mu_i", "uniform grid", (7.5, 11.0)),
-    ("inclined_chute_bagnold", "graded grid (1.5, default)", (1.4, 1.8)),  # sqrt singularity: 1.5
-    ("inclined_chute_bagnold", "uniform grid", (1.45, 1.55)),
-    ("vertical_chute_temperature", "Newton tol 1e-10 (default)", (1.9, 2.1)),  # finite volumes: 2
-    ("inclined_chute_yield_stress", "graded grid (1.5, default)", (1.8, 2.3)),  # finite volumes: 2
-    ("shear_cell_temperature", "graded grid (2.5, default)", (1.8, 2.2)),      # finite volumes: 2
-    ("shear_cell_phi_closure", "regime A (500 Pa, sidewall friction)", (1.6, 2.4)),  # trapezoid sigma_zz: 2
-    ("stochastic_wall", "64 grains, longer runs (default)", (0.3, 0.8)),  # Monte Carlo: 1/2
-])
+@pytest.mark.parametrize(
+    "case, line, band",
+    [
+        ("vertical_chute_mu_i", "graded grid (2, default)", (7.5, 11.0)),  # 5-point Gauss-Legendre: 10
+        ("vertical_chute_mu_i", "uniform grid", (7.5, 11.0)),
+        ("inclined_chute_bagnold", "graded grid (1.5, default)", (1.4, 1.8)),  # sqrt singularity: 1.5
+        ("inclined_chute_bagnold", "uniform grid", (1.45, 1.55)),
+        ("vertical_chute_temperature", "Newton tol 1e-10 (default)", (1.9, 2.1)),  # finite volumes: 2
+        ("inclined_chute_yield_stress", "graded grid (1.5, default)", (1.8, 2.3)),  # finite volumes: 2
+        ("shear_cell_temperature", "graded grid (2.5, default)", (1.8, 2.2)),  # finite volumes: 2
+        ("shear_cell_phi_closure", "regime A (500 Pa, sidewall friction)", (1.6, 2.4)),  # trapezoid sigma_zz: 2
+        ("stochastic_wall", "64 grains, longer runs (default)", (0.3, 0.8)),  # Monte Carlo: 1/2
+    ],
+)
+@pytest.mark.slow
 def test_observed_orders(quick, case, line, band):
     _, record = quick
     order = lines(record, case)[line]["observed_order"]
     assert order is not None and band[0] <= order <= band[1], (case, line, order)
 
 
+@pytest.mark.slow
 def test_richardson_reference_is_recorded_and_checked(quick):
     _, record = quick
     ref = record["cases"]["vertical_chute_temperature"]["reference"]
@@ -117,8 +124,9 @@ def test_fit_and_extrapolation_on_known_data():
 def test_closed_forms_match_the_scenes_at_fine_resolution():
     import granular
 
-    r = granular.VerticalChute("glass_beads", half_width=wp.SLOT_B, wall="coulomb", wall_friction=wp.SLOT_MU_W,
-                               solid_fraction=wp.PHI, cells=64).solve(flow_rate=wp.SLOT_Q)
+    r = granular.VerticalChute(
+        "glass_beads", half_width=wp.SLOT_B, wall="coulomb", wall_friction=wp.SLOT_MU_W, solid_fraction=wp.PHI, cells=64
+    ).solve(flow_rate=wp.SLOT_Q)
     u, u_w = wp.slot_closed_form(r["y"])
     np.testing.assert_allclose(r["u"], u, rtol=1e-13)
     assert r.diagnostics["slip_velocity"] == pytest.approx(u_w, rel=1e-13)

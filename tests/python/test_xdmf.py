@@ -3,7 +3,8 @@
 The XML is parsed back and every DataItem resolved against the HDF5 file it
 names, as a reader would: a plain HDF5 dataset of exactly the declared
 dimensions and type, whose values must match the Result (flattened in C
-order onto the quadrilateral mesh). meshio, VTK: tests/python/test_io_ecosystem.py. Collective: under ``mpirun -n N python -m pytest`` every rank runs
+order onto the quadrilateral mesh). meshio, VTK: tests/python/test_io_ecosystem.py.
+Collective: under ``mpirun -n N python -m pytest`` every rank runs
 every test, files live in a directory shared by all ranks, and only rank 0
 may write.
 """
@@ -25,8 +26,14 @@ from granular.io import xdmf as xdmf_module
 from granular.result import Result
 
 COMM = MPI.COMM_WORLD
-NUMBER_TYPES = {"float64": ("Float", "8"), "float32": ("Float", "4"), "int64": ("Int", "8"),
-                "int32": ("Int", "4"), "int8": ("Char", "1"), "uint8": ("UChar", "1")}
+NUMBER_TYPES = {
+    "float64": ("Float", "8"),
+    "float32": ("Float", "4"),
+    "int64": ("Int", "8"),
+    "int32": ("Int", "4"),
+    "int8": ("Char", "1"),
+    "uint8": ("UChar", "1"),
+}
 
 
 # -- a minimal XDMF reader -----------------------------------------------------------------
@@ -77,8 +84,9 @@ def check_grid(grid, result, xdmf_path):
     np.testing.assert_array_equal(points[cells][..., :2], corners.reshape(-1, 4, 2))
     attrs = attributes(grid)
     # A grid array named like a field is described as grid_<name>.
-    items = list(result.fields.items()) + [(f"grid_{n}" if n in result.fields else n, a)
-                                           for n, a in result.grid.items() if n != "vertices"]
+    items = list(result.fields.items()) + [
+        (f"grid_{n}" if n in result.fields else n, a) for n, a in result.grid.items() if n != "vertices"
+    ]
     for label, arr in items:
         if arr.shape[:2] not in ((ny, nx), (ny + 1, nx + 1)) or arr.ndim > 3:
             continue
@@ -96,22 +104,32 @@ def hand_made(shift=0.0):
     """A curved 3 x 2 grid (nx != ny, so a transposition shows) and fields of
     every kind the writer meets."""
     s, t = np.meshgrid(np.linspace(0, 1, 4), np.linspace(0, 1, 3))
-    vertices = np.stack([s + 0.3 * t, 0.5 * t + 0.1 * s ** 2], axis=-1)
+    vertices = np.stack([s + 0.3 * t, 0.5 * t + 0.1 * s**2], axis=-1)
     ny, nx = 2, 3
     rng = np.random.default_rng(3)
     u, v = rng.standard_normal((ny, nx)) + shift, rng.standard_normal((ny, nx))
     return Result(
-        fields={"u": u, "v": v, "p": np.arange(6.0).reshape(ny, nx), "phi": rng.random((ny + 1, nx + 1)),
-                "stress": rng.random((ny, nx, 3)), "label": np.arange(6, dtype=np.int32).reshape(ny, nx),
-                "mask": np.ones((ny, nx), bool), "profile": np.linspace(0, 1, 7), "y": np.ones((ny, nx)),
-                "small": np.ones((ny, nx), np.float32)},
-        grid={"vertices": vertices, "x": vertices[:-1, :-1, 0], "y": vertices[:-1, :-1, 1]})
+        fields={
+            "u": u,
+            "v": v,
+            "p": np.arange(6.0).reshape(ny, nx),
+            "phi": rng.random((ny + 1, nx + 1)),
+            "stress": rng.random((ny, nx, 3)),
+            "label": np.arange(6, dtype=np.int32).reshape(ny, nx),
+            "mask": np.ones((ny, nx), bool),
+            "profile": np.linspace(0, 1, 7),
+            "y": np.ones((ny, nx)),
+            "small": np.ones((ny, nx), np.float32),
+        },
+        grid={"vertices": vertices, "x": vertices[:-1, :-1, 0], "y": vertices[:-1, :-1, 1]},
+    )
 
 
 def stokes_result():
     grid = StructuredGrid2D.rectangle(1.0, 0.5, 4, 3)
-    flow = StokesFlow2D(grid, Newtonian(1.0), {s: NoSlip() for s in ("west", "east", "south", "north")},
-                        body_force=(1.0, -2.0))
+    flow = StokesFlow2D(
+        grid, Newtonian(1.0), {s: NoSlip() for s in ("west", "east", "south", "north")}, body_force=(1.0, -2.0)
+    )
     return flow.solve()
 
 
@@ -138,10 +156,13 @@ def test_hand_made_result(shared_dir):
     # velocity = (u, v, 0) per cell, stored.
     vel = attrs["velocity"]
     assert (vel.get("AttributeType"), vel.get("Center")) == ("Vector", "Cell")
-    np.testing.assert_array_equal(resolve(vel.find("DataItem"), xdmf_path),
-                                  np.stack([result["u"], result["v"], np.zeros((2, 3))], axis=-1).reshape(6, 3))
+    np.testing.assert_array_equal(
+        resolve(vel.find("DataItem"), xdmf_path),
+        np.stack([result["u"], result["v"], np.zeros((2, 3))], axis=-1).reshape(6, 3),
+    )
     # The HDF5 file is the Result's own file.
     import granular
+
     loaded = granular.load(h5_path)
     np.testing.assert_array_equal(loaded["u"], result["u"])
 
@@ -183,8 +204,7 @@ def test_write_xdmf_beside_a_saved_file_and_relative_references(shared_dir):
         shutil.copytree(shared_dir / "data", moved / "data")
         shutil.copytree(shared_dir / "views", moved / "views")
     COMM.Barrier()
-    check_grid(parse(moved / "views" / "run-view.xdmf").find("Domain/Grid"), result,
-               moved / "views" / "run-view.xdmf")
+    check_grid(parse(moved / "views" / "run-view.xdmf").find("Domain/Grid"), result, moved / "views" / "run-view.xdmf")
 
 
 def test_time_series(shared_dir):
@@ -211,7 +231,7 @@ def test_only_rank_0_writes(shared_dir, monkeypatch):
     _, xdmf_path = save_xdmf(hand_made(), shared_dir / "ranks")
     counts = COMM.allgather(len(calls))
     assert counts[0] == 1 and sum(counts) == 1
-    parse(xdmf_path)   # every rank sees the complete file on return
+    parse(xdmf_path)  # every rank sees the complete file on return
 
 
 def test_errors_are_raised_on_every_rank(shared_dir, foreign_files):

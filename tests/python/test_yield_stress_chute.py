@@ -14,8 +14,9 @@ H, Z0 = 20 * D, 1 * D
 
 
 def chute(angle=25.5, cells=60, **kw):
-    return granular.InclinedChute("dem_yield_stress", depth=H, angle=angle, z0=Z0, model="yield_stress",
-                                  cells=cells, **kw)
+    return granular.InclinedChute(
+        "dem_yield_stress", depth=H, angle=angle, z0=Z0, model="yield_stress", cells=cells, **kw
+    )
 
 
 def test_thresholds_closed_form():

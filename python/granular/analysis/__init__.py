@@ -13,9 +13,25 @@ the residual RMS and the fitted curve (call it on positions).
 """
 
 from granular.analysis.silo import (
-    JanssenFit, WalkerFit, fit_janssen, fit_walker, internal_friction_from_k, internal_friction_from_walker,
-    k_from_internal_friction, walker_exponent, walker_wall_ratio,
+    JanssenFit,
+    WalkerFit,
+    fit_janssen,
+    fit_walker,
+    internal_friction_from_k,
+    internal_friction_from_walker,
+    k_from_internal_friction,
+    walker_exponent,
+    walker_wall_ratio,
 )
 
-__all__ = ["fit_janssen", "fit_walker", "JanssenFit", "WalkerFit", "internal_friction_from_k",
-           "k_from_internal_friction", "walker_wall_ratio", "internal_friction_from_walker", "walker_exponent"]
+__all__ = [
+    "fit_janssen",
+    "fit_walker",
+    "JanssenFit",
+    "WalkerFit",
+    "internal_friction_from_k",
+    "k_from_internal_friction",
+    "walker_wall_ratio",
+    "internal_friction_from_walker",
+    "walker_exponent",
+]

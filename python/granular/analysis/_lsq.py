@@ -1,9 +1,11 @@
-"""A small Levenberg-Marquardt least-squares solver and the standard errors
-of its solution, in NumPy only (SciPy is not a dependency of the package).
+"""Nonlinear least squares for the fits of :mod:`granular.analysis`
+(SciPy's ``least_squares``), the standard errors of their solution and of
+quantities derived from it.
 
-The fits of :mod:`granular.analysis` have two or three parameters and at
-most a few thousand points, so dense normal equations and a finite-
-difference Jacobian are enough.
+The fits have two or three parameters and at most a few thousand points,
+so a dense central-difference Jacobian is enough; it serves both the
+solver and the covariance. SciPy loads when a fit runs, not at
+``import granular``.
 """
 
 from __future__ import annotations
@@ -33,56 +35,53 @@ def jacobian(fun: Residual, p: np.ndarray) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def levenberg_marquardt(fun: Residual, p0: Sequence[float], max_iterations: int = 500,
-                        tolerance: float = 1e-13) -> Tuple[np.ndarray, int]:
+def least_squares(
+    fun: Residual, p0: Sequence[float], max_evaluations: int = 1000, tolerance: float = 1e-13
+) -> Tuple[np.ndarray, int]:
     """Minimise ``sum(fun(p)**2)`` from ``p0``; return (p, iterations).
 
-    Marquardt's scaling (the damping multiplies diag(J^T J)) makes the steps
-    independent of the units of the parameters. The residual is expected to
-    be scaled to order one (the fits divide it by the largest datum). Stops
-    when a step changes neither the cost nor the parameters by more than
-    ``tolerance`` (relative), or the RMS residual falls to rounding
-    (1e-15). Raises SolverError if the residual is not finite at the start
-    or the iteration has not stopped after ``max_iterations``.
+    SciPy's trust-region reflective solver (``scipy.optimize.least_squares``,
+    method "trf") with the central-difference :func:`jacobian` and the
+    parameters scaled by the Jacobian's columns (Marquardt's scaling: the
+    steps do not depend on the units of the parameters); a trial point
+    where the residual is not finite shrinks the trust region. The residual
+    is expected to be scaled to order one (the fits divide it by the
+    largest datum): the solver stops when a step changes the cost, the
+    parameters or the scaled gradient by less than ``tolerance``
+    (relative), and a residual already at rounding (RMS 1e-15) is returned
+    at once. ``iterations`` counts the Jacobians evaluated. Raises
+    SolverError if the residual is not finite at the start or the solver
+    has not stopped within ``max_evaluations`` evaluations of the residual.
     """
+    from scipy import optimize  # here, not at module level: scipy takes ~1 s to import
+
     p = np.array(p0, dtype=float)
-    r = fun(p)
+    r = np.asarray(fun(p), dtype=float)
     if not np.isfinite(r).all():
         raise SolverError(f"least squares: the residual is not finite at the initial guess {p.tolist()}")
-    cost = float(r @ r)
-    floor = 1e-30 * r.size
-    lam = 1e-3
-    for it in range(1, max_iterations + 1):
-        if cost <= floor:
-            return p, it - 1
-        J = jacobian(fun, p)
-        A = J.T @ J
-        g = J.T @ r
-        d = np.diag(A).copy()
-        d[d <= 0] = 1.0  # a parameter the data do not see: damp it like a unit one
-        while True:
-            try:
-                step = np.linalg.solve(A + lam * np.diag(d), -g)
-            except np.linalg.LinAlgError:
-                step = None
-            if step is not None and np.isfinite(step).all():
-                p_new = p + step
-                r_new = fun(p_new)
-                cost_new = float(r_new @ r_new) if np.isfinite(r_new).all() else np.inf
-                if cost_new < cost:
-                    break
-            lam *= 10.0
-            if lam > 1e16:
-                # No descent direction left: the gradient vanishes to rounding.
-                return p, it
-        small_cost = cost - cost_new <= tolerance * cost
-        small_step = np.all(np.abs(step) <= tolerance * (np.abs(p) + tolerance))
-        p, r, cost = p_new, r_new, cost_new
-        lam = max(lam / 10.0, 1e-12)
-        if small_cost or small_step:
-            return p, it
-    raise SolverError(f"least squares: no convergence in {max_iterations} iterations "
-                      f"(last parameters {p.tolist()}, cost {cost:.3g})")
+    if float(r @ r) <= 1e-30 * r.size:
+        return p, 0
+    try:
+        sol = optimize.least_squares(
+            fun,
+            p,
+            jac=lambda q: jacobian(fun, q),
+            method="trf",
+            x_scale="jac",
+            ftol=tolerance,
+            xtol=tolerance,
+            gtol=tolerance,
+            max_nfev=max_evaluations,
+        )
+    except (ValueError, np.linalg.LinAlgError) as err:
+        # A Jacobian that is not finite (the iterate where the model overflows).
+        raise SolverError(f"least squares: {err} (from the initial guess {p.tolist()})") from err
+    if sol.status <= 0:
+        raise SolverError(
+            f"least squares: no convergence in {max_evaluations} evaluations "
+            f"(last parameters {sol.x.tolist()}, cost {2 * sol.cost:.3g}): {sol.message}"
+        )
+    return sol.x, int(sol.njev)
 
 
 def covariance(fun: Residual, p: np.ndarray) -> Tuple[np.ndarray, float]:
@@ -92,7 +91,7 @@ def covariance(fun: Residual, p: np.ndarray) -> Tuple[np.ndarray, float]:
     (the data do not determine the parameters)."""
     r = fun(p)
     m, n = r.size, p.size
-    rms = float(np.sqrt(np.mean(r ** 2)))
+    rms = float(np.sqrt(np.mean(r**2)))
     cov = np.full((n, n), np.nan)
     if m > n:
         J = jacobian(fun, p)
@@ -102,7 +101,7 @@ def covariance(fun: Residual, p: np.ndarray) -> Tuple[np.ndarray, float]:
             # than inverted into noise.
             _, sv, vt = np.linalg.svd(J, full_matrices=False)
             if sv[-1] > sv[0] * 1e-12:
-                cov = (vt.T / sv ** 2) @ vt * s2
+                cov = (vt.T / sv**2) @ vt * s2
         except np.linalg.LinAlgError:
             pass
     return cov, rms

@@ -2,7 +2,8 @@
 in the converging hopper (MODELS 7, silo rows; thesis T3.36).
 
 Both fits are least squares on the wall normal stress with the bulk weight
-``rho g`` known, solved by Levenberg-Marquardt (:mod:`granular.analysis._lsq`);
+``rho g`` known, solved by SciPy's trust-region least squares
+(:mod:`granular.analysis._lsq`);
 the standard errors come from the Jacobian at the solution,
 ``s^2 (J^T J)^-1`` with ``s^2`` the residual variance, and those of derived
 quantities (angles, asymptote) by the delta method. They assume independent
@@ -25,7 +26,7 @@ from typing import Callable, Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from granular.analysis._lsq import covariance, delta_stderr, levenberg_marquardt
+from granular.analysis._lsq import covariance, delta_stderr, least_squares
 
 READINGS = ("active", "jaky")
 GEOMETRIES = ("cylinder", "slot")
@@ -59,16 +60,19 @@ def _profile(name_pos: str, pos, stress, n_params: int) -> Tuple[np.ndarray, np.
     except (TypeError, ValueError):
         raise ValueError(f"{name_pos} and sigma_n must be 1-D arrays of numbers") from None
     if x.ndim != 1 or s.ndim != 1 or x.shape != s.shape:
-        raise ValueError(f"{name_pos} and sigma_n must be 1-D arrays of the same length, got shapes "
-                         f"{x.shape} and {s.shape}")
+        raise ValueError(
+            f"{name_pos} and sigma_n must be 1-D arrays of the same length, got shapes {x.shape} and {s.shape}"
+        )
     if not np.isfinite(x).all():
         raise ValueError(f"{name_pos} contains non-finite values")
     if not np.isfinite(s).all():
         raise ValueError("sigma_n contains non-finite values")
     needed = n_params + 1  # one more than the parameters, for the standard errors
     if np.unique(x).size < needed:
-        raise ValueError(f"{name_pos} holds {np.unique(x).size} distinct positions; this fit of {n_params} "
-                         f"parameters needs at least {needed}")
+        raise ValueError(
+            f"{name_pos} holds {np.unique(x).size} distinct positions; this fit of {n_params} "
+            f"parameters needs at least {needed}"
+        )
     if not (s.max() > 0):
         raise ValueError("sigma_n has no positive (compressive) value: stresses are compressive positive")
     return x, s
@@ -135,8 +139,10 @@ def walker_wall_ratio(phi_deg: float, half_angle_deg: float, wall_friction_angle
     phi, alpha, pw = (math.radians(float(a)) for a in (phi_deg, half_angle_deg, wall_friction_angle_deg))
     s = math.sin(phi)
     if not (0 < phi < math.pi / 2) or not (0 <= pw <= phi) or not (0 < alpha < math.pi / 2):
-        raise ValueError("walker_wall_ratio needs 0 < phi < 90, 0 <= phi_w <= phi and 0 < alpha < 90 deg, "
-                         f"got phi = {phi_deg!r}, phi_w = {wall_friction_angle_deg!r}, alpha = {half_angle_deg!r}")
+        raise ValueError(
+            "walker_wall_ratio needs 0 < phi < 90, 0 <= phi_w <= phi and 0 < alpha < 90 deg, "
+            f"got phi = {phi_deg!r}, phi_w = {wall_friction_angle_deg!r}, alpha = {half_angle_deg!r}"
+        )
     omega = math.asin(min(1.0, math.sin(pw) / s))
     e2 = omega + pw
     return (1 + s * math.cos(e2)) / (1 - s * math.cos(2 * alpha + e2))
@@ -244,11 +250,13 @@ class JanssenFit:
 
     def __str__(self) -> str:
         se = self.stderr
-        return (f"Janssen fit ({self.geometry}, {self.n_points} points, residual RMS {self.residual_rms:.4g} Pa): "
-                f"mu_w = {self.wall_friction:.4g} +- {se['wall_friction']:.2g} "
-                f"(phi_w = {self.wall_friction_angle_deg:.3g} deg), K = {self.stress_ratio:.4g} +- "
-                f"{se['stress_ratio']:.2g}, asymptote {self.asymptote:.4g} Pa, internal friction "
-                f"{self.internal_friction_angle_deg:.3g} deg ({self.reading})")
+        return (
+            f"Janssen fit ({self.geometry}, {self.n_points} points, residual RMS {self.residual_rms:.4g} Pa): "
+            f"mu_w = {self.wall_friction:.4g} +- {se['wall_friction']:.2g} "
+            f"(phi_w = {self.wall_friction_angle_deg:.3g} deg), K = {self.stress_ratio:.4g} +- "
+            f"{se['stress_ratio']:.2g}, asymptote {self.asymptote:.4g} Pa, internal friction "
+            f"{self.internal_friction_angle_deg:.3g} deg ({self.reading})"
+        )
 
 
 def _janssen_model(h: np.ndarray, rho_g: float, rh: float, mu: float, K: float, q0: float) -> np.ndarray:
@@ -262,9 +270,18 @@ def _janssen_model(h: np.ndarray, rho_g: float, rh: float, mu: float, K: float, 
     return rho_g * K * h * ratio + K * q0 * e
 
 
-def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: Optional[float] = None,
-                geometry: str = "cylinder", surcharge: Union[float, str] = 0.0,
-                reading: str = "active", stress_ratio: Optional[float] = None) -> JanssenFit:
+def fit_janssen(
+    z,
+    sigma_n,
+    radius: float,
+    rho: float,
+    g: float = 9.81,
+    z_top: Optional[float] = None,
+    geometry: str = "cylinder",
+    surcharge: Union[float, str] = 0.0,
+    reading: str = "active",
+    stress_ratio: Optional[float] = None,
+) -> JanssenFit:
     """Fit Janssen's wall normal stress to a profile sigma_n(z).
 
     With depth ``h = z_top - z`` below the free surface and the hydraulic
@@ -323,8 +340,9 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
         z_top = float(z.max())
     z_top = _finite("z_top", z_top, "m")
     if z.max() > z_top:
-        raise ValueError(f"z_top = {z_top!r} is below the highest point z = {z.max()!r}: the depth "
-                         "z_top - z must not be negative")
+        raise ValueError(
+            f"z_top = {z_top!r} is below the highest point z = {z.max()!r}: the depth z_top - z must not be negative"
+        )
     h = z_top - z
     rh = radius / 2 if geometry == "cylinder" else radius
     rho_g = rho * g
@@ -365,8 +383,10 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
             q00 = b / K0 if fit_q0 else q0_known
             best = (ssr, mu0, K0, q00)
     if best is None:
-        raise ValueError("sigma_n does not rise with depth anywhere like a Janssen profile: no positive "
-                         "asymptote fits it (is z the height, increasing upwards?)")
+        raise ValueError(
+            "sigma_n does not rise with depth anywhere like a Janssen profile: no positive "
+            "asymptote fits it (is z the height, increasing upwards?)"
+        )
     _, mu0, K0, q00 = best
 
     # The solver works on log mu_w, log K (both positive; K unless fixed)
@@ -384,7 +404,7 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
         return (_janssen_model(h, rho_g, rh, mu, K, q0) - s) / scale
 
     u0 = [math.log(mu0)] + ([] if fix_K else [math.log(K0)]) + ([q00 / scale] if fit_q0 else [])
-    u, iterations = levenberg_marquardt(scaled_residual, u0)
+    u, iterations = least_squares(scaled_residual, u0)
     mu, K, q0 = natural(u)
     theta = np.array([mu] + ([] if fix_K else [K]) + ([q0] if fit_q0 else []))
 
@@ -397,8 +417,7 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
 
     cov, rms = covariance(residual, theta)
     names = ["wall_friction"] + ([] if fix_K else ["stress_ratio"]) + (["surcharge"] if fit_q0 else [])
-    stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan")
-              for k, n in enumerate(names)}
+    stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan") for k, n in enumerate(names)}
     if fix_K:
         stderr["stress_ratio"] = 0.0
     derived: Dict[str, Callable[[np.ndarray], float]] = {
@@ -406,14 +425,29 @@ def fit_janssen(z, sigma_n, radius: float, rho: float, g: float = 9.81, z_top: O
         "wall_friction_angle_deg": lambda t: _deg(math.atan(t[0])),
     }
     for r in READINGS:
-        derived[f"internal_friction_angle_deg_{r}"] = (
-            lambda rr: lambda t: internal_friction_from_k(params(t)[1], rr))(r)
+        derived[f"internal_friction_angle_deg_{r}"] = (lambda rr: lambda t: internal_friction_from_k(params(t)[1], rr))(
+            r
+        )
     for n, fn in derived.items():
         stderr[n] = delta_stderr(fn, theta, cov)
-    return JanssenFit(geometry=geometry, radius=radius, rho=rho, g=g, z_top=z_top, wall_friction=mu,
-                      stress_ratio=K, surcharge=q0, surcharge_fitted=fit_q0, reading=reading, stderr=stderr,
-                      residual_rms=rms, n_points=int(z.size), iterations=iterations, covariance=cov,
-                      stress_ratio_fixed=fix_K)
+    return JanssenFit(
+        geometry=geometry,
+        radius=radius,
+        rho=rho,
+        g=g,
+        z_top=z_top,
+        wall_friction=mu,
+        stress_ratio=K,
+        surcharge=q0,
+        surcharge_fitted=fit_q0,
+        reading=reading,
+        stderr=stderr,
+        residual_rms=rms,
+        n_points=int(z.size),
+        iterations=iterations,
+        covariance=cov,
+        stress_ratio_fixed=fix_K,
+    )
 
 
 # -- Walker -------------------------------------------------------------------------------
@@ -429,7 +463,7 @@ def _one_minus_pow_over(y: np.ndarray, n: float) -> np.ndarray:
 
 
 def _walker_vertical(y: np.ndarray, rho_g_xt: float, n: float, sigma_t: float) -> np.ndarray:
-    return rho_g_xt * y * _one_minus_pow_over(y, n) + sigma_t * y ** n
+    return rho_g_xt * y * _one_minus_pow_over(y, n) + sigma_t * y**n
 
 
 def walker_exponent(stress_ratio: float, wall_friction: float, half_angle_deg: float) -> float:
@@ -479,8 +513,9 @@ class WalkerFit:
         """The angle of the passive Coulomb state whose wall ratio
         sigma_w/sigma_zz (:func:`walker_wall_ratio`) equals D /
         ``wall_vertical_ratio``; NaN when none does (or mu_w < 0)."""
-        return internal_friction_from_walker(self.stress_ratio / self.wall_vertical_ratio,
-                                             self.half_angle_deg, self.wall_friction_angle_deg)
+        return internal_friction_from_walker(
+            self.stress_ratio / self.wall_vertical_ratio, self.half_angle_deg, self.wall_friction_angle_deg
+        )
 
     def vertical_stress(self, x) -> np.ndarray:
         """The slice-mean vertical stress at distances x from the apex [Pa]."""
@@ -495,15 +530,25 @@ class WalkerFit:
 
     def __str__(self) -> str:
         se = self.stderr
-        return (f"Walker fit (alpha {self.half_angle_deg:g} deg, {self.n_points} points, residual RMS "
-                f"{self.residual_rms:.4g} Pa): D = {self.stress_ratio:.4g} +- {se['stress_ratio']:.2g}, "
-                f"mu_w = {self.wall_friction:.4g} +- {se['wall_friction']:.2g} "
-                f"(phi_w = {self.wall_friction_angle_deg:.3g} deg), n = {self.exponent:.4g}, "
-                f"internal friction {self.internal_friction_angle_deg:.3g} deg")
+        return (
+            f"Walker fit (alpha {self.half_angle_deg:g} deg, {self.n_points} points, residual RMS "
+            f"{self.residual_rms:.4g} Pa): D = {self.stress_ratio:.4g} +- {se['stress_ratio']:.2g}, "
+            f"mu_w = {self.wall_friction:.4g} +- {se['wall_friction']:.2g} "
+            f"(phi_w = {self.wall_friction_angle_deg:.3g} deg), n = {self.exponent:.4g}, "
+            f"internal friction {self.internal_friction_angle_deg:.3g} deg"
+        )
 
 
-def fit_walker(x, sigma_n, half_angle_deg: float, x_transition: float, transition_stress: Optional[float],
-               rho: float, g: float = 9.81, wall_vertical_ratio: float = 1.0) -> WalkerFit:
+def fit_walker(
+    x,
+    sigma_n,
+    half_angle_deg: float,
+    x_transition: float,
+    transition_stress: Optional[float],
+    rho: float,
+    g: float = 9.81,
+    wall_vertical_ratio: float = 1.0,
+) -> WalkerFit:
     """Fit Walker's wall normal stress in a converging conical hopper to a
     profile sigma_n(x), x the height above the (virtual) apex.
 
@@ -576,8 +621,9 @@ def fit_walker(x, sigma_n, half_angle_deg: float, x_transition: float, transitio
     if x.min() <= 0:
         raise ValueError(f"x must be positive (heights above the apex), got min(x) = {x.min()!r}")
     if x.max() > x_t * (1 + 1e-12):
-        raise ValueError(f"x must not exceed x_transition = {x_t!r} (points above it are in the cylinder), "
-                         f"got max(x) = {x.max()!r}")
+        raise ValueError(
+            f"x must not exceed x_transition = {x_t!r} (points above it are in the cylinder), got max(x) = {x.max()!r}"
+        )
     y = np.minimum(x / x_t, 1.0)
     rgx = rho * g * x_t
     tan_a = math.tan(math.radians(alpha))
@@ -589,7 +635,7 @@ def fit_walker(x, sigma_n, half_angle_deg: float, x_transition: float, transitio
     for n in np.concatenate([np.linspace(-1.95, 10.0, 240), np.geomspace(10.0, 400.0, 80)[1:]]):
         with np.errstate(over="ignore", invalid="ignore"):  # y^n of a steep n: skipped below
             b1 = rgx * y * _one_minus_pow_over(y, n)
-            b2 = y ** n
+            b2 = y**n
         if not (np.isfinite(b1).all() and np.isfinite(b2).all()):
             continue
         if fit_st:
@@ -622,7 +668,7 @@ def fit_walker(x, sigma_n, half_angle_deg: float, x_transition: float, transitio
         return (model(*natural(u)) - s) / scale
 
     u0 = [math.log(D0), mu0] + ([st0 / scale] if fit_st else [])
-    u, iterations = levenberg_marquardt(scaled_residual, u0)
+    u, iterations = least_squares(scaled_residual, u0)
     D, mu, st = natural(u)
     theta = np.array([D, mu, st] if fit_st else [D, mu])
 
@@ -631,21 +677,42 @@ def fit_walker(x, sigma_n, half_angle_deg: float, x_transition: float, transitio
 
     cov, rms = covariance(residual, theta)
     names = ["stress_ratio", "wall_friction"] + (["transition_stress"] if fit_st else [])
-    stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan")
-              for k, n in enumerate(names)}
+    stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan") for k, n in enumerate(names)}
     derived: Dict[str, Callable[[np.ndarray], float]] = {
         "exponent": lambda t: walker_exponent(t[0], t[1], alpha),
         "wall_friction_angle_deg": lambda t: _deg(math.atan(t[1])),
         "internal_friction_angle_deg": lambda t: internal_friction_from_walker(
-            t[0] / wvr, alpha, _deg(math.atan(t[1]))),
+            t[0] / wvr, alpha, _deg(math.atan(t[1]))
+        ),
     }
     for n, fn in derived.items():
         stderr[n] = delta_stderr(fn, theta, cov)
-    return WalkerFit(half_angle_deg=alpha, x_transition=x_t, rho=rho, g=g, stress_ratio=D, wall_friction=mu,
-                     transition_stress=st, transition_stress_fitted=fit_st, wall_vertical_ratio=wvr,
-                     stderr=stderr, residual_rms=rms, n_points=int(x.size), iterations=iterations,
-                     covariance=cov)
+    return WalkerFit(
+        half_angle_deg=alpha,
+        x_transition=x_t,
+        rho=rho,
+        g=g,
+        stress_ratio=D,
+        wall_friction=mu,
+        transition_stress=st,
+        transition_stress_fitted=fit_st,
+        wall_vertical_ratio=wvr,
+        stderr=stderr,
+        residual_rms=rms,
+        n_points=int(x.size),
+        iterations=iterations,
+        covariance=cov,
+    )
 
 
-__all__ = ["fit_janssen", "fit_walker", "JanssenFit", "WalkerFit", "internal_friction_from_k",
-           "k_from_internal_friction", "walker_wall_ratio", "internal_friction_from_walker", "walker_exponent"]
+__all__ = [
+    "fit_janssen",
+    "fit_walker",
+    "JanssenFit",
+    "WalkerFit",
+    "internal_friction_from_k",
+    "k_from_internal_friction",
+    "walker_wall_ratio",
+    "internal_friction_from_walker",
+    "walker_exponent",
+]

@@ -21,6 +21,19 @@ from granular.dem.laws import StochasticWallLaw
 from granular.dem.navier import navier_curve, navier_slip_factor
 from granular.dem.wall import StochasticWall
 
-__all__ = ["StochasticWall", "ForceDistribution", "Mueth", "HalfGaussian", "Exponential", "Tabulated",
-           "Empirical", "Quantile", "get_distribution", "fit_wall_laws", "fitted_T_prime",
-           "StochasticWallLaw", "navier_curve", "navier_slip_factor"]
+__all__ = [
+    "StochasticWall",
+    "ForceDistribution",
+    "Mueth",
+    "HalfGaussian",
+    "Exponential",
+    "Tabulated",
+    "Empirical",
+    "Quantile",
+    "get_distribution",
+    "fit_wall_laws",
+    "fitted_T_prime",
+    "StochasticWallLaw",
+    "navier_curve",
+    "navier_slip_factor",
+]

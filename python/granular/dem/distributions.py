@@ -150,5 +150,13 @@ def get_distribution(d: DistributionLike) -> ForceDistribution:
     raise ValueError(f"distribution = {d!r} is not one of {sorted(_NAMED)} or a ForceDistribution")
 
 
-__all__ = ["ForceDistribution", "Mueth", "HalfGaussian", "Exponential", "Tabulated", "Empirical",
-           "Quantile", "get_distribution"]
+__all__ = [
+    "ForceDistribution",
+    "Mueth",
+    "HalfGaussian",
+    "Exponential",
+    "Tabulated",
+    "Empirical",
+    "Quantile",
+    "get_distribution",
+]

@@ -37,8 +37,9 @@ def fit_wall_laws(result: Result) -> dict:
     the = np.asarray(result.fields["V_var_err"], dtype=float)
     ok = (V > 0) & (Ve > 0) & (th > 0) & (the > 0)
     if ok.sum() < 3:
-        raise ValueError(f"fit_wall_laws needs at least 3 values of T' with positive V_mean, V_var and "
-                         f"errors; got {int(ok.sum())}")
+        raise ValueError(
+            f"fit_wall_laws needs at least 3 values of T' with positive V_mean, V_var and errors; got {int(ok.sum())}"
+        )
     T, V, Ve, th, the = T[ok], V[ok], Ve[ok], th[ok], the[ok]
 
     def log_V(T, c1, gamma):
@@ -48,8 +49,16 @@ def fit_wall_laws(result: Result) -> dict:
     # Start from the two-point solution through the ends of the curve.
     p0 = (1.0, 2.0)
     try:
-        popt, pcov = optimize.curve_fit(log_V, T, np.log(V), p0=p0, sigma=Ve / V, absolute_sigma=True,
-                                        bounds=([1e-8, 1e-3], [1e6, 1e3]), maxfev=20000)
+        popt, pcov = optimize.curve_fit(
+            log_V,
+            T,
+            np.log(V),
+            p0=p0,
+            sigma=Ve / V,
+            absolute_sigma=True,
+            bounds=([1e-8, 1e-3], [1e6, 1e3]),
+            maxfev=20000,
+        )
     except RuntimeError as e:
         raise ValueError(f"fit of T' = (V'/(V'+c1))^gamma did not converge: {e}") from None
     c1, gamma = popt
@@ -77,9 +86,19 @@ def fit_wall_laws(result: Result) -> dict:
     ln_c2_err, beta_err = np.sqrt(np.diag(cov) * max(1.0, chi2_t))
     c2, c2_err = float(np.exp(ln_c2)), float(np.exp(ln_c2) * ln_c2_err)
 
-    out = {"c1": float(c1), "c1_err": float(c1_err), "gamma": float(gamma), "gamma_err": float(gamma_err),
-           "c2": c2, "c2_err": c2_err, "beta": float(beta), "beta_err": float(beta_err),
-           "chi2_reduced_friction": chi2_f, "chi2_reduced_temperature": chi2_t, "points": int(T.size)}
+    out = {
+        "c1": float(c1),
+        "c1_err": float(c1_err),
+        "gamma": float(gamma),
+        "gamma_err": float(gamma_err),
+        "c2": c2,
+        "c2_err": c2_err,
+        "beta": float(beta),
+        "beta_err": float(beta_err),
+        "chi2_reduced_friction": chi2_f,
+        "chi2_reduced_temperature": chi2_t,
+        "points": int(T.size),
+    }
     for k in ("c1", "gamma", "beta"):
         out[f"{k}_ci95"] = _ci(out[k], out[f"{k}_err"], dof)
     lo, hi = _ci(float(ln_c2), float(ln_c2_err), dof)

@@ -26,10 +26,11 @@ class StochasticWallLaw(TabulatedWallLaw):
         order = np.argsort(T)
         T, V, th = T[order], V[order], th[order]
         if np.any(np.diff(V) <= 0) or V[0] <= 0:
-            raise ValueError("V_mean must increase strictly with T' for a tabulated wall law; the run is "
-                             "too noisy (run longer or with more grains, or use from_fit)")
-        law = cls(np.concatenate([[0.0], V]), mu_pw * np.concatenate([[0.0], T]),
-                  np.concatenate([[0.0], th]))
+            raise ValueError(
+                "V_mean must increase strictly with T' for a tabulated wall law; the run is "
+                "too noisy (run longer or with more grains, or use from_fit)"
+            )
+        law = cls(np.concatenate([[0.0], V]), mu_pw * np.concatenate([[0.0], T]), np.concatenate([[0.0], th]))
         law._params.update(mu_pw=float(mu_pw), source="run")
         return law
 

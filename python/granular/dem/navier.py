@@ -35,8 +35,9 @@ def _law_and_wall(material: Union[Material, FrictionLaw], mu_pw: Optional[float]
     return law, float(mu_pw), mu_2
 
 
-def navier_curve(T_prime, material: Union[Material, FrictionLaw], mu_pw: Optional[float] = None,
-                 k_lambda: float = 1.0) -> np.ndarray:
+def navier_curve(
+    T_prime, material: Union[Material, FrictionLaw], mu_pw: Optional[float] = None, k_lambda: float = 1.0
+) -> np.ndarray:
     """V'(T') of the Navier condition with lambda = k_lambda d zeta(T');
     NaN-free: 0 below yield, and ValueError if T' mu_pw reaches mu_2."""
     law, mu_pw, mu_2 = _law_and_wall(material, mu_pw)
@@ -47,8 +48,7 @@ def navier_curve(T_prime, material: Union[Material, FrictionLaw], mu_pw: Optiona
     return k_lambda * zeta * law.inertial_number(T * mu_pw)
 
 
-def navier_slip_factor(result: Result, material: Union[Material, FrictionLaw],
-                       mu_pw: Optional[float] = None) -> float:
+def navier_slip_factor(result: Result, material: Union[Material, FrictionLaw], mu_pw: Optional[float] = None) -> float:
     """Best-fit k_lambda (weighted least squares, linear in k_lambda) of the
     Navier curve to the stochastic V_mean(T'), over the T' where the Navier
     curve is defined and positive (mu_s < T' mu_pw < mu_2)."""
@@ -58,8 +58,9 @@ def navier_slip_factor(result: Result, material: Union[Material, FrictionLaw],
     err = np.asarray(result.fields["V_mean_err"], dtype=float)
     usable = (T * mu_pw < mu_2) & (T * mu_pw > law.mu_static) & (err > 0)
     if usable.sum() < 1:
-        raise ValueError(f"no T' with mu_s < T' mu_pw < mu_2 (mu_pw = {mu_pw:.4g}): "
-                         "the Navier curve is zero or undefined everywhere")
+        raise ValueError(
+            f"no T' with mu_s < T' mu_pw < mu_2 (mu_pw = {mu_pw:.4g}): the Navier curve is zero or undefined everywhere"
+        )
     N = navier_curve(T[usable], law, mu_pw)
     w = 1.0 / err[usable] ** 2
     return float((w * V[usable] * N).sum() / (w * N * N).sum())

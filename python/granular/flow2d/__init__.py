@@ -15,5 +15,19 @@ from granular.flow2d.flow import StokesFlow2D
 from granular.flow2d.grid import StructuredGrid2D
 from granular.flow2d.viscosity import Bingham, GranularTemperatureModel, HerschelBulkley, MuIViscosity, Newtonian
 
-__all__ = ["StructuredGrid2D", "FrictionWall", "NoSlip", "Velocity", "NavierSlip", "Traction", "StressFree", "Symmetry",
-           "Newtonian", "Bingham", "GranularTemperatureModel", "HerschelBulkley", "MuIViscosity", "StokesFlow2D"]
+__all__ = [
+    "StructuredGrid2D",
+    "FrictionWall",
+    "NoSlip",
+    "Velocity",
+    "NavierSlip",
+    "Traction",
+    "StressFree",
+    "Symmetry",
+    "Newtonian",
+    "Bingham",
+    "GranularTemperatureModel",
+    "HerschelBulkley",
+    "MuIViscosity",
+    "StokesFlow2D",
+]

@@ -18,8 +18,13 @@ from granular import _cpp
 Where = Optional[Callable[[np.ndarray, np.ndarray], np.ndarray]]
 # Codes of cpp/fv/flow2d.h BoundaryKind, from the binding.
 _KIND = _cpp.fv.BoundaryKind
-_VELOCITY, _NAVIER, _TRACTION, _SYMMETRY, _FRICTION = (int(_KIND.velocity), int(_KIND.navier_slip),
-                                                      int(_KIND.traction), int(_KIND.symmetry), int(_KIND.friction))
+_VELOCITY, _NAVIER, _TRACTION, _SYMMETRY, _FRICTION = (
+    int(_KIND.velocity),
+    int(_KIND.navier_slip),
+    int(_KIND.traction),
+    int(_KIND.symmetry),
+    int(_KIND.friction),
+)
 
 
 def _values(value, x: np.ndarray, y: np.ndarray, name: str) -> np.ndarray:
@@ -59,8 +64,11 @@ class Velocity(BoundaryCondition):
         return _values(self.u, x, y, "u"), _values(self.v, x, y, "v"), np.zeros_like(x)
 
     def describe(self):
-        return {"condition": "Velocity", "u": self.u if not callable(self.u) else "function",
-                "v": self.v if not callable(self.v) else "function"}
+        return {
+            "condition": "Velocity",
+            "u": self.u if not callable(self.u) else "function",
+            "v": self.v if not callable(self.v) else "function",
+        }
 
 
 class NoSlip(Velocity):
@@ -83,8 +91,10 @@ class NavierSlip(BoundaryCondition):
     def __init__(self, slip_length: float, u: float = 0.0, v: float = 0.0, where: Where = None):
         super().__init__(where)
         if not (slip_length > 0 and math.isfinite(slip_length)):
-            raise ValueError(f"slip_length = {slip_length!r} is outside its valid range (0, inf) m "
-                             "(NoSlip for lambda = 0, Symmetry for perfect slip)")
+            raise ValueError(
+                f"slip_length = {slip_length!r} is outside its valid range (0, inf) m "
+                "(NoSlip for lambda = 0, Symmetry for perfect slip)"
+            )
         self.slip_length, self.u, self.v = float(slip_length), float(u), float(v)
 
     def arrays(self, mid, normal):
@@ -145,8 +155,14 @@ class FrictionWall(BoundaryCondition):
 
     kind = _FRICTION
 
-    def __init__(self, friction: Optional[float] = None, law=None, rho_p: Optional[float] = None,
-                 d: Optional[float] = None, where: Where = None):
+    def __init__(
+        self,
+        friction: Optional[float] = None,
+        law=None,
+        rho_p: Optional[float] = None,
+        d: Optional[float] = None,
+        where: Where = None,
+    ):
         super().__init__(where)
         if (friction is None) == (law is None):
             raise ValueError("FrictionWall: give exactly one of friction (a constant mu_w) or law (a WallLaw)")
@@ -171,8 +187,11 @@ class FrictionWall(BoundaryCondition):
         return np.zeros(n), np.full(n, float(self.rho_p)), np.full(n, 0.0 if self.d is None else float(self.d))
 
     def describe(self):
-        return {"condition": "FrictionWall", "friction": self.friction,
-                "law": None if self.law is None else self.law.as_dict()}
+        return {
+            "condition": "FrictionWall",
+            "friction": self.friction,
+            "law": None if self.law is None else self.law.as_dict(),
+        }
 
 
 SideSpec = Union[BoundaryCondition, Sequence[BoundaryCondition]]

@@ -21,6 +21,7 @@ from mpi4py import MPI
 
 from granular import _cpp
 from granular._collective import require_all_same
+from granular._progress import progress_bar
 from granular.errors import SolverError
 from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, Velocity, side_arrays
 from granular.flow2d.grid import SIDES, StructuredGrid2D
@@ -33,8 +34,12 @@ BodyForce = Union[None, Sequence[float], Callable, np.ndarray]
 def grid_level(grid: StructuredGrid2D, newton_iterations: int, linear_iterations: int, time_s: float) -> dict:
     """One entry of meta["solver_statistics"]["levels"]: the work on one
     grid of a sequence (a single one without grid sequencing)."""
-    return {"cells": [grid.nx, grid.ny], "newton_iterations": int(newton_iterations),
-            "linear_iterations": int(linear_iterations), "time_s": float(time_s)}
+    return {
+        "cells": [grid.nx, grid.ny],
+        "newton_iterations": int(newton_iterations),
+        "linear_iterations": int(linear_iterations),
+        "time_s": float(time_s),
+    }
 
 
 def with_levels(statistics: dict, result: Result) -> dict:
@@ -43,9 +48,14 @@ def with_levels(statistics: dict, result: Result) -> dict:
     out = dict(statistics)
     inner = result.meta["solver_statistics"]
     steps = out.get("ramp", [])
-    out["levels"] = [dict(inner["levels"][-1], newton_iterations=int(sum(st["newton_iterations"] for st in steps)),
-                          linear_iterations=int(sum(st.get("linear_iterations", 0) for st in steps)),
-                          time_s=float(out.get("time", 0.0)))]
+    out["levels"] = [
+        dict(
+            inner["levels"][-1],
+            newton_iterations=int(sum(st["newton_iterations"] for st in steps)),
+            linear_iterations=int(sum(st.get("linear_iterations", 0) for st in steps)),
+            time_s=float(out.get("time", 0.0)),
+        )
+    ]
     out["linear_solver"] = inner["linear_solver"]
     return out
 
@@ -93,14 +103,25 @@ class StokesFlow2D:
         (mu(I)) vanishes at zero pressure, so it needs one.
     """
 
-    def __init__(self, grid: StructuredGrid2D, viscosity: Viscosity, boundary: Mapping[str, SideSpec],
-                 body_force: BodyForce = None, viscosity_factor: Optional[Callable] = None,
-                 pressure_reference: Optional[float] = None, pressure_stabilisation: float = 0.25,
-                 comm=None, options_prefix: str = "granular_flow_",
-                 theta_boundary: Optional[Mapping[str, Union[None, float, str]]] = None, initial_theta: float = 1.0,
-                 initial_pressure: Optional[float] = None, mask: Union[None, Callable, np.ndarray] = None,
-                 mask_boundary: Optional[SideSpec] = None, density: Optional[float] = None,
-                 inertia: bool = False):
+    def __init__(
+        self,
+        grid: StructuredGrid2D,
+        viscosity: Viscosity,
+        boundary: Mapping[str, SideSpec],
+        body_force: BodyForce = None,
+        viscosity_factor: Optional[Callable] = None,
+        pressure_reference: Optional[float] = None,
+        pressure_stabilisation: float = 0.25,
+        comm=None,
+        options_prefix: str = "granular_flow_",
+        theta_boundary: Optional[Mapping[str, Union[None, float, str]]] = None,
+        initial_theta: float = 1.0,
+        initial_pressure: Optional[float] = None,
+        mask: Union[None, Callable, np.ndarray] = None,
+        mask_boundary: Optional[SideSpec] = None,
+        density: Optional[float] = None,
+        inertia: bool = False,
+    ):
         if not isinstance(grid, StructuredGrid2D):
             raise ValueError(f"grid must be a StructuredGrid2D, got {type(grid).__name__}")
         if not isinstance(viscosity, Viscosity):
@@ -153,9 +174,12 @@ class StokesFlow2D:
         self.body_force = self._body_force(body_force)
         factors = self._factors(viscosity_factor)
         self.pressure_stabilisation = float(pressure_stabilisation)
-        laws = {id(c.law): c.law for spec in boundary.values()
-                for c in ([spec] if not isinstance(spec, (list, tuple)) else spec)
-                if isinstance(c, FrictionWall) and c.law is not None}
+        laws = {
+            id(c.law): c.law
+            for spec in boundary.values()
+            for c in ([spec] if not isinstance(spec, (list, tuple)) else spec)
+            if isinstance(c, FrictionWall) and c.law is not None
+        }
         if len(laws) > 1:
             raise ValueError("boundary: all friction walls with a wall law must share one law object")
         self.wall_law = next(iter(laws.values()), None)
@@ -173,21 +197,46 @@ class StokesFlow2D:
             raise ValueError("mask_boundary: only with a mask")
         # Every rank must build the same solver: differing grids hang in
         # PETSc's collectives, differing data mix into one answer.
-        require_all_same(self.comm, {
-            "grid": (grid.nx, grid.ny, grid.axisymmetric, grid.periodic_x, grid.vertices),
-            "viscosity": viscosity.describe(), "boundary": tuple(sides), "mask_boundary": mask_entry,
-            "body_force": self.body_force, "viscosity_factor": factors, "pressure_reference": self.pressure_reference,
-            "pressure_stabilisation": self.pressure_stabilisation, "pin_pressure": self.pin_pressure,
-            "initial_theta": initial_theta, "initial_pressure": initial_pressure, "mask": self.mask,
-            "density": density, "inertia": inertia, "options_prefix": options_prefix})
+        require_all_same(
+            self.comm,
+            {
+                "grid": (grid.nx, grid.ny, grid.axisymmetric, grid.periodic_x, grid.vertices),
+                "viscosity": viscosity.describe(),
+                "boundary": tuple(sides),
+                "mask_boundary": mask_entry,
+                "body_force": self.body_force,
+                "viscosity_factor": factors,
+                "pressure_reference": self.pressure_reference,
+                "pressure_stabilisation": self.pressure_stabilisation,
+                "pin_pressure": self.pin_pressure,
+                "initial_theta": initial_theta,
+                "initial_pressure": initial_pressure,
+                "mask": self.mask,
+                "density": density,
+                "inertia": inertia,
+                "options_prefix": options_prefix,
+            },
+        )
         newtonian = _cpp.fv.GeneralizedNewtonian("newtonian", viscosity=1.0)
         self._solver = _cpp.fv.FlowSolver2D(
-            self.comm.py2f(), grid._cpp, newtonian if self.thermal else viscosity._cpp, self.body_force.ravel(),
-            *factors, tuple(sides), self.pin_pressure, self.pressure_reference, self.pressure_stabilisation,
-            float(viscosity.reference_viscosity), options_prefix, viscosity._cpp if self.thermal else None,
+            self.comm.py2f(),
+            grid._cpp,
+            newtonian if self.thermal else viscosity._cpp,
+            self.body_force.ravel(),
+            *factors,
+            tuple(sides),
+            self.pin_pressure,
+            self.pressure_reference,
+            self.pressure_stabilisation,
+            float(viscosity.reference_viscosity),
+            options_prefix,
+            viscosity._cpp if self.thermal else None,
             None if self.wall_law is None else self.wall_law._cpp,
-            None if self.mask is None else self.mask.astype(np.int32).ravel(), mask_entry,
-            self._density(density, viscosity), inertia=inertia)
+            None if self.mask is None else self.mask.astype(np.int32).ravel(),
+            mask_entry,
+            self._density(density, viscosity),
+            inertia=inertia,
+        )
         start = np.zeros((grid.ny, grid.nx, self._solver.dof))
         p_start = initial_pressure if initial_pressure is not None else self.pressure_reference
         if not math.isfinite(p_start):
@@ -207,8 +256,10 @@ class StokesFlow2D:
                 entry += (np.full(n, int(_cpp.fv.ThetaBoundaryKind.wall_law), dtype=np.int32), np.zeros(n))
                 return entry
             if th is not None and (isinstance(th, str) or not (th > 0 and math.isfinite(th))):
-                raise ValueError(f"theta_boundary[{side!r}] = {th!r} is outside its valid range: None, a theta "
-                                 "in (0, inf) m^2/s^2 or \"wall_law\"")
+                raise ValueError(
+                    f"theta_boundary[{side!r}] = {th!r} is outside its valid range: None, a theta "
+                    'in (0, inf) m^2/s^2 or "wall_law"'
+                )
             kind = _cpp.fv.ThetaBoundaryKind.insulated if th is None else _cpp.fv.ThetaBoundaryKind.fixed
             entry += (np.full(n, int(kind), dtype=np.int32), np.full(n, 0.0 if th is None else th))
         return entry
@@ -241,8 +292,9 @@ class StokesFlow2D:
             elif arr.shape == (g.ny, g.nx, 2):
                 f = arr
             else:
-                raise ValueError(f"body_force must be (f_x, f_y), a function or an array {(g.ny, g.nx, 2)}, "
-                                 f"got shape {arr.shape}")
+                raise ValueError(
+                    f"body_force must be (f_x, f_y), a function or an array {(g.ny, g.nx, 2)}, got shape {arr.shape}"
+                )
         f = np.ascontiguousarray(f, dtype=float)
         if not np.isfinite(f).all():
             raise ValueError("body_force is not finite in every cell")
@@ -312,7 +364,9 @@ class StokesFlow2D:
         m = mask(g.centroids[..., 0], g.centroids[..., 1]) if callable(mask) else mask
         m = np.asarray(m, dtype=bool)
         if m.shape != (g.ny, g.nx):
-            raise ValueError(f"mask must be a function of (x, y) or a boolean array {(g.ny, g.nx)}, got shape {m.shape}")
+            raise ValueError(
+                f"mask must be a function of (x, y) or a boolean array {(g.ny, g.nx)}, got shape {m.shape}"
+            )
         if m.all():
             raise ValueError("mask: every cell is masked")
         return m
@@ -374,18 +428,26 @@ class StokesFlow2D:
         return float(self._solver.jacobian_discrepancy())
 
     # -- solve ----------------------------------------------------------------------
-    def solve(self, continuation: Optional[Sequence[float]] = None, progress: bool = False,
-              pseudo_transient_steps: Optional[int] = None) -> Result:
+    def solve(
+        self,
+        continuation: Optional[Sequence[float]] = None,
+        progress: bool = True,
+        pseudo_transient_steps: Optional[int] = None,
+    ) -> Result:
         """Newton from the current state (zero at first). ``continuation``:
         regularisation shear rates gd_min, solved in turn (each from the
         last), before the viscosity's own; a failed step raises SolverError
         and leaves the last converged state in place.
         ``pseudo_transient_steps``: the most pseudo-transient steps after a
-        failed Newton (default -<prefix>ptc_max_steps, 200)."""
-        if pseudo_transient_steps is not None and (int(pseudo_transient_steps) != pseudo_transient_steps
-                                                   or pseudo_transient_steps < 0):
-            raise ValueError(f"pseudo_transient_steps = {pseudo_transient_steps!r} is outside its valid range: an "
-                             "integer >= 0")
+        failed Newton (default -<prefix>ptc_max_steps, 200).
+        ``progress``: a bar over the continuation steps when there is a
+        continuation (stderr, rank 0, a terminal only; granular._progress)."""
+        if pseudo_transient_steps is not None and (
+            int(pseudo_transient_steps) != pseudo_transient_steps or pseudo_transient_steps < 0
+        ):
+            raise ValueError(
+                f"pseudo_transient_steps = {pseudo_transient_steps!r} is outside its valid range: an integer >= 0"
+            )
         ptc = -1 if pseudo_transient_steps is None else int(pseudo_transient_steps)
         t0 = time.perf_counter()
         steps = []
@@ -395,20 +457,26 @@ class StokesFlow2D:
                 laws.append(self.viscosity.with_regularisation(float(gd)))
         laws.append(self.viscosity)
         setter = self._solver.set_temperature if self.thermal else self._solver.set_viscosity
-        for k, law in enumerate(laws):
-            setter(law._cpp)
-            try:
-                rep = self._solver.solve(ptc)
-            except SolverError as err:
-                if k > 0:
-                    raise SolverError(f"{err} (continuation step {k + 1} of {len(laws)}, regularisation "
-                                      f"{law.describe().get('shear_rate_min')})") from err
-                raise
-            steps.append(dict(rep, regularisation=law.describe().get(
-                "viscosity_max" if self.thermal else "shear_rate_min")))
-            if progress and self.comm.rank == 0:
-                print(f"  step {k + 1}/{len(laws)}: {rep['newton_iterations']} Newton iterations, "
-                      f"residual {rep['residual_norm']:.3g}", flush=True)
+        bar = progress_bar(len(laws), "2D flow: continuation", enabled=progress and len(laws) > 1, comm=self.comm)
+        try:
+            for k, law in enumerate(laws):
+                setter(law._cpp)
+                try:
+                    rep = self._solver.solve(ptc)
+                except SolverError as err:
+                    if k > 0:
+                        raise SolverError(
+                            f"{err} (continuation step {k + 1} of {len(laws)}, regularisation "
+                            f"{law.describe().get('shear_rate_min')})"
+                        ) from err
+                    raise
+                steps.append(
+                    dict(rep, regularisation=law.describe().get("viscosity_max" if self.thermal else "shear_rate_min"))
+                )
+                bar.set_postfix(newton=rep["newton_iterations"], residual=f"{rep['residual_norm']:.3g}", refresh=False)
+                bar.update()
+        finally:
+            bar.close()
         setter(self.viscosity._cpp)
         self._has_solution = True
         return self._result(steps, time.perf_counter() - t0)
@@ -427,9 +495,18 @@ class StokesFlow2D:
         n = d["normal"]
         t = np.stack([-n[:, 1], n[:, 0]], axis=1)
         traction = v[:, 3:5]
-        out = {"x": d["mid"][:, 0], "y": d["mid"][:, 1], "traction_x": traction[:, 0], "traction_y": traction[:, 1],
-               "normal_stress": -np.sum(traction * n, axis=1), "shear_stress": np.sum(traction * t, axis=1),
-               "u": v[:, 0], "v": v[:, 1], "slip_velocity": np.sum(v[:, :2] * t, axis=1), "p": v[:, 2]}
+        out = {
+            "x": d["mid"][:, 0],
+            "y": d["mid"][:, 1],
+            "traction_x": traction[:, 0],
+            "traction_y": traction[:, 1],
+            "normal_stress": -np.sum(traction * n, axis=1),
+            "shear_stress": np.sum(traction * t, axis=1),
+            "u": v[:, 0],
+            "v": v[:, 1],
+            "slip_velocity": np.sum(v[:, :2] * t, axis=1),
+            "p": v[:, 2],
+        }
         if self.thermal:
             out["theta"] = v[:, 5]
         return out
@@ -457,22 +534,38 @@ class StokesFlow2D:
         diag: Dict[str, object] = {
             "newton_iterations": int(sum(st["newton_iterations"] for st in steps)),
             "linear_iterations": int(sum(st["linear_iterations"] for st in steps)),
-            "residual_norm": float(steps[-1]["residual_norm"]), "solve_time": elapsed,
-            "continuation_steps": len(steps), "cells": g.nx * g.ny, "ranks": self.comm.size}
+            "residual_norm": float(steps[-1]["residual_norm"]),
+            "solve_time": elapsed,
+            "continuation_steps": len(steps),
+            "cells": g.nx * g.ny,
+            "ranks": self.comm.size,
+        }
         for side in self._side_data:
             diag[f"imposed_outflow_{side}"] = self.side_flux(side)
-        return Result(fields=fields, grid={"x": g.centroids[..., 0], "y": g.centroids[..., 1],
-                                           "vertices": g.vertices, "volume": g.volumes},
-                      diagnostics=diag,
-                      meta={"scene": {"grid": g.describe(), "boundary": {
-                          k: ([c.describe() for c in v] if isinstance(v, (list, tuple)) else v.describe())
-                          for k, v in self.boundary_spec.items()}},
-                          "model_level": "2D incompressible generalised-Newtonian flow"
-                                         + (" with inertia" if self.inertia else " (Stokes limit)"),
-                          "regularization": self.viscosity.describe(),
-                          "solver_options": {"options_prefix": self.options_prefix,
-                                             "pressure_stabilisation": self.pressure_stabilisation},
-                          "solver_statistics": {
-                              "steps": steps, "time": elapsed,
-                              "levels": [grid_level(g, diag["newton_iterations"], diag["linear_iterations"], elapsed)],
-                              "linear_solver": steps[-1].get("linear_solver", "lu")}})
+        return Result(
+            fields=fields,
+            grid={"x": g.centroids[..., 0], "y": g.centroids[..., 1], "vertices": g.vertices, "volume": g.volumes},
+            diagnostics=diag,
+            meta={
+                "scene": {
+                    "grid": g.describe(),
+                    "boundary": {
+                        k: ([c.describe() for c in v] if isinstance(v, (list, tuple)) else v.describe())
+                        for k, v in self.boundary_spec.items()
+                    },
+                },
+                "model_level": "2D incompressible generalised-Newtonian flow"
+                + (" with inertia" if self.inertia else " (Stokes limit)"),
+                "regularization": self.viscosity.describe(),
+                "solver_options": {
+                    "options_prefix": self.options_prefix,
+                    "pressure_stabilisation": self.pressure_stabilisation,
+                },
+                "solver_statistics": {
+                    "steps": steps,
+                    "time": elapsed,
+                    "levels": [grid_level(g, diag["newton_iterations"], diag["linear_iterations"], elapsed)],
+                    "linear_solver": steps[-1].get("linear_solver", "lu"),
+                },
+            },
+        )

@@ -67,9 +67,18 @@ class StructuredGrid2D:
 
     # -- constructors -----------------------------------------------------------
     @classmethod
-    def mapped(cls, nx: int, ny: int, mapping: Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, np.ndarray]],
-               grading_x: float = 0.0, cluster_x: str = "none", grading_y: float = 0.0, cluster_y: str = "none",
-               axisymmetric: bool = False, periodic_x: bool = False) -> "StructuredGrid2D":
+    def mapped(
+        cls,
+        nx: int,
+        ny: int,
+        mapping: Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, np.ndarray]],
+        grading_x: float = 0.0,
+        cluster_x: str = "none",
+        grading_y: float = 0.0,
+        cluster_y: str = "none",
+        axisymmetric: bool = False,
+        periodic_x: bool = False,
+    ) -> "StructuredGrid2D":
         """The image of the (graded) unit square under ``mapping(xi, eta) ->
         (x, y)``, evaluated at the vertices."""
         for name, n in (("nx", nx), ("ny", ny)):
@@ -82,17 +91,36 @@ class StructuredGrid2D:
         return cls(np.stack([np.asarray(X, float), np.asarray(Y, float)], axis=-1), axisymmetric, periodic_x)
 
     @classmethod
-    def rectangle(cls, width: float, height: float, nx: int, ny: int, origin: Tuple[float, float] = (0.0, 0.0),
-                  grading_x: float = 0.0, cluster_x: str = "none", grading_y: float = 0.0,
-                  cluster_y: str = "none", axisymmetric: bool = False,
-                  periodic_x: bool = False) -> "StructuredGrid2D":
+    def rectangle(
+        cls,
+        width: float,
+        height: float,
+        nx: int,
+        ny: int,
+        origin: Tuple[float, float] = (0.0, 0.0),
+        grading_x: float = 0.0,
+        cluster_x: str = "none",
+        grading_y: float = 0.0,
+        cluster_y: str = "none",
+        axisymmetric: bool = False,
+        periodic_x: bool = False,
+    ) -> "StructuredGrid2D":
         """[x0, x0 + width] x [y0, y0 + height]."""
         for name, v in (("width", width), ("height", height)):
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf) m")
         x0, y0 = origin
-        return cls.mapped(nx, ny, lambda s, t: (x0 + width * s, y0 + height * t), grading_x, cluster_x,
-                          grading_y, cluster_y, axisymmetric, periodic_x)
+        return cls.mapped(
+            nx,
+            ny,
+            lambda s, t: (x0 + width * s, y0 + height * t),
+            grading_x,
+            cluster_x,
+            grading_y,
+            cluster_y,
+            axisymmetric,
+            periodic_x,
+        )
 
     # -- geometry -----------------------------------------------------------------
     def side_geometry(self, side: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -112,13 +140,27 @@ class StructuredGrid2D:
         return np.sqrt(self.areas)
 
     def describe(self) -> dict:
-        return {"nx": self.nx, "ny": self.ny, "axisymmetric": self.axisymmetric, "periodic_x": self.periodic_x,
-                "extent": [float(self.vertices[..., 0].min()), float(self.vertices[..., 0].max()),
-                           float(self.vertices[..., 1].min()), float(self.vertices[..., 1].max())]}
+        return {
+            "nx": self.nx,
+            "ny": self.ny,
+            "axisymmetric": self.axisymmetric,
+            "periodic_x": self.periodic_x,
+            "extent": [
+                float(self.vertices[..., 0].min()),
+                float(self.vertices[..., 0].max()),
+                float(self.vertices[..., 1].min()),
+                float(self.vertices[..., 1].max()),
+            ],
+        }
 
 
-def hopper_mapping(radius: float, cylinder_height: float, hopper_half_angle_deg: float,
-                   outlet_radius: float, hopper_fraction: Optional[float] = None):
+def hopper_mapping(
+    radius: float,
+    cylinder_height: float,
+    hopper_half_angle_deg: float,
+    outlet_radius: float,
+    hopper_fraction: Optional[float] = None,
+):
     """Mapping of the unit square onto a cylinder over a converging conical
     (or wedge) hopper, axis at x = 0: eta in [0, f] spans the hopper from
     the outlet up to the transition, eta in [f, 1] the cylinder; xi runs from

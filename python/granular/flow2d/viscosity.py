@@ -55,12 +55,17 @@ class Bingham(Viscosity):
     ``eta = eta_p + tau_y / sqrt(|gd|^2 + gd_min^2)``."""
 
     def __init__(self, plastic_viscosity: float, yield_stress: float, shear_rate_min: float):
-        self._params = {"plastic_viscosity": _positive("plastic_viscosity", plastic_viscosity, "Pa s"),
-                        "yield_stress": _positive("yield_stress", yield_stress, "Pa", allow_zero=True),
-                        "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s")}
+        self._params = {
+            "plastic_viscosity": _positive("plastic_viscosity", plastic_viscosity, "Pa s"),
+            "yield_stress": _positive("yield_stress", yield_stress, "Pa", allow_zero=True),
+            "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
+        }
         self._cpp = _cpp.fv.GeneralizedNewtonian(
-            "bingham", viscosity=self._params["plastic_viscosity"], yield_stress=self._params["yield_stress"],
-            shear_rate_min=self._params["shear_rate_min"])
+            "bingham",
+            viscosity=self._params["plastic_viscosity"],
+            yield_stress=self._params["yield_stress"],
+            shear_rate_min=self._params["shear_rate_min"],
+        )
 
     def with_regularisation(self, shear_rate_min):
         p = self._params
@@ -74,13 +79,15 @@ class Bingham(Viscosity):
 class HerschelBulkley(Viscosity):
     """``tau = tau_y + K |gd|^n`` where it yields, regularised like Bingham."""
 
-    def __init__(self, consistency: float, exponent: float, yield_stress: float = 0.0,
-                 shear_rate_min: float = 1e-6):
+    def __init__(self, consistency: float, exponent: float, yield_stress: float = 0.0, shear_rate_min: float = 1e-6):
         if not (0 < exponent <= 3):
             raise ValueError(f"exponent = {exponent!r} is outside its valid range (0, 3]")
-        self._params = {"consistency": _positive("consistency", consistency, "Pa s^n"), "exponent": float(exponent),
-                        "yield_stress": _positive("yield_stress", yield_stress, "Pa", allow_zero=True),
-                        "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s")}
+        self._params = {
+            "consistency": _positive("consistency", consistency, "Pa s^n"),
+            "exponent": float(exponent),
+            "yield_stress": _positive("yield_stress", yield_stress, "Pa", allow_zero=True),
+            "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
+        }
         self._cpp = _cpp.fv.GeneralizedNewtonian("herschel_bulkley", **{k: v for k, v in self._params.items()})
 
     def with_regularisation(self, shear_rate_min):
@@ -96,20 +103,28 @@ class MuIViscosity(Viscosity):
     """mu(I) as a viscosity, ``eta = mu(I) p / |gd|`` with ``I = |gd| d /
     sqrt(p / rho_p)``, regularised by gd_min and capped at eta_max."""
 
-    def __init__(self, law: FrictionLaw, d: float, rho_p: float, shear_rate_min: float,
-                 viscosity_max: Optional[float] = None):
+    def __init__(
+        self, law: FrictionLaw, d: float, rho_p: float, shear_rate_min: float, viscosity_max: Optional[float] = None
+    ):
         if not isinstance(law, FrictionLaw):
             raise ValueError(f"law must be a granular.rheology.FrictionLaw, got {type(law).__name__}")
         self.law = law
-        self._params = {"friction_law": law.as_dict(), "d": _positive("d", d, "m"),
-                        "rho_p": _positive("rho_p", rho_p, "kg/m^3"),
-                        "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
-                        "viscosity_max": 0.0 if viscosity_max is None else _positive("viscosity_max", viscosity_max,
-                                                                                     "Pa s")}
+        self._params = {
+            "friction_law": law.as_dict(),
+            "d": _positive("d", d, "m"),
+            "rho_p": _positive("rho_p", rho_p, "kg/m^3"),
+            "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
+            "viscosity_max": 0.0 if viscosity_max is None else _positive("viscosity_max", viscosity_max, "Pa s"),
+        }
         p = self._params
-        self._cpp = _cpp.fv.GeneralizedNewtonian("mu_i", law=law._cpp, d=p["d"], rho_p=p["rho_p"],
-                                                 shear_rate_min=p["shear_rate_min"],
-                                                 viscosity_max=p["viscosity_max"])
+        self._cpp = _cpp.fv.GeneralizedNewtonian(
+            "mu_i",
+            law=law._cpp,
+            d=p["d"],
+            rho_p=p["rho_p"],
+            shear_rate_min=p["shear_rate_min"],
+            viscosity_max=p["viscosity_max"],
+        )
 
     def with_regularisation(self, shear_rate_min):
         p = self._params
@@ -137,15 +152,27 @@ class GranularTemperatureModel(Viscosity):
     kg/m^3, d = 3 mm.
     """
 
-    def __init__(self, rho: float = 1000.0, d: float = 3e-3, eta_0: float = 1.0, k_0: float = 1.0,
-                 theta_star: float = 10.0, friction: float = 0.3, viscosity_max: float = 1e6,
-                 shear_rate_min: float = 1e-3):
-        self._params = {"rho": _positive("rho", rho, "kg/m^3"), "d": _positive("d", d, "m"),
-                        "eta_0": _positive("eta_0", eta_0, "1/s"), "k_0": _positive("k_0", k_0, "1/s"),
-                        "theta_star": _positive("theta_star", theta_star, "m^2/s^2"),
-                        "friction": _positive("friction", friction, "", allow_zero=True),
-                        "viscosity_max": _positive("viscosity_max", viscosity_max, "Pa s"),
-                        "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s")}
+    def __init__(
+        self,
+        rho: float = 1000.0,
+        d: float = 3e-3,
+        eta_0: float = 1.0,
+        k_0: float = 1.0,
+        theta_star: float = 10.0,
+        friction: float = 0.3,
+        viscosity_max: float = 1e6,
+        shear_rate_min: float = 1e-3,
+    ):
+        self._params = {
+            "rho": _positive("rho", rho, "kg/m^3"),
+            "d": _positive("d", d, "m"),
+            "eta_0": _positive("eta_0", eta_0, "1/s"),
+            "k_0": _positive("k_0", k_0, "1/s"),
+            "theta_star": _positive("theta_star", theta_star, "m^2/s^2"),
+            "friction": _positive("friction", friction, "", allow_zero=True),
+            "viscosity_max": _positive("viscosity_max", viscosity_max, "Pa s"),
+            "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
+        }
         self._cpp = _cpp.fv.TemperatureModel2D(**self._params)
 
     def viscosity(self, theta) -> np.ndarray:
@@ -160,9 +187,15 @@ class GranularTemperatureModel(Viscosity):
         from granular.rheology import EyringTemperatureModel, Regularization
 
         p = self._params
-        return EyringTemperatureModel(rho=p["rho"], d=p["d"], eta_0=p["eta_0"], k_0=p["k_0"],
-                                      theta_star=p["theta_star"], mu=p["friction"],
-                                      regularization=Regularization(eta_max=p["viscosity_max"], cap_form="smooth"))
+        return EyringTemperatureModel(
+            rho=p["rho"],
+            d=p["d"],
+            eta_0=p["eta_0"],
+            k_0=p["k_0"],
+            theta_star=p["theta_star"],
+            mu=p["friction"],
+            regularization=Regularization(eta_max=p["viscosity_max"], cap_form="smooth"),
+        )
 
     def __call__(self, shear_rate, p=0.0):
         raise ValueError("the granular-temperature viscosity depends on theta: use viscosity(theta)")

@@ -19,6 +19,23 @@ from granular.io.scene_file import SceneSpec, build, parse_scene, read_scene, ru
 from granular.io.sweep_file import SweepSpec, make_sweep, parse_sweep, read_sweep, run_sweep, sweep_from_dict
 from granular.io.xdmf import save_xdmf, save_xdmf_series, write_xdmf, write_xdmf_series
 
-__all__ = ["SceneFileError", "SceneSpec", "read_scene", "parse_scene", "scene_from_dict", "build", "run",
-           "write_outputs", "SweepSpec", "read_sweep", "parse_sweep", "sweep_from_dict", "make_sweep",
-           "run_sweep", "save_xdmf", "write_xdmf", "save_xdmf_series", "write_xdmf_series"]
+__all__ = [
+    "SceneFileError",
+    "SceneSpec",
+    "read_scene",
+    "parse_scene",
+    "scene_from_dict",
+    "build",
+    "run",
+    "write_outputs",
+    "SweepSpec",
+    "read_sweep",
+    "parse_sweep",
+    "sweep_from_dict",
+    "make_sweep",
+    "run_sweep",
+    "save_xdmf",
+    "write_xdmf",
+    "save_xdmf_series",
+    "write_xdmf_series",
+]

@@ -2,7 +2,7 @@
 
 ::
 
-    scene = "VerticalChute"          # InclinedChute, ShearCellProfile
+    scene = "VerticalChute"          # or another of granular.io.catalog.SCENES
     [parameters]                     # keywords of the scene's constructor
     material = "glass_beads"
     half_width = 0.02
@@ -20,11 +20,15 @@ building anything; :func:`build` makes the scene, :func:`run` solves it and
 :func:`write_outputs` saves the Result (and the plot). Every problem with a
 file raises :class:`SceneFileError` naming the file, the section and the
 key. Output paths are relative to the working directory, as on the command
-line.
+line; :func:`check_output` refuses to write over the scene file itself or
+through a symbolic link, and (``allow_outside=False``, what ``granular run``
+and ``granular sweep`` do with the paths of a file unless given
+``--allow-outside``) outside the working directory.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Union
@@ -64,8 +68,9 @@ def load_toml(data: Union[bytes, str], source: str) -> Dict[str, Any]:
         try:
             import tomli as tomllib  # type: ignore[no-redef]
         except ModuleNotFoundError:
-            raise SceneFileError(f"{source}: reading TOML needs Python >= 3.11 (tomllib) or the "
-                                 "tomli package") from None
+            raise SceneFileError(
+                f"{source}: reading TOML needs Python >= 3.11 (tomllib) or the tomli package"
+            ) from None
     if isinstance(data, bytes):
         try:
             data = data.decode("utf-8-sig")
@@ -102,13 +107,12 @@ def check_sections(data: Mapping[str, Any], prefix: str = "") -> Dict[str, Any]:
 
 def check_one_of(schema: SceneSchema, given: Any, section: str) -> None:
     """The solve keys of which exactly one must be given (e.g. the imposed
-    flow rate, plug velocity or pressure of a vertical chute)."""
-    if not schema.one_of:
-        return
-    chosen = sorted(set(given) & set(schema.one_of))
-    if len(chosen) != 1:
-        raise Invalid(f"{section}: give exactly one of {', '.join(schema.one_of)} "
-                      f"(got {', '.join(chosen) or 'none'})")
+    flow rate, plug velocity or pressure of a vertical chute), in each of
+    the schema's groups."""
+    for group in schema.groups:
+        chosen = sorted(set(given) & set(group))
+        if len(chosen) != 1:
+            raise Invalid(f"{section}: give exactly one of {', '.join(group)} (got {', '.join(chosen) or 'none'})")
 
 
 def scene_from_dict(data: Any, source: str = "<string>") -> SceneSpec:
@@ -117,8 +121,10 @@ def scene_from_dict(data: Any, source: str = "<string>") -> SceneSpec:
         if not isinstance(data, dict):
             raise Invalid(f"a scene file is a TOML table, got {show(data)}")
         if "sweep" in data:
-            raise Invalid("this is a sweep file ([sweep]); run it with `granular sweep`, or give "
-                          f"the top-level keys {', '.join(TOP_KEYS)}")
+            raise Invalid(
+                "this is a sweep file ([sweep]); run it with `granular sweep`, or give "
+                f"the top-level keys {', '.join(TOP_KEYS)}"
+            )
         for key in data:
             if key not in TOP_KEYS:
                 raise unknown_key(key, "", TOP_KEYS)
@@ -127,8 +133,9 @@ def scene_from_dict(data: Any, source: str = "<string>") -> SceneSpec:
         output = check_table(data.get("output", {}), "output", OUTPUT)
     except Invalid as err:
         raise SceneFileError(f"{source}: {err}") from None
-    return SceneSpec(checked["scene"], checked["parameters"], checked["solve"], output.get("file"),
-                     output.get("plot"), source)
+    return SceneSpec(
+        checked["scene"], checked["parameters"], checked["solve"], output.get("file"), output.get("plot"), source
+    )
 
 
 def parse_scene(data: Union[bytes, str], source: str = "<string>") -> SceneSpec:
@@ -171,19 +178,76 @@ def run(spec: SceneSpec) -> Any:
         raise SceneFileError(f"{spec.source}: {spec.scene}.solve: {err}") from err
 
 
-def write_outputs(spec: SceneSpec, result: Any, comm: Any = None) -> List[Path]:
+def check_output(path: PathLike, source: str, key: str, allow_outside: bool = False) -> Path:
+    """Check an output path of the scene or sweep file ``source`` (``key``
+    names where it was given, e.g. "[output] file"); SceneFileError (a
+    ValueError) if it is a symbolic link (writing would replace the link,
+    and a link can point anywhere), the file ``source`` itself, or, unless
+    ``allow_outside``, outside the working directory once symbolic links
+    and ``..`` are resolved. Returns the path."""
+    out = Path(path)
+    if out.is_symlink():
+        try:
+            target = os.readlink(out)
+        except OSError:
+            target = "?"
+        raise SceneFileError(
+            f"{source}: {key} = {str(path)!r} is a symbolic link (to {target!r}); granular "
+            "does not write through links: give the file's own path"
+        )
+    resolved = out.resolve()
+    src = Path(source)
+    if src.is_file():
+        same = resolved == src.resolve()
+        if not same and out.exists():
+            try:
+                same = os.path.samefile(out, src)
+            except OSError:
+                pass
+        if same:
+            raise SceneFileError(
+                f"{source}: {key} = {str(path)!r} is this file itself; writing there "
+                "would destroy it: give another output path"
+            )
+    if not allow_outside:
+        cwd = Path.cwd().resolve()
+        if resolved != cwd and cwd not in resolved.parents:
+            raise SceneFileError(
+                f"{source}: {key} = {str(path)!r} is {resolved}, outside the working directory "
+                f"{cwd}: a file may only write inside the folder it is run from; pass "
+                "--allow-outside (allow_outside=True) to write there"
+            )
+    return out
+
+
+def write_outputs(spec: SceneSpec, result: Any, comm: Any = None, allow_outside: bool = True) -> List[Path]:
     """Save the Result to ``spec.output`` and draw ``spec.plot`` (rank 0
-    alone draws; saving is collective, as Result.save); the paths written."""
+    alone draws; saving is collective, as Result.save); the paths written.
+    Both paths are checked first (:func:`check_output`, with
+    ``allow_outside``)."""
+    for key, path in (("[output] file", spec.output), ("[output] plot", spec.plot)):
+        if path is not None:
+            check_output(path, spec.source, key, allow_outside)
     written: List[Path] = []
     if spec.output is not None:
         written.append(result.save(spec.output, comm=comm))
     if spec.plot is not None:
         from granular.io.plot import plot_result
 
-        written.append(plot_result(result, spec.plot, title=f"{spec.scene}: {Path(spec.source).name}",
-                                   comm=comm))
+        written.append(plot_result(result, spec.plot, title=f"{spec.scene}: {Path(spec.source).name}", comm=comm))
     return written
 
 
-__all__ = ["SceneSpec", "SceneFileError", "read_scene", "parse_scene", "scene_from_dict", "load_toml",
-           "build", "run", "write_outputs", "make_scene"]
+__all__ = [
+    "SceneSpec",
+    "SceneFileError",
+    "read_scene",
+    "parse_scene",
+    "scene_from_dict",
+    "load_toml",
+    "build",
+    "run",
+    "write_outputs",
+    "make_scene",
+    "check_output",
+]

@@ -86,6 +86,7 @@ class Kind:
 def _interval(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
     def end(x: float) -> str:
         return "inf" if x == math.inf else "-inf" if x == -math.inf else f"{x:g}"
+
     return f"{'(' if lo_open else '['}{end(lo)}, {end(hi)}{')' if hi_open else ']'}"
 
 
@@ -120,11 +121,13 @@ class Number(Kind):
             x = math.copysign(math.inf, value)
         if x == math.inf and self.allow_inf:
             return x
-        inside = (math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo)
-                  and (x < self.hi if self.hi_open else x <= self.hi))
+        inside = (
+            math.isfinite(x)
+            and (x > self.lo if self.lo_open else x >= self.lo)
+            and (x < self.hi if self.hi_open else x <= self.hi)
+        )
         if not inside:
-            raise Invalid(f"{where(section, key)} = {_quote.repr(value)} is outside its valid range: "
-                          f"{self.expected}")
+            raise Invalid(f"{where(section, key)} = {_quote.repr(value)} is outside its valid range: {self.expected}")
         return x
 
 
@@ -147,8 +150,7 @@ class Integer(Kind):
         if not self.takes(value):
             raise self._wrong_type(value, section, key)
         if not self.lo <= value <= self.hi:
-            raise Invalid(f"{where(section, key)} = {_quote.repr(value)} is outside its valid range: "
-                          f"{self.expected}")
+            raise Invalid(f"{where(section, key)} = {_quote.repr(value)} is outside its valid range: {self.expected}")
         return int(value)
 
 
@@ -197,8 +199,9 @@ class Choice(Kind):
         if not self.takes(value):
             raise Invalid(f"{where(section, key)}: expected a string, {self.expected}; got {show(value)}")
         if value not in self.choices:
-            raise Invalid(f"{where(section, key)} = {_quote.repr(value)} is not {self.expected}"
-                          f"{_hint(value, self.choices)}")
+            raise Invalid(
+                f"{where(section, key)} = {_quote.repr(value)} is not {self.expected}{_hint(value, self.choices)}"
+            )
         return value
 
 
@@ -330,8 +333,10 @@ def _hint(key: Any, allowed: Iterable[str]) -> str:
 
 def unknown_key(key: Any, section: str, allowed: Iterable[str], note: str = "") -> Invalid:
     allowed = list(allowed)
-    return Invalid(f"unknown key {key_name(key)} {in_section(section)}{note}{_hint(key, allowed)}; "
-                   f"allowed keys: {', '.join(allowed) if allowed else '(none)'}")
+    return Invalid(
+        f"unknown key {key_name(key)} {in_section(section)}{note}{_hint(key, allowed)}; "
+        f"allowed keys: {', '.join(allowed) if allowed else '(none)'}"
+    )
 
 
 def check_table(value: Any, section: str, fields: Mapping[str, Field], note: str = "") -> Dict[str, Any]:
@@ -349,6 +354,27 @@ def check_table(value: Any, section: str, fields: Mapping[str, Field], note: str
     return {key: fields[key].kind.check(v, section, key) for key, v in value.items()}
 
 
-__all__ = ["SceneFileError", "Invalid", "Kind", "Number", "Integer", "Boolean", "Text", "Choice",
-           "NumberList", "Field", "Table", "Names", "Tagged", "AnyOf", "check_table", "unknown_key",
-           "show", "where", "subsection", "section_name", "in_section", "missing_key"]
+__all__ = [
+    "SceneFileError",
+    "Invalid",
+    "Kind",
+    "Number",
+    "Integer",
+    "Boolean",
+    "Text",
+    "Choice",
+    "NumberList",
+    "Field",
+    "Table",
+    "Names",
+    "Tagged",
+    "AnyOf",
+    "check_table",
+    "unknown_key",
+    "show",
+    "where",
+    "subsection",
+    "section_name",
+    "in_section",
+    "missing_key",
+]

@@ -24,6 +24,11 @@ or, instead of ``[sweep.grid]``, explicit cases with the same keys::
 A swept key is any constructor or solve keyword of the scene that takes a
 number or a string (tables, e.g. wall laws, cannot be swept: Sweep keys its
 cases by JSON scalars); each swept value is checked like the fixed ones.
+
+The fixed inputs (the scene, every key of ``[sweep.parameters]`` and
+``[sweep.solve]``) are recorded in the sweep's HDF5 file: resuming it after
+one of them changed is refused, naming what differs (``fresh=True``, or
+``granular sweep --fresh``, starts it anew; another output file keeps both).
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ from granular.io.scene_file import (
     PathLike,
     SceneSpec,
     check_one_of,
+    check_output,
     check_sections,
     load_toml,
     make_scene,
@@ -79,8 +85,10 @@ class SweepSpec:
 
 def _swept(schema: SceneSchema, value: Any, name: str, section: str, key: str) -> Any:
     if isinstance(value, (dict, list)):
-        raise Invalid(f"{where(section, key)}: a swept value must be a number or a string (tables and "
-                      f"arrays cannot be swept), got {show(value)}")
+        raise Invalid(
+            f"{where(section, key)}: a swept value must be a number or a string (tables and "
+            f"arrays cannot be swept), got {show(value)}"
+        )
     return schema.field_of(name).kind.check(value, section, key)
 
 
@@ -89,8 +97,9 @@ def _check_name(schema: SceneSchema, name: Any, section: str, fixed: Mapping[str
     if name not in allowed:
         raise unknown_key(name, section, allowed, note=f" (keywords of {schema.cls.__name__})")
     if name in fixed:
-        raise Invalid(f"[{section}] {name} is swept and also fixed in [sweep.parameters] or "
-                      "[sweep.solve]: give it in one place")
+        raise Invalid(
+            f"[{section}] {name} is swept and also fixed in [sweep.parameters] or [sweep.solve]: give it in one place"
+        )
 
 
 def _check_grid(schema: SceneSchema, grid: Any, fixed: Mapping[str, Any]) -> Dict[str, List[Any]]:
@@ -127,8 +136,10 @@ def _check_cases(schema: SceneSchema, cases: Any, fixed: Mapping[str, Any]) -> L
         for name in case:
             _check_name(schema, name, "sweep.cases", fixed)
         if set(case) != set(names):
-            raise Invalid(f"[[sweep.cases]] case {i} has keys {', '.join(map(str, case))}; case 1 has "
-                          f"{', '.join(names)}: every case gives the same keys")
+            raise Invalid(
+                f"[[sweep.cases]] case {i} has keys {', '.join(map(str, case))}; case 1 has "
+                f"{', '.join(names)}: every case gives the same keys"
+            )
         checked = {n: _swept(schema, case[n], n, "sweep.cases", f"{n} (case {i})") for n in names}
         if case_key(checked) in seen:
             raise Invalid(f"[[sweep.cases]] case {i} repeats an earlier case: {checked}")
@@ -158,8 +169,10 @@ def sweep_from_dict(data: Any, source: str = "<string>") -> SweepSpec:
         schema = SCENES[checked["scene"]]
         fixed = {**checked["parameters"], **checked["solve"]}
         if ("grid" in table) == ("cases" in table):
-            raise Invalid("[sweep]: give either [sweep.grid] (arrays, their product is swept) or "
-                          "[[sweep.cases]] (explicit cases), not " + ("both" if "grid" in table else "neither"))
+            raise Invalid(
+                "[sweep]: give either [sweep.grid] (arrays, their product is swept) or "
+                "[[sweep.cases]] (explicit cases), not " + ("both" if "grid" in table else "neither")
+            )
         grid = _check_grid(schema, table["grid"], fixed) if "grid" in table else None
         cases = _check_cases(schema, table["cases"], fixed) if "cases" in table else None
         swept = list(grid) if grid is not None else list(cases[0])
@@ -196,21 +209,55 @@ class _CaseRunner:
         return scene.solve(**case.schema.arguments(case.solve, case.schema.solve))
 
 
-def make_sweep(spec: SweepSpec, output: Optional[PathLike] = None, progress: bool = True,
-               comm: Any = None) -> Any:
-    """The granular.study.Sweep of a spec (its file: ``output`` or the spec's)."""
+def sweep_inputs(spec: SweepSpec) -> Dict[str, Any]:
+    """The fixed inputs of a sweep file's cases, by where they are given:
+    the scene and each key of [sweep.parameters] and [sweep.solve] (the
+    ``inputs`` of its granular.study.Sweep)."""
+    inputs: Dict[str, Any] = {"[sweep] scene": spec.scene}
+    for section, values in (("sweep.parameters", spec.parameters), ("sweep.solve", spec.solve)):
+        inputs.update({f"[{section}] {name}": value for name, value in values.items()})
+    return inputs
+
+
+def make_sweep(
+    spec: SweepSpec,
+    output: Optional[PathLike] = None,
+    progress: bool = True,
+    comm: Any = None,
+    fresh: bool = False,
+    allow_outside: bool = True,
+) -> Any:
+    """The granular.study.Sweep of a spec (its file: ``output`` or the spec's,
+    checked by granular.io.scene_file.check_output with ``allow_outside``),
+    keyed on the fixed inputs (:func:`sweep_inputs`); ``fresh``: start its
+    file anew (see Sweep)."""
     from granular.study import Sweep
 
-    return Sweep(_CaseRunner(spec), spec.grid if spec.grid is not None else spec.cases,
-                 spec.output if output is None else output, comm=comm, progress=progress,
-                 retry_failed=spec.retry_failed)
+    path = spec.output if output is None else output
+    check_output(path, spec.source, "[sweep] output" if output is None else "output", allow_outside)
+    return Sweep(
+        _CaseRunner(spec),
+        spec.grid if spec.grid is not None else spec.cases,
+        path,
+        comm=comm,
+        progress=progress,
+        retry_failed=spec.retry_failed,
+        inputs=sweep_inputs(spec),
+        fresh=fresh,
+    )
 
 
-def run_sweep(spec: SweepSpec, output: Optional[PathLike] = None, progress: bool = True,
-              comm: Any = None) -> Tuple[Any, Any]:
+def run_sweep(
+    spec: SweepSpec,
+    output: Optional[PathLike] = None,
+    progress: bool = True,
+    comm: Any = None,
+    fresh: bool = False,
+    allow_outside: bool = True,
+) -> Tuple[Any, Any]:
     """Run the sweep (collective under MPI, as Sweep.run): (the Sweep, its table)."""
-    sweep = make_sweep(spec, output, progress, comm)
+    sweep = make_sweep(spec, output, progress, comm, fresh=fresh, allow_outside=allow_outside)
     return sweep, sweep.run()
 
 
-__all__ = ["SweepSpec", "read_sweep", "parse_sweep", "sweep_from_dict", "make_sweep", "run_sweep"]
+__all__ = ["SweepSpec", "read_sweep", "parse_sweep", "sweep_from_dict", "make_sweep", "run_sweep", "sweep_inputs"]

@@ -42,6 +42,9 @@ integers as Int 4. Arrays of other shapes (1-D profiles, say) are listed in
 an XML comment and not described. A grid array named like a field is
 described as ``grid_<name>``. Every dataset of ``/xdmf`` with a known unit
 carries it as the attribute ``units`` (:func:`granular.result.unit_of`).
+Like the arrays of the Result, every dataset of ``/xdmf`` is chunked with a
+Fletcher-32 checksum (an HDF5 filter every reader applies), so that altered
+data fail to read.
 
 Writing is collective over ``comm`` (default ``MPI.COMM_WORLD``), as for
 Result.save: rank 0 writes, every rank returns once the files exist, and if
@@ -61,7 +64,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import h5py
 import numpy as np
 
-from granular.result import FORMAT, Result, on_rank_zero, replace_durably, set_units
+from granular.result import FORMAT, Result, atomic_output, on_rank_zero, set_units
 
 PathLike = Union[str, "os.PathLike[str]"]
 XDMF_VERSION = "3.0"
@@ -83,19 +86,13 @@ def _collective(action, path: Path, comm: Any) -> None:
 
 
 def _write_atomic(root: ET.Element, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write the XML ``root`` to ``path`` all at once (:func:`atomic_output`:
+    a new temporary file created exclusively beside it, so that nothing
+    planted under a predictable name is written through, then renamed)."""
     ET.indent(root, space="  ")
     text = '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_output(path) as out:
+        out.file.write(text.encode("utf-8"))
 
 
 # -- the mesh and the flat copies ---------------------------------------------------------
@@ -129,13 +126,14 @@ def _check_result_file(f: h5py.File, h5_path: Path) -> Tuple[int, int]:
     if fmt != FORMAT:
         raise ValueError(f"{h5_path} is not a granular result (format attribute {fmt!r}, expected {FORMAT!r})")
     if "grid/vertices" not in f:
-        raise ValueError(f"{h5_path} has no /grid/vertices: XDMF describes the structured 2D grids of "
-                         "granular.flow2d, whose results carry grid['vertices'] of shape (ny + 1, nx + 1, 2)")
+        raise ValueError(
+            f"{h5_path} has no /grid/vertices: XDMF describes the structured 2D grids of "
+            "granular.flow2d, whose results carry grid['vertices'] of shape (ny + 1, nx + 1, 2)"
+        )
     vertices = f["grid/vertices"]
     vshape = vertices.shape
     if len(vshape) != 3 or vshape[2] != 2 or vshape[0] < 2 or vshape[1] < 2:
-        raise ValueError(f"{h5_path}: /grid/vertices has shape {vshape}; expected (ny + 1, nx + 1, 2) "
-                         "with nx, ny >= 1")
+        raise ValueError(f"{h5_path}: /grid/vertices has shape {vshape}; expected (ny + 1, nx + 1, 2) with nx, ny >= 1")
     if vertices.dtype.kind != "f":
         raise ValueError(f"{h5_path}: /grid/vertices has dtype {vertices.dtype}; expected floats")
     return vshape[0] - 1, vshape[1] - 1
@@ -150,13 +148,15 @@ def _add_view(f: h5py.File, h5_path: Path) -> Dict[str, Any]:
         del f[VIEW_GROUP]
     view = f.create_group(VIEW_GROUP, track_order=True)
     view.attrs["layout_version"] = VIEW_LAYOUT
-    view.attrs["description"] = ("XDMF view of this result: a quadrilateral mesh and flat copies of the "
-                                 "fields (granular.io.xdmf); granular.load ignores it")
+    view.attrs["description"] = (
+        "XDMF view of this result: a quadrilateral mesh and flat copies of the "
+        "fields (granular.io.xdmf); granular.load ignores it"
+    )
     vertices = f["grid/vertices"][()].reshape(-1, 2)
     points = np.zeros((vertices.shape[0], 3))
     points[:, :2] = vertices
-    set_units(view.create_dataset("points", data=points), "vertices")
-    view.create_dataset("connectivity", data=_connectivity(ny, nx))
+    set_units(view.create_dataset("points", data=points, fletcher32=True), "vertices")
+    view.create_dataset("connectivity", data=_connectivity(ny, nx), fletcher32=True)
 
     fields = list(f["fields"]) if "fields" in f else []
     grid = [n for n in f["grid"] if n != "vertices"]
@@ -183,27 +183,41 @@ def _add_view(f: h5py.File, h5_path: Path) -> Dict[str, Any]:
             arrays.append(_add_array(view, label, name, arr, center, kind, dtype))
     by_label = {a["name"]: a for a in arrays}
     u, v = by_label.get("u"), by_label.get("v")
-    if (u and v and u["kind"] == v["kind"] == "Scalar" and u["center"] == v["center"]
-            and u["type"][0] == v["type"][0] == "Float" and "velocity" not in labels):
+    if (
+        u
+        and v
+        and u["kind"] == v["kind"] == "Scalar"
+        and u["center"] == v["center"]
+        and u["type"][0] == v["type"][0] == "Float"
+        and "velocity" not in labels
+    ):
         uv = np.stack([f["fields/u"][()], f["fields/v"][()]], axis=-1)
-        arrays.append(_add_array(view, "velocity", "velocity", uv, u["center"], "Vector",
-                                 np.result_type(uv.dtype, np.float32)))
+        arrays.append(
+            _add_array(view, "velocity", "velocity", uv, u["center"], "Vector", np.result_type(uv.dtype, np.float32))
+        )
     return {"ny": ny, "nx": nx, "arrays": arrays, "skipped": skipped}
 
 
-def _add_array(view: h5py.Group, label: str, name: str, arr: np.ndarray, center: str, kind: str,
-               dtype: np.dtype) -> Dict[str, Any]:
+def _add_array(
+    view: h5py.Group, label: str, name: str, arr: np.ndarray, center: str, kind: str, dtype: np.dtype
+) -> Dict[str, Any]:
     """Store the flat copy of one array in /xdmf/cell or /xdmf/node; return its description."""
     rows = arr.shape[0] * arr.shape[1]
     if kind == "Vector":
         flat = np.zeros((rows, 3), dtype=dtype)
-        flat[:, :arr.shape[2]] = arr.reshape(rows, arr.shape[2])
+        flat[:, : arr.shape[2]] = arr.reshape(rows, arr.shape[2])
     else:
         flat = arr.reshape(rows).astype(dtype)
     dataset = f"/{VIEW_GROUP}/{center.lower()}/{label}"
-    set_units(view.create_dataset(dataset, data=flat), name)
-    return {"name": label, "dataset": dataset, "shape": flat.shape, "type": _NUMBER_TYPES[flat.dtype.name],
-            "center": center, "kind": kind}
+    set_units(view.create_dataset(dataset, data=flat, fletcher32=True), name)
+    return {
+        "name": label,
+        "dataset": dataset,
+        "shape": flat.shape,
+        "type": _NUMBER_TYPES[flat.dtype.name],
+        "center": center,
+        "kind": kind,
+    }
 
 
 def _renew_view(h5_path: Path) -> Dict[str, Any]:
@@ -215,24 +229,33 @@ def _renew_view(h5_path: Path) -> Dict[str, Any]:
         raise ValueError(f"{h5_path} is not a granular result (not an HDF5 file)")
     with h5py.File(h5_path, "r") as f:  # check before copying
         _check_result_file(f, h5_path)
-    tmp = h5_path.with_name(f"{h5_path.name}.tmp-{os.getpid()}")
-    try:
-        shutil.copyfile(h5_path, tmp)
-        with h5py.File(tmp, "r+") as f:
+    # The copy goes to a temporary file created exclusively (atomic_output)
+    # and HDF5 works on it through its descriptor (h5py's file-object
+    # driver): no name that could have been replaced, a planted link say, is
+    # opened or written through.
+    with atomic_output(h5_path) as out:
+        with open(h5_path, "rb") as src:
+            shutil.copyfileobj(src, out.file, 1 << 20)
+        out.check_interrupt()
+        out.file.seek(0)
+        with h5py.File(out.file, "r+") as f:
             spec = _add_view(f, h5_path)
             f.flush()
-        replace_durably(tmp, h5_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return spec
 
 
 # -- the XML ----------------------------------------------------------------------------------
 def _data_item(parent: ET.Element, ref: str, dataset: str, shape: Sequence[int], ntype: Tuple[str, int]) -> None:
-    item = ET.SubElement(parent, "DataItem", {
-        "Dimensions": " ".join(str(int(n)) for n in shape), "NumberType": ntype[0],
-        "Precision": str(ntype[1]), "Format": "HDF"})
+    item = ET.SubElement(
+        parent,
+        "DataItem",
+        {
+            "Dimensions": " ".join(str(int(n)) for n in shape),
+            "NumberType": ntype[0],
+            "Precision": str(ntype[1]),
+            "Format": "HDF",
+        },
+    )
     item.text = f"{ref}:{dataset}"
 
 
@@ -257,12 +280,14 @@ def _grid(parent: ET.Element, spec: Dict[str, Any], ref: str, name: str, time: O
     geometry = ET.SubElement(grid, "Geometry", {"GeometryType": "XYZ"})
     _data_item(geometry, ref, f"/{VIEW_GROUP}/points", (points, 3), _NUMBER_TYPES["float64"])
     for a in spec["arrays"]:
-        attr = ET.SubElement(grid, "Attribute", {"Name": a["name"], "AttributeType": a["kind"],
-                                                 "Center": a["center"]})
+        attr = ET.SubElement(grid, "Attribute", {"Name": a["name"], "AttributeType": a["kind"], "Center": a["center"]})
         _data_item(attr, ref, a["dataset"], a["shape"], a["type"])
     if spec["skipped"]:
-        grid.append(ET.Comment(" not described (shape or type XDMF cannot attach to this grid): "
-                               + "; ".join(spec["skipped"]) + " "))
+        grid.append(
+            ET.Comment(
+                " not described (shape or type XDMF cannot attach to this grid): " + "; ".join(spec["skipped"]) + " "
+            )
+        )
 
 
 def _root() -> Tuple[ET.Element, ET.Element]:
@@ -289,8 +314,10 @@ def _check_vertices(result: Result, what: str) -> None:
     v = result.grid.get("vertices")
     if v is None or v.ndim != 3 or v.shape[2] != 2 or v.shape[0] < 2 or v.shape[1] < 2:
         got = "no grid['vertices']" if v is None else f"grid['vertices'] of shape {v.shape}"
-        raise ValueError(f"{what} has {got}; XDMF output needs the structured 2D grid of granular.flow2d, "
-                         "grid['vertices'] of shape (ny + 1, nx + 1, 2)")
+        raise ValueError(
+            f"{what} has {got}; XDMF output needs the structured 2D grid of granular.flow2d, "
+            "grid['vertices'] of shape (ny + 1, nx + 1, 2)"
+        )
 
 
 def _check_times(times: Sequence[Any]) -> List[float]:
@@ -317,8 +344,10 @@ def write_xdmf(h5_path: PathLike, xdmf_path: Optional[PathLike] = None, comm: An
     the file's ``/xdmf`` group; default ``xdmf_path``: the same name with
     suffix ``.xdmf``. Returns its Path on every rank of ``comm``."""
     if isinstance(h5_path, Result):
-        raise ValueError("write_xdmf describes a saved result file: save the Result first "
-                         "(result.save(path)) or call save_xdmf(result, path)")
+        raise ValueError(
+            "write_xdmf describes a saved result file: save the Result first "
+            "(result.save(path)) or call save_xdmf(result, path)"
+        )
     h5_path = Path(h5_path)
     xdmf_path = _xdmf_beside(h5_path) if xdmf_path is None else Path(xdmf_path)
 
@@ -359,8 +388,9 @@ def save_xdmf(result: Result, path: PathLike, comm: Any = None) -> Tuple[Path, P
 
 def _series(xdmf_path: Path, steps: Sequence[Tuple[float, Path, Dict[str, Any]]]) -> None:
     root, domain = _root()
-    series = ET.SubElement(domain, "Grid", {"Name": xdmf_path.stem, "GridType": "Collection",
-                                            "CollectionType": "Temporal"})
+    series = ET.SubElement(
+        domain, "Grid", {"Name": xdmf_path.stem, "GridType": "Collection", "CollectionType": "Temporal"}
+    )
     for t, h5, spec in steps:
         _grid(series, spec, _h5_reference(h5, xdmf_path), h5.stem, time=t)
     _write_atomic(root, xdmf_path)
@@ -382,8 +412,9 @@ def write_xdmf_series(steps: Sequence[Tuple[float, PathLike]], xdmf_path: PathLi
     return xdmf_path
 
 
-def save_xdmf_series(steps: Sequence[Tuple[float, Result]], path: PathLike,
-                     comm: Any = None) -> Tuple[List[Path], Path]:
+def save_xdmf_series(
+    steps: Sequence[Tuple[float, Result]], path: PathLike, comm: Any = None
+) -> Tuple[List[Path], Path]:
     """Save each result of ``steps`` = [(time, result), ...] as
     ``path_<k>.h5`` and describe them all in ``path.xdmf`` as a temporal
     collection. Collective over ``comm``; returns (h5 paths, xdmf path)."""

@@ -2,7 +2,11 @@
 
 Every law evaluates on scalars or NumPy arrays (broadcast together) in one
 native loop, gives its derivatives (for Newton) and its inverse where one
-exists. Invalid parameters raise ValueError naming the parameter and range.
+exists. Invalid parameters and inputs raise ValueError naming the parameter
+and range (a wrong type: granular.errors.ParameterTypeError, a TypeError and
+a ValueError); a result that would not be finite (an overflow) raises
+ValueError naming the inputs, so that no law returns NaN or inf. The ranges
+are those of granular._validate.LAWS.
 """
 
 from granular.rheology.closure import PhiClosure
@@ -27,10 +31,26 @@ from granular.rheology.temperature import (
 )
 
 __all__ = [
-    "FrictionLaw", "MuI", "LinearMuI", "PartiallyRegularizedMuI", "Regularization",
-    "InertialRheology", "LinearDilatancy", "PhiClosure", "EyringTemperatureModel",
-    "TemperatureFunction", "PowerLawTemperatureFunction", "BagnoldTemperatureFunction",
-    "CallableTemperatureFunction", "YieldStressModel",
-    "WallLaw", "ConstantWallFriction", "SaturatingWallFriction", "TabulatedWallLaw", "GeneralizedWallLaw",
-    "ErgunLaw", "fluidisation_gradient", "wen_fan_peclet",
+    "FrictionLaw",
+    "MuI",
+    "LinearMuI",
+    "PartiallyRegularizedMuI",
+    "Regularization",
+    "InertialRheology",
+    "LinearDilatancy",
+    "PhiClosure",
+    "EyringTemperatureModel",
+    "TemperatureFunction",
+    "PowerLawTemperatureFunction",
+    "BagnoldTemperatureFunction",
+    "CallableTemperatureFunction",
+    "YieldStressModel",
+    "WallLaw",
+    "ConstantWallFriction",
+    "SaturatingWallFriction",
+    "TabulatedWallLaw",
+    "GeneralizedWallLaw",
+    "ErgunLaw",
+    "fluidisation_gradient",
+    "wen_fan_peclet",
 ]

@@ -6,7 +6,8 @@ from __future__ import annotations
 from typing import Optional
 
 from granular import _cpp
-from granular._vectorize import ArrayLike, derivatives, value
+from granular import _validate as _v
+from granular._vectorize import ArrayLike
 from granular.rheology.friction import FrictionLaw
 from granular.rheology.regularization import Regularization
 
@@ -28,65 +29,90 @@ class PhiClosure:
     pressure and viscosity diverge and G -> mu(0).
     """
 
-    def __init__(self, law: FrictionLaw, phi_max: float, phi_min: float, d: float, rho_p: float,
-                 regularization: Optional[Regularization] = None):
-        if not isinstance(law, FrictionLaw):
-            raise ValueError(f"law must be a granular.rheology.FrictionLaw, got {type(law).__name__}")
+    def __init__(
+        self,
+        law: FrictionLaw,
+        phi_max: float,
+        phi_min: float,
+        d: float,
+        rho_p: float,
+        regularization: Optional[Regularization] = None,
+    ):
+        a = _v.arguments(
+            _v.LAWS["PhiClosure"],
+            {
+                "law": law,
+                "phi_max": phi_max,
+                "phi_min": phi_min,
+                "d": d,
+                "rho_p": rho_p,
+                "regularization": regularization,
+            },
+        )
+        if not a["phi_min"] < a["phi_max"]:
+            raise ValueError(f"phi_min = {phi_min!r} is outside its valid range (0, phi_max) = (0, {a['phi_max']!r})")
         self.law = law
-        self.phi_max, self.phi_min = float(phi_max), float(phi_min)
-        self.d, self.rho_p = float(d), float(rho_p)
+        self.phi_max, self.phi_min = a["phi_max"], a["phi_min"]
+        self.d, self.rho_p = a["d"], a["rho_p"]
         self.regularization = regularization or Regularization()
-        self._cpp = _cpp.rheology.PhiClosure(law._cpp, self.phi_max, self.phi_min, self.d, self.rho_p,
-                                             self.regularization._cpp)
+        self._cpp = _cpp.rheology.PhiClosure(
+            law._cpp, self.phi_max, self.phi_min, self.d, self.rho_p, self.regularization._cpp
+        )
 
     def F(self, phi: ArrayLike):
         """F(phi) = I."""
-        return value(self._cpp.F, phi)
+        return _v.law_value(self._cpp.F, phi=phi)
 
     def G(self, phi: ArrayLike):
         """G(phi) = tau/p."""
-        return value(self._cpp.G, phi)
+        return _v.law_value(self._cpp.G, phi=phi)
 
     def h(self, phi: ArrayLike):
-        return value(self._cpp.h, phi)
+        return _v.law_value(self._cpp.h, phi=phi)
 
     def f(self, phi: ArrayLike):
         """Mixing length over d."""
-        return value(self._cpp.f, phi)
+        return _v.law_value(self._cpp.f, phi=phi)
 
     def dF_dphi(self, phi: ArrayLike):
-        return derivatives(self._cpp.F, phi)[0]
+        return _v.law_derivatives(self._cpp.F, phi=phi)[0]
 
     def dG_dphi(self, phi: ArrayLike):
-        return derivatives(self._cpp.G, phi)[0]
+        return _v.law_derivatives(self._cpp.G, phi=phi)[0]
 
     def pressure(self, phi: ArrayLike, shear_rate: ArrayLike):
         """Equation of state p(phi, |gd|) [Pa]."""
-        return value(self._cpp.pressure, phi, shear_rate)
+        return _v.law_value(self._cpp.pressure, phi=phi, shear_rate=shear_rate)
 
     def pressure_derivatives(self, phi: ArrayLike, shear_rate: ArrayLike):
         """(dp/dphi, dp/dgd)."""
-        return derivatives(self._cpp.pressure, phi, shear_rate)
+        return _v.law_derivatives(self._cpp.pressure, phi=phi, shear_rate=shear_rate)
 
     def viscosity(self, phi: ArrayLike, shear_rate: ArrayLike):
         """eta(phi, |gd|) [Pa s], regularised."""
-        return value(self._cpp.viscosity, phi, shear_rate)
+        return _v.law_value(self._cpp.viscosity, phi=phi, shear_rate=shear_rate)
 
     def viscosity_derivatives(self, phi: ArrayLike, shear_rate: ArrayLike):
         """(d eta/d phi, d eta/d gd)."""
-        return derivatives(self._cpp.viscosity, phi, shear_rate)
+        return _v.law_derivatives(self._cpp.viscosity, phi=phi, shear_rate=shear_rate)
 
     def solid_fraction(self, p: ArrayLike, shear_rate: ArrayLike):
         """Inverse of the equation of state: phi from p [Pa] and |gd| [1/s]."""
-        return value(self._cpp.solid_fraction, p, shear_rate)
+        return _v.law_value(self._cpp.solid_fraction, p=p, shear_rate=shear_rate)
 
     def solid_fraction_from_inertial_number(self, I: ArrayLike):
         """Inverse of F: phi(I), I in [0, 1]."""
-        return value(self._cpp.solid_fraction_from_inertial_number, I)
+        return _v.law_value(self._cpp.solid_fraction_from_inertial_number, I=I)
 
     def as_dict(self) -> dict:
-        return {"law": self.law.as_dict(), "phi_max": self.phi_max, "phi_min": self.phi_min,
-                "d": self.d, "rho_p": self.rho_p, "regularization": self.regularization.as_dict()}
+        return {
+            "law": self.law.as_dict(),
+            "phi_max": self.phi_max,
+            "phi_min": self.phi_min,
+            "d": self.d,
+            "rho_p": self.rho_p,
+            "regularization": self.regularization.as_dict(),
+        }
 
 
 __all__ = ["PhiClosure"]

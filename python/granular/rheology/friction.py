@@ -9,9 +9,20 @@ from __future__ import annotations
 import math
 from typing import List, Tuple
 
+import numpy as np
 
 from granular import _cpp
-from granular._vectorize import ArrayLike, derivatives, evaluate, value
+from granular import _validate as _v
+from granular._vectorize import ArrayLike
+
+
+def _check_law(owner: str, **values) -> dict:
+    """The constructor keywords of ``owner`` checked (types, ranges) and as
+    floats; mu_2 (when given with mu_s) above mu_s."""
+    out = _v.arguments(_v.LAWS[owner], values)
+    if "mu_2" in out and not out["mu_2"] > out["mu_s"]:
+        raise ValueError(f"mu_2 = {values['mu_2']!r} is outside its valid range (mu_s, inf) = ({out['mu_s']!r}, inf)")
+    return out
 
 
 class FrictionLaw:
@@ -19,39 +30,69 @@ class FrictionLaw:
     well-posedness criterion of Barker et al. (2015). Dimensionless."""
 
     _cpp: "_cpp.rheology.FrictionLaw"
+    #: dmu/dI as I -> inf (None: not known; I = inf is then refused).
+    _slope_at_infinity = None
+
+    def _at_I(self, row: int, I: ArrayLike, limit):
+        """Row ``row`` of the native mu (0: mu, 1: dmu/dI) at I >= 0; at
+        I = inf the limit ``limit`` (ValueError if it is infinite or not
+        known: an unbounded law has no value there)."""
+        (arr,) = _v.law_inputs({"I": I})[1]
+        if (arr < 0).any():
+            bad = float(arr[arr < 0].reshape(-1)[0])
+            raise ValueError(f"I = {bad!r} is outside its valid range [0, inf)")
+        at_inf = np.isinf(arr)
+        if at_inf.any():
+            if limit is None or not math.isfinite(limit):
+                raise ValueError(
+                    f"I = inf: {'mu' if row == 0 else 'dmu/dI'} of {type(self).__name__} grows "
+                    "without bound (no finite limit)"
+                )
+            arr = np.where(at_inf, 0.0, arr)
+        out = _v.law_evaluate(self._cpp.mu, {"I": arr}, slice(row, row + 1), what="mu(I)" if row == 0 else "dmu/dI")[
+            row
+        ]
+        if at_inf.any():
+            out = np.where(at_inf, limit, out)
+        return float(out) if out.ndim == 0 else out
 
     def mu(self, I: ArrayLike):
-        """Effective friction mu(I) = tau/p for I >= 0."""
-        return value(self._cpp.mu, I)
+        """Effective friction mu(I) = tau/p for I >= 0 (I = inf: the limit
+        mu_sup of a bounded law)."""
+        return self._at_I(0, I, self.mu_sup)
 
     def dmu_dI(self, I: ArrayLike):
-        """dmu/dI."""
-        return derivatives(self._cpp.mu, I)[0]
+        """dmu/dI for I >= 0 (I = inf: its limit)."""
+        return self._at_I(1, I, self._slope_at_infinity)
 
     def inertial_number(self, mu: ArrayLike):
         """The inverse I(mu*): 0 below yield (mu* <= mu(0)); ValueError for
         mu* at or above the supremum of mu (no steady state)."""
-        return value(self._cpp.inertial_number, mu)
+        return _v.law_value(self._cpp.inertial_number, "I(mu*)", mu_star=mu)
 
     def ill_posedness_indicator(self, I: ArrayLike):
         """Q(I) = 4 nu^2 - 4 nu + mu^2 (1 - nu/2)^2 with nu = I mu'/mu:
         negative where incompressible flow is well posed, positive where ill
         posed (Barker, Schaeffer, Bohorquez & Gray 2015). I > 0."""
-        return value(self._cpp.ill_posedness_indicator, I)
+        return _v.law_value(self._cpp.ill_posedness_indicator, "Q(I)", I=I)
 
     def is_well_posed(self, I: ArrayLike):
         """True where Q(I) < 0. I = 0 (no deformation) gives False."""
-        out = evaluate(self._cpp.is_well_posed, I)[0] > 0.5
+        out = _v.law_evaluate(self._cpp.is_well_posed, {"I": I})[0] > 0.5
         return bool(out) if out.ndim == 0 else out
 
-    def well_posed_window(self, I_lo: float = 1e-12, I_hi: float = 1e4,
-                          samples: int = 4000) -> List[Tuple[float, float]]:
+    def well_posed_window(
+        self, I_lo: float = 1e-12, I_hi: float = 1e4, samples: int = 4000
+    ) -> List[Tuple[float, float]]:
         """Intervals of I in (I_lo, I_hi) where the law is well posed.
 
         An interval open at I_lo starts at 0; one open at I_hi ends at inf.
         Edges are refined by bisection to relative precision 1e-13.
         """
-        return [tuple(w) for w in self._cpp.well_posed_intervals(float(I_lo), float(I_hi), int(samples))]
+        a = _v.arguments(_v.LAWS["well_posed_window"], {"I_lo": I_lo, "I_hi": I_hi, "samples": samples})
+        if not a["I_hi"] > a["I_lo"]:
+            raise ValueError(f"I_hi = {I_hi!r} is outside its valid range (I_lo, inf) = ({a['I_lo']!r}, inf)")
+        return [tuple(w) for w in self._cpp.well_posed_intervals(a["I_lo"], a["I_hi"], a["samples"])]
 
     @property
     def mu_static(self) -> float:
@@ -88,13 +129,19 @@ class MuI(FrictionLaw):
     _fields = ("mu_s", "mu_2", "I_0", "mu_inf")
 
     def __init__(self, mu_s: float, mu_2: float, I_0: float, mu_inf: float = 0.0):
-        self._cpp = _cpp.rheology.MuI(float(mu_s), float(mu_2), float(I_0), float(mu_inf))
-        self.mu_s, self.mu_2, self.I_0, self.mu_inf = (float(mu_s), float(mu_2), float(I_0), float(mu_inf))
+        a = _check_law("MuI", mu_s=mu_s, mu_2=mu_2, I_0=I_0, mu_inf=mu_inf)
+        self._cpp = _cpp.rheology.MuI(a["mu_s"], a["mu_2"], a["I_0"], a["mu_inf"])
+        self.mu_s, self.mu_2, self.I_0, self.mu_inf = a["mu_s"], a["mu_2"], a["I_0"], a["mu_inf"]
+
+    @property
+    def _slope_at_infinity(self) -> float:
+        return self.mu_inf
 
     @classmethod
     def from_angles(cls, static_deg: float, limit_deg: float, I_0: float, mu_inf: float = 0.0) -> "MuI":
         """From friction angles in degrees (mu = tan(angle))."""
-        return cls(math.tan(math.radians(static_deg)), math.tan(math.radians(limit_deg)), I_0, mu_inf)
+        a = _v.arguments(_v.LAWS["MuI.from_angles"], {"static_deg": static_deg, "limit_deg": limit_deg})
+        return cls(math.tan(math.radians(a["static_deg"])), math.tan(math.radians(a["limit_deg"])), I_0, mu_inf)
 
 
 class LinearMuI(FrictionLaw):
@@ -104,8 +151,13 @@ class LinearMuI(FrictionLaw):
     _fields = ("mu_0", "b_mu")
 
     def __init__(self, mu_0: float, b_mu: float):
-        self._cpp = _cpp.rheology.LinearMuI(float(mu_0), float(b_mu))
-        self.mu_0, self.b_mu = float(mu_0), float(b_mu)
+        a = _check_law("LinearMuI", mu_0=mu_0, b_mu=b_mu)
+        self._cpp = _cpp.rheology.LinearMuI(a["mu_0"], a["b_mu"])
+        self.mu_0, self.b_mu = a["mu_0"], a["b_mu"]
+
+    @property
+    def _slope_at_infinity(self) -> float:
+        return self.b_mu
 
 
 class PartiallyRegularizedMuI(FrictionLaw):
@@ -125,10 +177,14 @@ class PartiallyRegularizedMuI(FrictionLaw):
     _fields = ("mu_s", "mu_2", "I_0", "mu_inf", "alpha")
 
     def __init__(self, mu_s: float, mu_2: float, I_0: float, mu_inf: float = 0.05, alpha: float = 1.9):
-        self._cpp = _cpp.rheology.PartiallyRegularizedMuI(
-            float(mu_s), float(mu_2), float(I_0), float(mu_inf), float(alpha))
-        self.mu_s, self.mu_2, self.I_0 = float(mu_s), float(mu_2), float(I_0)
-        self.mu_inf, self.alpha = float(mu_inf), float(alpha)
+        a = _check_law("PartiallyRegularizedMuI", mu_s=mu_s, mu_2=mu_2, I_0=I_0, mu_inf=mu_inf, alpha=alpha)
+        self._cpp = _cpp.rheology.PartiallyRegularizedMuI(a["mu_s"], a["mu_2"], a["I_0"], a["mu_inf"], a["alpha"])
+        self.mu_s, self.mu_2, self.I_0 = a["mu_s"], a["mu_2"], a["I_0"]
+        self.mu_inf, self.alpha = a["mu_inf"], a["alpha"]
+
+    @property
+    def _slope_at_infinity(self) -> float:
+        return self.mu_inf
 
     @property
     def threshold(self) -> float:

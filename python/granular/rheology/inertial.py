@@ -6,7 +6,8 @@ from __future__ import annotations
 from typing import Optional
 
 from granular import _cpp
-from granular._vectorize import ArrayLike, derivatives, value
+from granular import _validate as _v
+from granular._vectorize import ArrayLike
 from granular.rheology.friction import FrictionLaw
 from granular.rheology.regularization import Regularization
 
@@ -26,43 +27,47 @@ class InertialRheology:
     Inputs: pressure p [Pa] > 0, shear rate gd [1/s] >= 0, stress tau [Pa].
     """
 
-    def __init__(self, law: FrictionLaw, d: float, rho_p: float,
-                 regularization: Optional[Regularization] = None):
-        if not isinstance(law, FrictionLaw):
-            raise ValueError(f"law must be a granular.rheology.FrictionLaw, got {type(law).__name__}")
+    def __init__(self, law: FrictionLaw, d: float, rho_p: float, regularization: Optional[Regularization] = None):
+        a = _v.arguments(
+            _v.LAWS["InertialRheology"], {"law": law, "d": d, "rho_p": rho_p, "regularization": regularization}
+        )
         self.law = law
-        self.d, self.rho_p = float(d), float(rho_p)
+        self.d, self.rho_p = a["d"], a["rho_p"]
         self.regularization = regularization or Regularization()
         self._cpp = _cpp.rheology.InertialRheology(law._cpp, self.d, self.rho_p, self.regularization._cpp)
 
     def inertial_number(self, p: ArrayLike, shear_rate: ArrayLike):
         """I from pressure [Pa] and (raw) shear rate [1/s]."""
-        return value(self._cpp.inertial_number, p, shear_rate)
+        return _v.law_value(self._cpp.inertial_number, p=p, shear_rate=shear_rate)
 
     def viscosity(self, p: ArrayLike, shear_rate: ArrayLike):
         """Regularised apparent viscosity [Pa s]."""
-        return value(self._cpp.viscosity, p, shear_rate)
+        return _v.law_value(self._cpp.viscosity, p=p, shear_rate=shear_rate)
 
     def viscosity_derivatives(self, p: ArrayLike, shear_rate: ArrayLike):
         """(d eta/d p, d eta/d shear_rate)."""
-        return derivatives(self._cpp.viscosity, p, shear_rate)
+        return _v.law_derivatives(self._cpp.viscosity, p=p, shear_rate=shear_rate)
 
     def shear_stress(self, p: ArrayLike, shear_rate: ArrayLike):
         """Regularised shear stress ``eta(p, gd) gd`` [Pa]."""
-        return value(self._cpp.shear_stress, p, shear_rate)
+        return _v.law_value(self._cpp.shear_stress, p=p, shear_rate=shear_rate)
 
     def shear_stress_derivatives(self, p: ArrayLike, shear_rate: ArrayLike):
         """(d tau/d p, d tau/d shear_rate)."""
-        return derivatives(self._cpp.shear_stress, p, shear_rate)
+        return _v.law_derivatives(self._cpp.shear_stress, p=p, shear_rate=shear_rate)
 
     def shear_rate(self, tau: ArrayLike, p: ArrayLike):
         """Inverse of the unregularised law: the shear rate [1/s] at which
         tau/p = mu*; 0 below yield."""
-        return value(self._cpp.shear_rate, tau, p)
+        return _v.law_value(self._cpp.shear_rate, tau=tau, p=p)
 
     def as_dict(self) -> dict:
-        return {"law": self.law.as_dict(), "d": self.d, "rho_p": self.rho_p,
-                "regularization": self.regularization.as_dict()}
+        return {
+            "law": self.law.as_dict(),
+            "d": self.d,
+            "rho_p": self.rho_p,
+            "regularization": self.regularization.as_dict(),
+        }
 
 
 class LinearDilatancy:
@@ -78,18 +83,21 @@ class LinearDilatancy:
     """
 
     def __init__(self, phi_max: float, phi_min: float, slope: Optional[float] = None):
-        self.phi_max, self.phi_min = float(phi_max), float(phi_min)
-        self.slope = float(phi_max - phi_min if slope is None else slope)
+        a = _v.arguments(_v.LAWS["LinearDilatancy"], {"phi_max": phi_max, "phi_min": phi_min, "slope": slope})
+        self.phi_max, self.phi_min = a["phi_max"], a["phi_min"]
+        if not self.phi_min < self.phi_max:
+            raise ValueError(f"phi_min = {phi_min!r} is outside its valid range [0, phi_max) = [0, {self.phi_max!r})")
+        self.slope = self.phi_max - self.phi_min if a["slope"] is None else a["slope"]
         self._cpp = _cpp.rheology.LinearDilatancy(self.phi_max, self.phi_min, self.slope)
 
     @classmethod
     def from_porosity(cls, eps_min: float, a: float, eps_max: float = 1.0) -> "LinearDilatancy":
         """The porosity form ``eps = eps_min + a I`` (thesis T5.15, T6.7),
         saturating at eps_max."""
-        for name, v in (("eps_min", eps_min), ("eps_max", eps_max)):
-            if not 0.0 <= v <= 1.0:
-                raise ValueError(f"{name} = {v} is outside its valid range [0, 1]")
-        return cls(1.0 - eps_min, 1.0 - eps_max, a)
+        v = _v.arguments(_v.LAWS["LinearDilatancy.from_porosity"], {"eps_min": eps_min, "a": a, "eps_max": eps_max})
+        if not v["eps_max"] > v["eps_min"]:
+            raise ValueError(f"eps_max = {eps_max!r} is outside its valid range (eps_min, 1] = ({v['eps_min']!r}, 1]")
+        return cls(1.0 - v["eps_min"], 1.0 - v["eps_max"], v["a"])
 
     @property
     def I_saturation(self) -> float:
@@ -98,18 +106,18 @@ class LinearDilatancy:
 
     def solid_fraction(self, I: ArrayLike):
         """phi(I) for I >= 0."""
-        return value(self._cpp.solid_fraction, I)
+        return _v.law_value(self._cpp.solid_fraction, I=I)
 
     def porosity(self, I: ArrayLike):
         """eps(I) = 1 - phi(I)."""
         return 1.0 - self.solid_fraction(I)
 
     def dphi_dI(self, I: ArrayLike):
-        return derivatives(self._cpp.solid_fraction, I)[0]
+        return _v.law_derivatives(self._cpp.solid_fraction, I=I)[0]
 
     def inertial_number(self, phi: ArrayLike):
         """The inverse I(phi), phi in [phi_min, phi_max]."""
-        return value(self._cpp.inertial_number, phi)
+        return _v.law_value(self._cpp.inertial_number, phi=phi)
 
     def as_dict(self) -> dict:
         return {"phi_max": self.phi_max, "phi_min": self.phi_min, "slope": self.slope}

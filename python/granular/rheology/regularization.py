@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from granular import _cpp
+from granular import _validate as _v
 
 
 @dataclass(frozen=True)
@@ -32,9 +33,11 @@ class Regularization:
     cap_form: str = "hard"
 
     def __post_init__(self):
-        if self.cap_form not in ("hard", "smooth"):
-            raise ValueError(f"cap_form = {self.cap_form!r} is not one of 'hard', 'smooth'")
-        # The native constructor validates the numbers and names them.
+        checked = _v.arguments(
+            _v.LAWS["Regularization"], {"gd_min": self.gd_min, "eta_max": self.eta_max, "cap_form": self.cap_form}
+        )
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
         object.__setattr__(self, "_cpp", self._build())
 
     def _build(self):

@@ -9,5 +9,13 @@ from granular.scenes.silo import Silo
 from granular.scenes.vertical_chute import VerticalChute
 from granular.scenes.vertical_chute_2d import VerticalChute2D
 
-__all__ = ["VerticalChute", "InclinedChute", "ShearCellProfile", "MovingBed", "Silo", "FlatBottomSilo", "VerticalChute2D",
-           "shear_band_width"]
+__all__ = [
+    "VerticalChute",
+    "InclinedChute",
+    "ShearCellProfile",
+    "MovingBed",
+    "Silo",
+    "FlatBottomSilo",
+    "VerticalChute2D",
+    "shear_band_width",
+]

@@ -24,24 +24,39 @@ from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from granular import _validate as _v
 from granular import materials as _materials
+from granular._collective import require_all_same
+from granular._progress import extend, progress_bar
 from granular.errors import SolverError
 from granular.options import get_option, set_options
-from granular.flow2d import GranularTemperatureModel, NoSlip, StokesFlow2D, StressFree, StructuredGrid2D, \
-    Symmetry, Velocity
+from granular.flow2d import (
+    GranularTemperatureModel,
+    NoSlip,
+    StokesFlow2D,
+    StressFree,
+    StructuredGrid2D,
+    Symmetry,
+    Velocity,
+)
 from granular.flow2d.grid import graded_points
 from granular.flow2d.sequence import prolong
 from granular.result import Result
-from granular.scenes.silo_results import boundary_stress_diagnostics, continuation_result, janssen_diagnostics, \
-    shear_band_profiles
+from granular.scenes.silo_results import (
+    boundary_stress_diagnostics,
+    continuation_result,
+    finite_fit_diagnostics,
+    janssen_diagnostics,
+    pressure_diagnostics,
+    shear_band_profiles,
+)
 
 
 DEFAULT_RAMP = (1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
 SWITCH_FRACTION = 0.1
 
 
-def _radial_vertices(radius: float, orifice_radius: float, n_orifice: int, n_outer: int,
-                     grading: float) -> np.ndarray:
+def _radial_vertices(radius: float, orifice_radius: float, n_orifice: int, n_outer: int, grading: float) -> np.ndarray:
     """Radial vertex positions with one exactly at the orifice edge (so the
     imposed velocity covers exactly r < R_o): n_orifice cells over the
     orifice, clustered towards its edge, and n_outer over the solid bottom,
@@ -63,7 +78,8 @@ class FlatBottomSilo:
         k_0 = 1 1/s, rho 1000 kg/m^3; d 3 mm and mu 0.3 as Table 3.1).
     radius, height: the cylinder [m]; default 50 d and 800 d (0.15 m and
         2.4 m with d = 3 mm), thesis 3.6.
-    orifice_radius: R_o [m]; default 5 d, which the source does not print.
+    orifice_radius: R_o [m]; default 5 d, which the source does not print
+        (at least 2 d: a narrower orifice jams).
         An outlet of 10 d is above the arching limit of coarse grains
         (outlets below about 6 d jam; Beverloo's empty annulus is ~ 1.5 d
         wide) and small against the silo (R/R_o = 10), so the flow
@@ -92,57 +108,99 @@ class FlatBottomSilo:
         options prefix of the solver (default "flat_silo_").
     """
 
-    def __init__(self, material: Union[str, "_materials.Material"] = "silo_flat_bottom",
-                 radius: Optional[float] = None, height: Optional[float] = None,
-                 orifice_radius: Optional[float] = None, orifice_velocity: float = 0.05, inflow_theta: float = 0.5,
-                 viscosity_max: float = 1e6, ramp_viscosity_max: float = 1e8,
-                 cells: Tuple[int, int, int] = (5, 15, 100), grading: float = 1.5, grading_z: float = 1.5,
-                 stagnant_fraction: float = 0.01, g: float = 9.81, comm=None, options_prefix: str = "flat_silo_"):
-        m = material if isinstance(material, _materials.Material) else _materials.get(material)
+    def __init__(
+        self,
+        material: Union[str, "_materials.Material"] = "silo_flat_bottom",
+        radius: Optional[float] = None,
+        height: Optional[float] = None,
+        orifice_radius: Optional[float] = None,
+        orifice_velocity: float = 0.05,
+        inflow_theta: float = 0.5,
+        viscosity_max: float = 1e6,
+        ramp_viscosity_max: float = 1e8,
+        cells: Tuple[int, int, int] = (5, 15, 100),
+        grading: float = 1.5,
+        grading_z: float = 1.5,
+        stagnant_fraction: float = 0.01,
+        g: float = 9.81,
+        comm=None,
+        options_prefix: str = "flat_silo_",
+    ):
+        a = _v.arguments(
+            _v.SCENES["FlatBottomSilo"],
+            dict(
+                material=material,
+                radius=radius,
+                height=height,
+                orifice_radius=orifice_radius,
+                orifice_velocity=orifice_velocity,
+                inflow_theta=inflow_theta,
+                viscosity_max=viscosity_max,
+                ramp_viscosity_max=ramp_viscosity_max,
+                cells=cells,
+                grading=grading,
+                grading_z=grading_z,
+                stagnant_fraction=stagnant_fraction,
+                g=g,
+                options_prefix=options_prefix,
+            ),
+        )
+        m = _v.material(material)
         if not m.temperature:
             raise ValueError(f"material {m.name!r} has no granular-temperature constants (MODELS 2.5)")
+        m._need("d")
         d = m.d
-        radius = 50 * d if radius is None else radius
-        height = 800 * d if height is None else height
-        orifice_radius = 5 * d if orifice_radius is None else orifice_radius
-        for name, v in (("radius", radius), ("height", height), ("orifice_velocity", orifice_velocity),
-                        ("inflow_theta", inflow_theta), ("viscosity_max", viscosity_max),
-                        ("ramp_viscosity_max", ramp_viscosity_max), ("g", g)):
-            if not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf)")
-        if not (0 < orifice_radius < radius):
+        radius = 50 * d if a["radius"] is None else a["radius"]
+        height = 800 * d if a["height"] is None else a["height"]
+        orifice_radius = 5 * d if a["orifice_radius"] is None else a["orifice_radius"]
+        if not orifice_radius < radius:
             raise ValueError(f"orifice_radius = {orifice_radius!r} is outside its valid range (0, radius = {radius})")
-        for name, v in (("grading", grading), ("grading_z", grading_z)):
-            if not (v >= 0 and math.isfinite(v)):
-                raise ValueError(f"{name} = {v!r} is outside its valid range [0, inf)")
-        if not (0 < stagnant_fraction < 1):
-            raise ValueError(f"stagnant_fraction = {stagnant_fraction!r} is outside its valid range (0, 1)")
-        try:
-            n_o, n_w, n_z = cells
-            ok = all(int(n) == n for n in cells) and n_o >= 2 and n_w >= 4 and n_z >= 8
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
-            raise ValueError(f"cells = {cells!r}: (orifice >= 2, outer radial >= 4, vertical >= 8) integers "
-                             "are needed")
+        _v.grains("orifice_radius", orifice_radius, d, "the orifice's diameter 2 orifice_radius", factor=2.0)
+        _v.grains("radius", radius, d, "the silo's diameter 2 radius", factor=2.0)
+        _v.grains("height", height, d, "the silo's height")
+        # Collective: ranks given different parameters would build different
+        # grids and wait for each other forever, or mix their inputs.
+        require_all_same(
+            comm, {**a, "material": m.as_dict(), "radius": radius, "height": height, "orifice_radius": orifice_radius}
+        )
+        orifice_velocity, inflow_theta, stagnant_fraction, g = (
+            a["orifice_velocity"],
+            a["inflow_theta"],
+            a["stagnant_fraction"],
+            a["g"],
+        )
+        viscosity_max, ramp_viscosity_max = a["viscosity_max"], a["ramp_viscosity_max"]
+        grading, grading_z = a["grading"], a["grading_z"]
+        n_o, n_w, n_z = a["cells"]
         self.material, self.g = m, float(g)
         self.radius, self.height, self.orifice_radius = float(radius), float(height), float(orifice_radius)
         self.orifice_velocity, self.inflow_theta = float(orifice_velocity), float(inflow_theta)
         self.stagnant_fraction = float(stagnant_fraction)
         self.viscosity_max, self.ramp_viscosity_max = float(viscosity_max), float(ramp_viscosity_max)
         t = m.temperature
-        self.model = GranularTemperatureModel(rho=t["rho"], d=d, eta_0=t["eta_0"], k_0=t["k_0"],
-                                              theta_star=t["theta_star"], friction=t["mu"],
-                                              viscosity_max=viscosity_max)
+        self.model = GranularTemperatureModel(
+            rho=t["rho"],
+            d=d,
+            eta_0=t["eta_0"],
+            k_0=t["k_0"],
+            theta_star=t["theta_star"],
+            friction=t["mu"],
+            viscosity_max=viscosity_max,
+        )
         self.cells, self.grading, self.grading_z = (int(n_o), int(n_w), int(n_z)), float(grading), float(grading_z)
         r_nodes = _radial_vertices(self.radius, self.orifice_radius, int(n_o), int(n_w), self.grading)
         xi_nodes = np.linspace(0.0, 1.0, len(r_nodes))
         H = self.height
         # xi is evaluated at the uniform points xi_nodes (no grading_x), so
         # np.interp returns r_nodes exactly.
-        self.grid = StructuredGrid2D.mapped(int(n_o + n_w), int(n_z),
-                                            lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
-                                            grading_y=self.grading_z, cluster_y="start", axisymmetric=True)
+        self.grid = StructuredGrid2D.mapped(
+            int(n_o + n_w),
+            int(n_z),
+            lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
+            grading_y=self.grading_z,
+            cluster_y="start",
+            axisymmetric=True,
+        )
         # MUMPS's null-pivot detection: without it a Newton iterate with
         # a near-singular Jacobian ends the factorisation with an error
         # that every later solve of this solver repeats.
@@ -151,10 +209,16 @@ class FlatBottomSilo:
         self.flow = self._make_flow(self.grid, comm, options_prefix)
 
     def _make_flow(self, grid: StructuredGrid2D, comm, options_prefix: str) -> StokesFlow2D:
-        return StokesFlow2D(grid, self.model, self._boundary(self.orifice_velocity),
-                            body_force=(0.0, -self.model._params["rho"] * self.g),
-                            theta_boundary={"north": self.inflow_theta}, initial_theta=self.inflow_theta, comm=comm,
-                            options_prefix=options_prefix)
+        return StokesFlow2D(
+            grid,
+            self.model,
+            self._boundary(self.orifice_velocity),
+            body_force=(0.0, -self.model._params["rho"] * self.g),
+            theta_boundary={"north": self.inflow_theta},
+            initial_theta=self.inflow_theta,
+            comm=comm,
+            options_prefix=options_prefix,
+        )
 
     #: Where the stagnant zone's height is also read: this many grains from
     #: the wall (stagnant_height_off_wall).
@@ -168,10 +232,9 @@ class FlatBottomSilo:
         """The cell counts of the grid sequence, coarsest first: halved while
         all three stay even (the orifice edge stays a vertex) and at least
         COARSEST; at most ``levels`` ("auto": as many as that allows)."""
+        levels = _v.SOLVE["FlatBottomSilo"]["levels"].check("levels", levels)
         if levels == "auto":
             levels = 64
-        elif isinstance(levels, str) or int(levels) != levels or levels < 1:
-            raise ValueError(f"levels = {levels!r} is outside its valid range: \"auto\" or an integer >= 1")
         counts = [self.cells]
         while len(counts) < levels and all(n % 2 == 0 and n // 2 >= m for n, m in zip(counts[0], self.COARSEST)):
             counts.insert(0, tuple(n // 2 for n in counts[0]))
@@ -195,13 +258,23 @@ class FlatBottomSilo:
         return {"west": Symmetry(), "east": NoSlip(), "south": self._bottom(V), "north": StressFree()}
 
     def describe(self) -> dict:
-        return {"scene": "FlatBottomSilo", "material": self.material.as_dict(), "radius": self.radius,
-                "height": self.height, "orifice_radius": self.orifice_radius,
-                "orifice_velocity": self.orifice_velocity, "inflow_theta": self.inflow_theta,
-                "walls": "no slip, insulated theta", "viscosity_max": self.viscosity_max,
-                "ramp_viscosity_max": self.ramp_viscosity_max, "cells": list(self.cells), "grading": self.grading,
-                "grading_z": self.grading_z, "stagnant_fraction": self.stagnant_fraction,
-                "model": self.model.describe()}
+        return {
+            "scene": "FlatBottomSilo",
+            "material": self.material.as_dict(),
+            "radius": self.radius,
+            "height": self.height,
+            "orifice_radius": self.orifice_radius,
+            "orifice_velocity": self.orifice_velocity,
+            "inflow_theta": self.inflow_theta,
+            "walls": "no slip, insulated theta",
+            "viscosity_max": self.viscosity_max,
+            "ramp_viscosity_max": self.ramp_viscosity_max,
+            "cells": list(self.cells),
+            "grading": self.grading,
+            "grading_z": self.grading_z,
+            "stagnant_fraction": self.stagnant_fraction,
+            "model": self.model.describe(),
+        }
 
     # -- solve ------------------------------------------------------------------
     def continuation_plan(self, ramp: Optional[Sequence[float]] = None) -> List[Tuple[float, float]]:
@@ -209,10 +282,7 @@ class FlatBottomSilo:
         takes: the fractions of ``ramp`` below SWITCH_FRACTION at the raised
         cap ramp_viscosity_max, then at the first fraction from there the
         cap lowered a decade at a time to viscosity_max, then the rest."""
-        fractions = list(ramp) if ramp is not None else list(DEFAULT_RAMP)
-        if not fractions or fractions[-1] != 1.0 or any(not (0 < f <= 1) for f in fractions) or \
-                any(b <= a for a, b in zip(fractions, fractions[1:])):
-            raise ValueError(f"ramp = {ramp!r}: increasing fractions in (0, 1] ending at 1 are needed")
+        fractions = _v.SOLVE["FlatBottomSilo"]["ramp"].check("ramp", ramp) if ramp is not None else list(DEFAULT_RAMP)
         cap, high = self.viscosity_max, max(self.ramp_viscosity_max, self.viscosity_max)
         plan, lowered = [], high == cap
         for f in fractions:
@@ -228,8 +298,9 @@ class FlatBottomSilo:
                 lowered = True
         return plan
 
-    def solve(self, ramp: Optional[Sequence[float]] = None, progress: bool = False,
-              levels: Union[int, str] = "auto") -> Result:
+    def solve(
+        self, ramp: Optional[Sequence[float]] = None, progress: bool = True, levels: Union[int, str] = "auto"
+    ) -> Result:
         """The steady discharge, by continuation in the orifice velocity.
 
         ``levels``: grid sequencing. The continuation runs on the coarsest
@@ -237,7 +308,9 @@ class FlatBottomSilo:
         and at least COARSEST), then Newton on each finer grid from the
         prolongated state (the continuation there too if it fails); 1: the
         continuation on this grid only. The default cells (5, 15, 100) have
-        one level.
+        one level. ``progress``: a bar over the solves (the continuation's
+        steps, then one per finer grid) on stderr, rank 0, a terminal only
+        (granular._progress).
 
         ``ramp``: the increasing fractions of orifice_velocity solved in
         turn, ending at 1 (default 1e-5, 1e-4, 1e-3, 3e-3, 0.01, 0.03, then
@@ -304,17 +377,39 @@ class FlatBottomSilo:
           of the height left out: the corner and the surface):
           janssen_wall_friction, janssen_stress_ratio, the angles,
           janssen_asymptote rho g R/(2 mu_w), janssen_residual_rms; or
-          janssen_error.
+          janssen_error (an angle no Coulomb state gives is left out,
+          ``<name>_reason`` saying why).
+        - min_pressure over the cells, where (min_pressure_r,
+          min_pressure_z) and tension (it is negative: the pseudo-fluid
+          pulls, which grains cannot; a TensionWarning names it).
         - Solver statistics: continuation_steps, newton_iterations and
           linear_iterations over all steps, solve_time; per step in
           meta["solver_statistics"]["ramp"], per grid in ["levels"].
         """
+        _v.SOLVE["FlatBottomSilo"]["progress"].check("progress", progress)
         plan = self.continuation_plan(ramp)
+        counts = self._levels(levels)
+        require_all_same(self.flow.comm, {"ramp": plan, "levels": levels})  # levels: checked by _levels
         t0 = time.perf_counter()
         steps: list = []
         levels_done: list = []
+        # The continuation on the coarsest grid and one Newton solve on each finer one.
+        bar = progress_bar(
+            len(plan) + len(counts) - 1, "flat-bottomed silo", unit="solve", enabled=progress, comm=self.flow.comm
+        )
+        try:
+            r = self._sequence(counts, plan, steps, levels_done, bar)
+        finally:
+            bar.close()
+        out = self._result(r, steps, time.perf_counter() - t0)
+        out.meta["solver_statistics"]["levels"] = levels_done
+        return out
+
+    def _sequence(self, counts, plan: List[Tuple[float, float]], steps: list, levels_done: list, bar) -> Result:
+        """The continuation on the first (coarsest) of the cell counts
+        ``counts``, then Newton on each finer grid from the prolongated
+        state; the last level's Result."""
         state = None
-        counts = self._levels(levels)
         for cells in counts:
             silo = self if cells == self.cells else self._on_grid(cells)
             t_level, first = time.perf_counter(), len(steps)
@@ -323,33 +418,43 @@ class FlatBottomSilo:
                 silo.flow.set_state(prolong(state))
                 try:
                     r = silo.flow.solve(pseudo_transient_steps=8)
-                    steps.append({"orifice_velocity": self.orifice_velocity, "viscosity_max": self.viscosity_max,
-                                  "cells": list(cells),
-                                  **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")}})
+                    steps.append(
+                        {
+                            "orifice_velocity": self.orifice_velocity,
+                            "viscosity_max": self.viscosity_max,
+                            "cells": list(cells),
+                            **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")},
+                        }
+                    )
+                    bar.set_postfix(
+                        grid=f"{silo.grid.nx}x{silo.grid.ny}", newton=r.diagnostics["newton_iterations"], refresh=False
+                    )
                 except SolverError:
                     ramped = True  # the continuation on this grid instead, from rest
                     start = np.zeros((silo.grid.ny, silo.grid.nx, 4))
                     start[..., 3] = math.log(self.inflow_theta)
                     silo.flow.set_state(start)
+                    extend(bar, len(plan))
+                bar.update()
             if ramped:
-                r = silo._continuation(plan, steps, progress)
+                r = silo._continuation(plan, steps, bar)
             mine = steps[first:]
-            levels_done.append({"cells": [silo.grid.nx, silo.grid.ny], "ramp": ramped,
-                                "time_s": time.perf_counter() - t_level,
-                                "newton_iterations": int(sum(st["newton_iterations"] for st in mine)),
-                                "linear_iterations": int(sum(st["linear_iterations"] for st in mine))})
-            if progress and self.flow.comm.rank == 0 and len(counts) > 1:
-                print(f"  flat-bottomed silo: grid {silo.grid.nx} x {silo.grid.ny}: "
-                      f"{levels_done[-1]['newton_iterations']} Newton iterations{' (ramp)' if ramped else ''}",
-                      flush=True)
+            levels_done.append(
+                {
+                    "cells": [silo.grid.nx, silo.grid.ny],
+                    "ramp": ramped,
+                    "time_s": time.perf_counter() - t_level,
+                    "newton_iterations": int(sum(st["newton_iterations"] for st in mine)),
+                    "linear_iterations": int(sum(st["linear_iterations"] for st in mine)),
+                }
+            )
             state = silo.flow.state()
-        out = self._result(r, steps, time.perf_counter() - t0)
-        out.meta["solver_statistics"]["levels"] = levels_done
-        return out
+        return r
 
-    def _continuation(self, plan: List[Tuple[float, float]], steps: list, progress: bool) -> Result:
+    def _continuation(self, plan: List[Tuple[float, float]], steps: list, bar) -> Result:
         """The continuation of ``plan`` (continuation_plan) on this silo's
-        grid, from its current state."""
+        grid, from its current state; ``bar`` (granular._progress) advances
+        by one per step."""
         V_last = None
         for f, cap in plan:
             V = f * self.orifice_velocity
@@ -367,18 +472,30 @@ class FlatBottomSilo:
             try:
                 r = self.flow.solve()
             except SolverError as err:
-                raise SolverError(f"flat-bottomed silo: the discharge at orifice velocity {V:.4g} m/s with the "
-                                  f"viscosity cap {cap:.3g} Pa s (step {len(steps) + 1} of {len(plan)} of the "
-                                  f"continuation) did not converge: {err}") from err
+                raise SolverError(
+                    f"flat-bottomed silo: the discharge at orifice velocity {V:.4g} m/s with the "
+                    f"viscosity cap {cap:.3g} Pa s (step {len(steps) + 1} of {len(plan)} of the "
+                    f"continuation) did not converge: {err}"
+                ) from err
             finally:
                 self.flow.viscosity = self.model
             V_last = V
-            steps.append({"orifice_velocity": V, "viscosity_max": cap,
-                          **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")}})
-            if progress and self.flow.comm.rank == 0:
-                print(f"  flat-bottomed silo: orifice velocity {V:.3g} m/s, cap {cap:.3g} Pa s, "
-                      f"{r.diagnostics['newton_iterations']} Newton iterations, theta "
-                      f"{r['theta'].min():.3g}..{r['theta'].max():.3g}", flush=True)
+            steps.append(
+                {
+                    "orifice_velocity": V,
+                    "viscosity_max": cap,
+                    **{k: r.diagnostics[k] for k in ("newton_iterations", "linear_iterations")},
+                }
+            )
+            bar.set_postfix(
+                grid=f"{self.grid.nx}x{self.grid.ny}",
+                orifice=f"{V:.3g} m/s",
+                cap=f"{cap:.3g} Pa s",
+                newton=r.diagnostics["newton_iterations"],
+                theta=f"{r['theta'].min():.3g}..{r['theta'].max():.3g}",
+                refresh=False,
+            )
+            bar.update()
         return r
 
     def _result(self, r: Result, steps, elapsed) -> Result:
@@ -386,17 +503,25 @@ class FlatBottomSilo:
         b = self.flow.wall_profile("south")
         z = w["y"]
         fields = dict(r.fields)
-        fields.update(wall_z=z, wall_normal_stress=w["normal_stress"], wall_shear_stress=w["shear_stress"],
-                      wall_theta=w["theta"], bottom_r=b["x"], bottom_normal_stress=b["normal_stress"],
-                      bottom_shear_stress=b["shear_stress"], bottom_theta=b["theta"])
+        fields.update(
+            wall_z=z,
+            wall_normal_stress=w["normal_stress"],
+            wall_shear_stress=w["shear_stress"],
+            wall_theta=w["theta"],
+            bottom_r=b["x"],
+            bottom_normal_stress=b["normal_stress"],
+            bottom_shear_stress=b["shear_stress"],
+            bottom_theta=b["theta"],
+        )
         rho = self.model._params["rho"]
         diag = dict(r.diagnostics)
         diag["discharge_rate"] = 2 * math.pi * rho * self.flow.side_flux("south")
         diag.update(self._stagnant(r))
         diag.update(self._loads(w, b, rho))
         diag["wall_normal_stress_max"] = float(np.max(w["normal_stress"]))
-        diag.update(self._fits(w, rho))
+        diag.update(finite_fit_diagnostics(self._fits(w, rho)))
         diag.update(boundary_stress_diagnostics(self.flow, ("south", "east", "north"), "flat-bottomed silo"))
+        diag.update(pressure_diagnostics(r["p"], self.grid.centroids, self.flow.comm, "flat-bottomed silo"))
         fields.update(shear_band_profiles(r["speed"], self.grid.centroids[..., 0], w, self.model._params["d"]))
         return continuation_result(r, fields, diag, steps, elapsed, self.describe())
 
@@ -421,15 +546,21 @@ class FlatBottomSilo:
                 break
             zone = grown
         V = self.grid.vertices
-        out = {"mean_descent_velocity": U, "stagnant_speed_limit": limit,
-               "stagnant_volume": 2 * math.pi * float(np.sum(vol[zone])),
-               "stagnant_volume_fraction": float(np.sum(vol[zone]) / np.sum(vol))}
+        out = {
+            "mean_descent_velocity": U,
+            "stagnant_speed_limit": limit,
+            "stagnant_volume": 2 * math.pi * float(np.sum(vol[zone])),
+            "stagnant_volume_fraction": float(np.sum(vol[zone]) / np.sum(vol)),
+        }
         wall_rows = np.nonzero(zone[:, -1])[0]
         bottom_cols = np.nonzero(zone[0])[0]
         h = float(V[wall_rows.max() + 1, -1, 1]) if wall_rows.size else 0.0
         inner = float(V[0, bottom_cols.min(), 0]) if bottom_cols.size else self.radius
-        out.update(stagnant_corner_height=h, stagnant_bottom_inner_radius=inner,
-                   stagnant_corner_angle_deg=math.degrees(math.atan2(h, self.radius - inner)) if h > 0 else 0.0)
+        out.update(
+            stagnant_corner_height=h,
+            stagnant_bottom_inner_radius=inner,
+            stagnant_corner_angle_deg=math.degrees(math.atan2(h, self.radius - inner)) if h > 0 else 0.0,
+        )
         # The height at the wall is the top of the zone in the column next
         # to the no-slip wall, whose cells get slower as they get thinner: it
         # climbs the wall's boundary layer under refinement (and the inner
@@ -441,8 +572,12 @@ class FlatBottomSilo:
         rows = np.nonzero(zone[:, k])[0]
         h_off = float(V[rows.max() + 1, k, 1]) if rows.size else 0.0
         out["stagnant_height_off_wall"] = h_off
-        out.update(orifice_speed=float(speed[0, 0]), corner_speed=float(speed[0, -1]),
-                   orifice_theta=float(r["theta"][0, 0]), corner_theta=float(r["theta"][0, -1]))
+        out.update(
+            orifice_speed=float(speed[0, 0]),
+            corner_speed=float(speed[0, -1]),
+            orifice_theta=float(r["theta"][0, 0]),
+            corner_theta=float(r["theta"][0, -1]),
+        )
         return out
 
     def _loads(self, w: dict, b: dict, rho: float) -> dict:
@@ -454,11 +589,15 @@ class FlatBottomSilo:
         wall = float(np.sum(w["shear_stress"] * wall_area))
         bottom = float(np.sum(b["normal_stress"] * bottom_area))
         solid = b["x"] > self.orifice_radius
-        return {"weight": 2 * math.pi * weight, "wall_load_fraction": wall / weight,
-                "bottom_load_fraction": bottom / weight,
-                "bottom_mean_normal_stress": float(np.sum((b["normal_stress"] * bottom_area)[solid])
-                                                   / np.sum(bottom_area[solid])),
-                "hydrostatic_bottom_stress": rho * self.g * self.height}
+        return {
+            "weight": 2 * math.pi * weight,
+            "wall_load_fraction": wall / weight,
+            "bottom_load_fraction": bottom / weight,
+            "bottom_mean_normal_stress": float(
+                np.sum((b["normal_stress"] * bottom_area)[solid]) / np.sum(bottom_area[solid])
+            ),
+            "hydrostatic_bottom_stress": rho * self.g * self.height,
+        }
 
     def _fits(self, w: dict, rho: float) -> dict:
         """Janssen on the side wall, the lowest tenth (the stagnant corner)
@@ -467,8 +606,9 @@ class FlatBottomSilo:
         H = self.height
         z = w["y"]
         part = (z > 0.1 * H) & (z < 0.98 * H)
-        return janssen_diagnostics(z[part], w["normal_stress"][part], self.radius, rho, self.g, H,
-                                   tau=w["shear_stress"][part])[0]
+        return janssen_diagnostics(
+            z[part], w["normal_stress"][part], self.radius, rho, self.g, H, tau=w["shear_stress"][part]
+        )[0]
 
 
 __all__ = ["FlatBottomSilo"]

@@ -24,9 +24,20 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
+from granular._progress import extend, progress_bar
+from granular import _validate as _v
 from granular.errors import SolverError
 
 FLOWING = ("steady", "accelerating")
+
+
+def _halvings(width: float, tolerance: float) -> int:
+    """How many bisection steps take an interval of ``width`` to ``tolerance``."""
+    n = 0
+    while width > tolerance:
+        width *= 0.5
+        n += 1
+    return n
 
 
 def _bisect(flows: Callable[[float], bool], lo: float, hi: float, tolerance: float) -> float:
@@ -40,32 +51,62 @@ def _bisect(flows: Callable[[float], bool], lo: float, hi: float, tolerance: flo
     return 0.5 * (lo + hi)
 
 
-def flow_thresholds(chute, tolerance: float = 0.02, t_end: Optional[float] = None,
-                    span: float = 2.0, continuation_step: float = 0.05) -> Dict:
+def flow_thresholds(
+    chute,
+    tolerance: float = 0.02,
+    t_end: Optional[float] = None,
+    span: float = 2.0,
+    continuation_step: float = 0.05,
+    progress: bool = True,
+) -> Dict:
     """Start, stop and acceleration angles of `chute` (degrees) from
     transients, and its steady flowing branch (see the module docstring).
 
     tolerance: bisection width [deg]. t_end: longest transient [s] (default
     2e5 sqrt(d/g); transients end as soon as their outcome is decided).
     span: how far [deg] below theta_stop and above theta_start to bracket.
+    progress: a bar over the runs (transients, then the branch's steady
+    solves) on stderr, rank 0, a terminal only (granular._progress); each
+    search's count is known when it starts, the branch's is an upper bound.
     Returns a dict: theta_stop, theta_start (theory), start_angle,
     stop_angle, acceleration_angle (None if none below theta_start + span),
     hysteresis (bool), hysteresis_width, branch_angles, branch_surface_velocity,
     branch_low_end, branch_high_end, runs (number of transients), and the
     energy boundary conditions.
     """
-    if not (tolerance > 0 and math.isfinite(tolerance)):
-        raise ValueError(f"tolerance = {tolerance!r} is outside its valid range (0, inf) deg")
+    angle = _v.Real(0.0, 90.0, unit="deg")
+    tolerance, span, continuation_step = (
+        angle.check(name, v)
+        for name, v in (("tolerance", tolerance), ("span", span), ("continuation_step", continuation_step))
+    )
     theta_stop, theta_start = chute.thresholds()
     d, g = chute.material.d, chute.g
-    t_end = float(t_end) if t_end is not None else 2e5 * math.sqrt(d / g)
+    t_end = (
+        _v.SOLVE["InclinedChute.transient"]["t_end"].check("t_end", t_end)
+        if t_end is not None
+        else 2e5 * math.sqrt(d / g)
+    )
     lo, hi = max(theta_stop - span, 0.5 * theta_stop), min(theta_start + span, 89.0)
     runs = {"count": 0}
     states: Dict[float, object] = {}
+    bar = progress_bar(2 + _halvings(hi - lo, tolerance), "flow thresholds", unit="run", enabled=progress)
+    try:
+        return _thresholds(
+            chute, tolerance, t_end, lo, hi, continuation_step, theta_stop, theta_start, runs, states, bar
+        )
+    finally:
+        bar.close()
+
+
+def _thresholds(chute, tolerance, t_end, lo, hi, continuation_step, theta_stop, theta_start, runs, states, bar) -> Dict:
+    """The searches of flow_thresholds, counted on ``bar``."""
 
     def transient(angle: float, initial):
         runs["count"] += 1
-        return chute.with_angle(angle).transient(t_end, initial=initial)
+        r = chute.with_angle(angle).transient(t_end, initial=initial)
+        bar.set_postfix(angle=f"{angle:.4f} deg", outcome=r.diagnostics["outcome"], refresh=False)
+        bar.update()
+        return r
 
     def from_rest(angle: float):
         r = transient(angle, "rest")
@@ -82,30 +123,50 @@ def flow_thresholds(chute, tolerance: float = 0.02, t_end: Optional[float] = Non
     # field seeds the runs at lower angles.
     flowing_angle = min(a for a, r in states.items() if r.diagnostics["outcome"] in FLOWING)
     flowing = states[flowing_angle]
-    stop = _bisect(lambda a: transient(a, flowing).diagnostics["outcome"] in FLOWING, lo, flowing_angle,
-                   tolerance)
+    extend(bar, _halvings(flowing_angle - lo, tolerance))
+    stop = _bisect(lambda a: transient(a, flowing).diagnostics["outcome"] in FLOWING, lo, flowing_angle, tolerance)
 
     acceleration = None
     if states[hi].diagnostics["outcome"] == "accelerating":
+        extend(bar, _halvings(hi - flowing_angle, tolerance))
         acceleration = _bisect(lambda a: from_rest(a) == "accelerating", flowing_angle, hi, tolerance)
 
-    angles, velocities, low_end, high_end = _continuation(chute, flowing, flowing_angle, lo, hi,
-                                                          continuation_step, tolerance)
+    # The branch: at most the steps to either end of the bracket plus the
+    # halvings of the step in each direction; the bar ends where it does.
+    halvings = _halvings(continuation_step, tolerance) + 1
+    extend(bar, math.ceil((hi - lo) / continuation_step) + 2 * halvings)
+    angles, velocities, low_end, high_end = _continuation(
+        chute, flowing, flowing_angle, lo, hi, continuation_step, tolerance, bar
+    )
+    bar.total = bar.n
+    bar.refresh()
     window = start - stop
-    return {"theta_stop": theta_stop, "theta_start": theta_start, "start_angle": start,
-            "stop_angle": stop, "acceleration_angle": acceleration,
-            "hysteresis": bool(window > 2 * tolerance), "hysteresis_width": window,
-            "branch_angles": np.asarray(angles), "branch_surface_velocity": np.asarray(velocities),
-            "branch_low_end": low_end, "branch_high_end": high_end, "runs": runs["count"],
-            "tolerance": tolerance, "depth": chute.depth, "z0": chute.z0,
-            "base_energy": chute._yield.base_energy, "surface_energy": chute._yield.surface_energy}
+    return {
+        "theta_stop": theta_stop,
+        "theta_start": theta_start,
+        "start_angle": start,
+        "stop_angle": stop,
+        "acceleration_angle": acceleration,
+        "hysteresis": bool(window > 2 * tolerance),
+        "hysteresis_width": window,
+        "branch_angles": np.asarray(angles),
+        "branch_surface_velocity": np.asarray(velocities),
+        "branch_low_end": low_end,
+        "branch_high_end": high_end,
+        "runs": runs["count"],
+        "tolerance": tolerance,
+        "depth": chute.depth,
+        "z0": chute.z0,
+        "base_energy": chute._yield.base_energy,
+        "surface_energy": chute._yield.surface_energy,
+    }
 
 
-def _continuation(chute, seed, seed_angle: float, lo: float, hi: float, step: float,
-                  tolerance: float):
+def _continuation(chute, seed, seed_angle: float, lo: float, hi: float, step: float, tolerance: float, bar=None):
     """Natural continuation of the steady flowing branch from `seed` down to
     where it ends (jams or Newton fails) and up to where it fails (no
-    steady state); the step halves at each failure down to `tolerance`."""
+    steady state); the step halves at each failure down to `tolerance`.
+    ``bar`` (granular._progress) advances by one per solve."""
     points: List[tuple] = []
     ends = {}
     for direction in (-1.0, 1.0):
@@ -119,6 +180,10 @@ def _continuation(chute, seed, seed_angle: float, lo: float, hi: float, step: fl
                 ok = r.diagnostics["state"] == "flowing"
             except SolverError:
                 ok = False
+            if bar is not None:
+                if bar.total is not None and bar.n >= bar.total:
+                    extend(bar, 1)
+                bar.update()
             if ok:
                 angle, state = trial, r
                 points.append((trial, r.diagnostics["surface_velocity"]))

@@ -11,6 +11,7 @@ from typing import Optional, Union
 import numpy as np
 
 from granular import _cpp
+from granular import _validate as _v
 from granular import materials as _materials
 from granular.result import Result
 from granular.rheology import Regularization
@@ -18,7 +19,8 @@ from granular.scenes.profiles import wall_diagnostics
 from granular.scenes.walls import WallLike, wall_spec
 from granular.scenes.yield_stress_incline import YieldStressIncline
 
-MODELS = ("mu_i", "phi_closure", "yield_stress")
+#: Model levels (from the catalogue, granular._validate.SCENES).
+MODELS = _v.SCENES["InclinedChute"]["model"].choices
 
 
 class InclinedChute:
@@ -50,8 +52,9 @@ class InclinedChute:
     Parameters
     ----------
     material: name or Material (d, rho_p, mu(I) constants).
-    depth: H [m] > 0.  angle: theta in degrees, in (0, 90).
-    z0: shift of the hydrodynamic surface into the material [m] (T3.46).
+    depth: H [m], at least 4 grains.  angle: theta in degrees, in (0, 90).
+    z0: shift of the hydrodynamic surface into the material [m] (T3.46),
+        in [0, depth] (z0 ~ d).
     base: "no_slip", "navier" or a granular.rheology.WallLaw.
     slip_length_factor: k_lambda of a Navier base, lambda = k_lambda d.
     solid_fraction: phi.  cells, grading: grid across the depth, clustered
@@ -64,54 +67,109 @@ class InclinedChute:
         [m^2/s^2] (0: 1e-8 g d); the jammed state sits near it.
     """
 
-    def __init__(self, material: Union[str, "_materials.Material"] = "glass_beads", depth: float = 0.01,
-                 angle: float = 25.0, z0: float = 0.0, model: str = "mu_i", base: WallLike = "no_slip",
-                 slip_length_factor: float = 1.0, solid_fraction: float = 0.6, g: float = 9.81,
-                 cells: int = 400, grading: float = 1.5, base_energy: str = "insulated",
-                 surface_energy: str = "insulated", base_temperature: float = 0.0,
-                 surface_temperature: float = 0.0, regularization: Optional[Regularization] = None,
-                 temperature_floor: float = 0.0):
-        self.material = material if isinstance(material, _materials.Material) else _materials.get(material)
-        if model not in MODELS:
-            raise ValueError(f"model = {model!r} is not one of {MODELS}")
-        if not (0.0 < angle < 90.0):
-            raise ValueError(f"angle = {angle!r} is outside its valid range (0, 90) degrees")
-        if not (depth > 0 and math.isfinite(depth)):
-            raise ValueError(f"depth = {depth!r} is outside its valid range (0, inf) m")
-        self.depth, self.angle, self.z0, self.model = float(depth), float(angle), float(z0), model
+    def __init__(
+        self,
+        material: Union[str, "_materials.Material"] = "glass_beads",
+        depth: float = 0.01,
+        angle: float = 25.0,
+        z0: float = 0.0,
+        model: str = "mu_i",
+        base: WallLike = "no_slip",
+        slip_length_factor: float = 1.0,
+        solid_fraction: float = 0.6,
+        g: float = 9.81,
+        cells: int = 400,
+        grading: float = 1.5,
+        base_energy: str = "insulated",
+        surface_energy: str = "insulated",
+        base_temperature: float = 0.0,
+        surface_temperature: float = 0.0,
+        regularization: Optional[Regularization] = None,
+        temperature_floor: float = 0.0,
+    ):
+        a = _v.arguments(
+            _v.SCENES["InclinedChute"],
+            dict(
+                material=material,
+                depth=depth,
+                angle=angle,
+                z0=z0,
+                model=model,
+                base=base,
+                slip_length_factor=slip_length_factor,
+                solid_fraction=solid_fraction,
+                g=g,
+                cells=cells,
+                grading=grading,
+                base_energy=base_energy,
+                surface_energy=surface_energy,
+                base_temperature=base_temperature,
+                surface_temperature=surface_temperature,
+                regularization=regularization,
+                temperature_floor=temperature_floor,
+            ),
+        )
+        self.material = _v.material(material)
+        self.depth, self.angle, self.z0, self.model = a["depth"], a["angle"], a["z0"], model
         self.material._need("d", "rho_p")
-        self.solid_fraction, self.g = float(solid_fraction), float(g)
-        self.cells, self.grading = int(cells), float(grading)
+        _v.grains("depth", self.depth, self.material.d, "the layer's depth")
+        if not self.z0 <= self.depth:
+            # z0 ~ d (T3.46): a shift beyond the layer itself is no surface
+            # correction, and unbounded it overflows the pressure.
+            raise ValueError(
+                f"z0 = {z0!r} is outside its valid range [0, depth] = [0, {self.depth:g}] m (the "
+                "shift of the hydrodynamic surface is of the order of a grain, T3.46)"
+            )
+        self.solid_fraction, self.g = a["solid_fraction"], a["g"]
+        self.cells, self.grading = a["cells"], a["grading"]
+        base_temperature, surface_temperature = a["base_temperature"], a["surface_temperature"]
+        temperature_floor = a["temperature_floor"]
         self._yield = None
         if model == "yield_stress":
             if base != "no_slip":
                 raise ValueError(f"base = {base!r}: the yield-stress chute has a no-slip base")
-            self._yield = YieldStressIncline(self, base_energy, surface_energy, base_temperature,
-                                             surface_temperature, regularization, temperature_floor)
+            self._yield = YieldStressIncline(
+                self,
+                base_energy,
+                surface_energy,
+                base_temperature,
+                surface_temperature,
+                regularization,
+                temperature_floor,
+            )
         else:
             self.law = self.material.mu_i()
             if model == "phi_closure":
                 self.material._need("phi_max", "phi_min")
         if base == "coulomb":
-            raise ValueError("base = 'coulomb': a rough base for steady uniform flow is no_slip, navier or a "
-                             "wall law (a Coulomb base either holds the layer or lets it slide away)")
+            raise ValueError(
+                "base = 'coulomb': a rough base for steady uniform flow is no_slip, navier or a "
+                "wall law (a Coulomb base either holds the layer or lets it slide away)"
+            )
         self.base = wall_spec(base, self.material.d, None, slip_length_factor, what="base")
 
     def describe(self) -> dict:
-        out = {"scene": "InclinedChute", "depth": self.depth, "angle": self.angle, "z0": self.z0,
-               "model": self.model, "material": self.material.as_dict(), "base": self.base.as_dict(),
-               "solid_fraction": self.solid_fraction, "g": self.g, "cells": self.cells,
-               "grading": self.grading}
+        out = {
+            "scene": "InclinedChute",
+            "depth": self.depth,
+            "angle": self.angle,
+            "z0": self.z0,
+            "model": self.model,
+            "material": self.material.as_dict(),
+            "base": self.base.as_dict(),
+            "solid_fraction": self.solid_fraction,
+            "g": self.g,
+            "cells": self.cells,
+            "grading": self.grading,
+        }
         if self._yield is not None:
             out["yield_stress"] = self._yield.describe()
         return out
 
     def with_angle(self, angle: float) -> "InclinedChute":
         """The same chute at another angle (degrees)."""
-        if not (0.0 < angle < 90.0):
-            raise ValueError(f"angle = {angle!r} is outside its valid range (0, 90) degrees")
         other = copy.copy(self)
-        other.angle = float(angle)
+        other.angle = _v.SCENES["InclinedChute"]["angle"].check("angle", angle)
         return other
 
     def thresholds(self) -> tuple:
@@ -140,13 +198,16 @@ class InclinedChute:
         mu_star, I, shear_rate, and diagnostics surface_velocity,
         depth_averaged_velocity, flow_rate (per unit width [kg/(m s)]),
         slip_velocity (at the base), wall_shear_stress, wall_normal_stress
-        (at the base), plug_edge, static (bool), I_min, I_max.
+        (at the base), plug_edge, static (bool), I_min, I_max (above 1,
+        beyond the dense flows mu(I) is calibrated on: a CalibrationWarning).
 
         With model="yield_stress": the steady state reached by Newton (with
         pseudo-transient continuation) from `initial` (a Result, T array or
         uniform T); fields u, tau, p, shear_rate, theta, I; diagnostics
         state ("flowing"/"jammed"), yield_height, heating_height,
         theta_stop, theta_start, T_max, heat fluxes and energy_residual."""
+        if _v.SOLVE["InclinedChute"]["initial"].takes(initial) and initial is not None:
+            initial = _v.SOLVE["InclinedChute"]["initial"].check("initial", initial)  # a uniform temperature
         if self._yield is not None:
             return self._yield.solve(self.angle, initial)
         if initial is not None:
@@ -155,29 +216,64 @@ class InclinedChute:
         compressible = self.model == "phi_closure"
         t0 = time.perf_counter()
         s = _cpp.fv.solve_inclined_chute(
-            self.depth, math.radians(self.angle), self.z0, self.law._cpp, m.d, m.rho_p, self.solid_fraction,
-            self.g, b.kind, b.slip_length, None if b.law is None else b.law._cpp, self.cells, self.grading,
-            m.phi_max if compressible else 0.0, m.phi_min if compressible else 0.0)
+            self.depth,
+            math.radians(self.angle),
+            self.z0,
+            self.law._cpp,
+            m.d,
+            m.rho_p,
+            self.solid_fraction,
+            self.g,
+            b.kind,
+            b.slip_length,
+            None if b.law is None else b.law._cpp,
+            self.cells,
+            self.grading,
+            m.phi_max if compressible else 0.0,
+            m.phi_min if compressible else 0.0,
+        )
         elapsed = time.perf_counter() - t0
         sheared = s["shear_rate"] > 0
         # Mass per unit area of the layer: rho_p int phi dz (trapezoid on the faces).
         phi = s["phi"]
         mass = m.rho_p * float(np.sum(0.5 * (phi[1:] + phi[:-1]) * np.diff(s["z"])))
-        diag = {**wall_diagnostics(s["z"], s["u"], s["shear_rate"][0]),
-                "surface_velocity": s["u_surface"], "depth_averaged_velocity": s["flow_rate"] / mass,
-                "flow_rate": s["flow_rate"], "slip_velocity": s["u_base"],
-                "wall_shear_stress": float(s["tau"][0]), "wall_normal_stress": float(s["p"][0]),
-                "plug_edge": s["plug_edge"], "static": bool(s["static_bed"]),
-                "I_min": float(s["I"][sheared].min()) if sheared.any() else 0.0,
-                "I_max": float(s["I"].max()), "phi_min": float(phi.min()), "phi_max": float(phi.max()),
-                "solve_time": elapsed}
-        fields = {"u": s["u"], "tau": s["tau"], "p": s["p"], "phi": phi,
-                  "mu_star": s["mu_star"], "I": s["I"], "shear_rate": s["shear_rate"]}
-        level = ("compressible phi closure (mu(I) + linear dilatancy)" if compressible
-                 else "incompressible mu(I)")
-        return Result(fields=fields, grid={"z": s["z"]}, diagnostics=diag,
-                      meta={"scene": self.describe(), "model_level": "1D fully developed, " + level,
-                            "solver_statistics": {"time": elapsed}})
+        diag = {
+            **wall_diagnostics(s["z"], s["u"], s["shear_rate"][0]),
+            "surface_velocity": s["u_surface"],
+            "depth_averaged_velocity": s["flow_rate"] / mass,
+            "flow_rate": s["flow_rate"],
+            "slip_velocity": s["u_base"],
+            "wall_shear_stress": float(s["tau"][0]),
+            "wall_normal_stress": float(s["p"][0]),
+            "plug_edge": s["plug_edge"],
+            "static": bool(s["static_bed"]),
+            "I_min": float(s["I"][sheared].min()) if sheared.any() else 0.0,
+            "I_max": float(s["I"].max()),
+            "phi_min": float(phi.min()),
+            "phi_max": float(phi.max()),
+            "solve_time": elapsed,
+        }
+        _v.warn_uncalibrated(f"InclinedChute ({self.model})", diag["I_max"])
+        fields = {
+            "u": s["u"],
+            "tau": s["tau"],
+            "p": s["p"],
+            "phi": phi,
+            "mu_star": s["mu_star"],
+            "I": s["I"],
+            "shear_rate": s["shear_rate"],
+        }
+        level = "compressible phi closure (mu(I) + linear dilatancy)" if compressible else "incompressible mu(I)"
+        return Result(
+            fields=fields,
+            grid={"z": s["z"]},
+            diagnostics=diag,
+            meta={
+                "scene": self.describe(),
+                "model_level": "1D fully developed, " + level,
+                "solver_statistics": {"time": elapsed},
+            },
+        )
 
 
 __all__ = ["InclinedChute"]

@@ -16,6 +16,7 @@ from typing import Optional, Union
 import numpy as np
 
 from granular import _cpp
+from granular import _validate as _v
 from granular import materials as _materials
 from granular.errors import SolverError
 from granular.result import Result
@@ -63,7 +64,8 @@ class MovingBed:
     ----------
     material: name or Material (d, rho_p, mu_0/b_mu or Jop's constants,
         phi_max, dilatancy_slope).
-    half_width: b of the slot or R of the pipe [m] (default 100 d).
+    half_width: b of the slot or R of the pipe [m] (default 100 d; the
+        width 2 b at least 4 grains).
     geometry: "slot" or "pipe".
     wall: a granular.rheology.WallLaw or a constant wall friction (float).
     gas: a granular.rheology.ErgunLaw (default rho_g 1 kg/m^3, eta_g 1e-5
@@ -72,25 +74,50 @@ class MovingBed:
     cells, grading: the grid, graded towards the wall.
     """
 
-    def __init__(self, material: Union[str, "_materials.Material"] = "moving_bed",
-                 half_width: Optional[float] = None, geometry: str = "slot",
-                 wall: Union[WallLaw, float, None] = None, gas: Optional[ErgunLaw] = None,
-                 law: str = "linear", cells: int = 400, grading: float = 2.0, g: float = 9.81):
-        m = material if isinstance(material, _materials.Material) else _materials.get(material)
+    def __init__(
+        self,
+        material: Union[str, "_materials.Material"] = "moving_bed",
+        half_width: Optional[float] = None,
+        geometry: str = "slot",
+        wall: Union[WallLaw, float, None] = None,
+        gas: Optional[ErgunLaw] = None,
+        law: str = "linear",
+        cells: int = 400,
+        grading: float = 2.0,
+        g: float = 9.81,
+    ):
+        a = _v.arguments(
+            _v.SCENES["MovingBed"],
+            dict(
+                material=material,
+                half_width=half_width,
+                geometry=geometry,
+                wall=wall,
+                gas=gas,
+                law=law,
+                cells=cells,
+                grading=grading,
+                g=g,
+            ),
+        )
+        m = _v.material(material)
         m._need("d", "rho_p", "phi_max", "dilatancy_slope")
-        if geometry not in ("slot", "pipe"):
-            raise ValueError(f"geometry = {geometry!r} is not one of ('slot', 'pipe')")
-        if law not in ("linear", "jop"):
-            raise ValueError(f"law = {law!r} is not one of ('linear', 'jop')")
         self.material, self.geometry, self.law_name = m, geometry, law
         self.law = m.linear_mu_i() if law == "linear" else m.mu_i()
-        self.half_width = float(100 * m.d if half_width is None else half_width)
-        if not (self.half_width > 0 and math.isfinite(self.half_width)):
-            raise ValueError(f"half_width = {half_width!r} is outside its valid range (0, inf) m")
+        self.half_width = 100 * m.d if a["half_width"] is None else a["half_width"]
+        _v.grains(
+            "half_width",
+            self.half_width,
+            m.d,
+            "the slot's width 2 half_width" if geometry == "slot" else "the pipe's diameter 2 half_width",
+            factor=2.0,
+        )
         if not m.phi_max > LOOSEST_SOLID_FRACTION:
-            raise ValueError(f"phi_max = {m.phi_max:g} (eps_min = {1 - m.phi_max:g}) is outside its valid range "
-                             f"({LOOSEST_SOLID_FRACTION}, 1): the moving bed's dilatancy is trusted down to a solid "
-                             f"fraction of {LOOSEST_SOLID_FRACTION}")
+            raise ValueError(
+                f"phi_max = {m.phi_max:g} (eps_min = {1 - m.phi_max:g}) is outside its valid range "
+                f"({LOOSEST_SOLID_FRACTION}, 1): the moving bed's dilatancy is trusted down to a solid "
+                f"fraction of {LOOSEST_SOLID_FRACTION}"
+            )
         if wall is None:
             wall = DEFAULT_WALL_FRICTION
         if isinstance(wall, ConstantWallFriction):
@@ -99,9 +126,7 @@ class MovingBed:
             # mu_w(v')).
             wall = float(wall._params["mu_w"])
         if isinstance(wall, (int, float)):
-            if not (wall > 0 and math.isfinite(wall)):
-                raise ValueError(f"wall = {wall!r} is outside its valid range (0, inf) (a wall friction)")
-            self.wall_kind, self.mu_w, self.wall_law = "coulomb", float(wall), None
+            self.wall_kind, self.mu_w, self.wall_law = "coulomb", _v.WALL_FRICTION.check("wall", wall), None
         elif isinstance(wall, WallLaw):
             self.wall_kind, self.mu_w, self.wall_law = "law", 0.0, wall
         else:
@@ -109,19 +134,21 @@ class MovingBed:
         self.gas = gas if gas is not None else ErgunLaw(eta_g=1e-5, rho_g=1.0, d=m.d)
         if not isinstance(self.gas, ErgunLaw):
             raise ValueError(f"gas must be a granular.rheology.ErgunLaw, got {type(self.gas).__name__}")
-        if not (g > 0 and math.isfinite(g)):
-            raise ValueError(f"g = {g!r} is outside its valid range (0, inf) m/s^2")
-        if int(cells) != cells or cells < 8:
-            raise ValueError(f"cells = {cells!r} is outside its valid range [8, inf) (an integer)")
-        if not (grading >= 0 and math.isfinite(grading)):
-            raise ValueError(f"grading = {grading!r} is outside its valid range [0, inf) (0: uniform)")
-        self.cells, self.grading, self.g = int(cells), float(grading), float(g)
+        self.cells, self.grading, self.g = a["cells"], a["grading"], a["g"]
 
     def describe(self) -> dict:
-        return {"scene": "MovingBed", "geometry": self.geometry, "half_width": self.half_width,
-                "material": self.material.as_dict(), "law": self.law_name,
-                "wall": self.wall_law.as_dict() if self.wall_law is not None else {"mu_w": self.mu_w},
-                "gas": self.gas.as_dict(), "cells": self.cells, "grading": self.grading, "g": self.g}
+        return {
+            "scene": "MovingBed",
+            "geometry": self.geometry,
+            "half_width": self.half_width,
+            "material": self.material.as_dict(),
+            "law": self.law_name,
+            "wall": self.wall_law.as_dict() if self.wall_law is not None else {"mu_w": self.mu_w},
+            "gas": self.gas.as_dict(),
+            "cells": self.cells,
+            "grading": self.grading,
+            "g": self.g,
+        }
 
     # -- pieces ---------------------------------------------------------------
     def _area_weight(self, y: np.ndarray) -> np.ndarray:
@@ -136,21 +163,42 @@ class MovingBed:
     def _solids(self, flow_rate: float, G: float) -> dict:
         m = self.material
         if not self.loosest_solid_fraction(G) < m.phi_max:
-            raise SolverError(f"moving bed: the gas fluidises the bed: DP/L = {G:.6g} Pa/m reaches the weight of "
-                              f"the densest packing, rho_s phi_max g = {m.rho_p * m.phi_max * self.g:.6g} Pa/m")
+            raise SolverError(
+                f"moving bed: the gas fluidises the bed: DP/L = {G:.6g} Pa/m reaches the weight of "
+                f"the densest packing, rho_s phi_max g = {m.rho_p * m.phi_max * self.g:.6g} Pa/m"
+            )
         loosest = self.loosest_solid_fraction(G)
         try:
             return _cpp.fv.solve_vertical_chute(
-                self.geometry, "phi_closure", self.half_width, self.law._cpp, m.d, m.rho_p, 0.6, m.phi_max,
-                loosest, self.g, self.wall_kind, self.mu_w, 0.0,
-                None if self.wall_law is None else self.wall_law._cpp, self.cells, self.grading, "flow_rate",
-                float(flow_rate), float(m.dilatancy_slope), float(G))
+                self.geometry,
+                "phi_closure",
+                self.half_width,
+                self.law._cpp,
+                m.d,
+                m.rho_p,
+                0.6,
+                m.phi_max,
+                loosest,
+                self.g,
+                self.wall_kind,
+                self.mu_w,
+                0.0,
+                None if self.wall_law is None else self.wall_law._cpp,
+                self.cells,
+                self.grading,
+                "flow_rate",
+                float(flow_rate),
+                float(m.dilatancy_slope),
+                float(G),
+            )
         except SolverError as err:
             # Past the packing the gas carries, the wall layer is fluidised.
             if loosest > LOOSEST_SOLID_FRACTION and "loosen past phi_min" in str(err):
-                raise SolverError(f"moving bed: the gas fluidises the wall layer: the wall friction needs a wall "
-                                  f"layer looser than phi = {loosest:.4g}, whose weight DP/L = {G:.6g} Pa/m carries "
-                                  f"({err})") from None
+                raise SolverError(
+                    f"moving bed: the gas fluidises the wall layer: the wall friction needs a wall "
+                    f"layer looser than phi = {loosest:.4g}, whose weight DP/L = {G:.6g} Pa/m carries "
+                    f"({err})"
+                ) from None
             raise
 
     def _solids_at_froude(self, froude: float, G: float) -> dict:
@@ -166,8 +214,10 @@ class MovingBed:
             except ValueError as err:
                 if "negative slip velocity" not in str(err):
                     raise
-                raise ValueError(f"froude = {froude:g} is below the smallest solids Froude number this wall "
-                                 f"admits at DP/L = {G:.6g} Pa/m: {err}") from None
+                raise ValueError(
+                    f"froude = {froude:g} is below the smallest solids Froude number this wall "
+                    f"admits at DP/L = {G:.6g} Pa/m: {err}"
+                ) from None
             y = s["y"]
             new = _trapezoid(s["phi"], y, self._area_weight(y))
             if abs(new / phi_area - 1.0) < 1e-12:
@@ -179,11 +229,13 @@ class MovingBed:
                 per_slip = (s["flow_rate"] - s["shear_flow_rate"]) / s["u_wall"]
                 shift = m.rho_p * w_mean * (new - phi_area) / per_slip
                 if s["u_wall"] + shift < 0.0:
-                    raise ValueError(f"froude = {froude:g} is below the smallest solids Froude number this wall "
-                                     f"admits at DP/L = {G:.6g} Pa/m: it would need a negative slip velocity (the shear "
-                                     f"zone alone carries {s['shear_flow_rate']:.6g}, more than the flow rate)")
-                s = dict(s, u=s["u"] + shift, u_wall=s["u_wall"] + shift,
-                         flow_rate=s["flow_rate"] + shift * per_slip)
+                    raise ValueError(
+                        f"froude = {froude:g} is below the smallest solids Froude number this wall "
+                        f"admits at DP/L = {G:.6g} Pa/m: it would need a negative slip velocity "
+                        f"(the shear zone alone carries {s['shear_flow_rate']:.6g}, more than the "
+                        "flow rate)"
+                    )
+                s = dict(s, u=s["u"] + shift, u_wall=s["u_wall"] + shift, flow_rate=s["flow_rate"] + shift * per_slip)
                 if "u_plug" in s:
                     s["u_plug"] = s["u_plug"] + shift
                 return s
@@ -202,8 +254,13 @@ class MovingBed:
         return {"eps": eps, "U": U, "q": q, "w_g": U / eps - w_s, "flow": flow, "area": area}
 
     # -- solve ----------------------------------------------------------------
-    def solve(self, froude: Optional[float] = None, solids_flow_rate: Optional[float] = None,
-              pressure_gradient: Optional[float] = None, gas_flow_rate: Optional[float] = None) -> Result:
+    def solve(
+        self,
+        froude: Optional[float] = None,
+        solids_flow_rate: Optional[float] = None,
+        pressure_gradient: Optional[float] = None,
+        gas_flow_rate: Optional[float] = None,
+    ) -> Result:
         """Solve at a solids Froude number ``Fr_s = w_s_mean / sqrt(g d)``
         (mass-weighted mean velocity) or a solids mass flow rate [kg/(m s)
         slot, kg/s pipe], and at a gas pressure gradient DP/L [Pa/m] or a
@@ -227,11 +284,17 @@ class MovingBed:
             raise ValueError("give exactly one of froude, solids_flow_rate")
         if (pressure_gradient is None) == (gas_flow_rate is None):
             raise ValueError("give exactly one of pressure_gradient, gas_flow_rate")
-        for name, v in (("froude", froude), ("solids_flow_rate", solids_flow_rate), ("gas_flow_rate", gas_flow_rate)):
-            if v is not None and not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf)")
-        if pressure_gradient is not None and not (pressure_gradient >= 0 and math.isfinite(pressure_gradient)):
-            raise ValueError(f"pressure_gradient = {pressure_gradient!r} is outside its valid range [0, inf) Pa/m")
+        a = _v.arguments(
+            _v.SOLVE["MovingBed"],
+            dict(
+                froude=froude,
+                solids_flow_rate=solids_flow_rate,
+                pressure_gradient=pressure_gradient,
+                gas_flow_rate=gas_flow_rate,
+            ),
+        )
+        froude, solids_flow_rate = a["froude"], a["solids_flow_rate"]
+        pressure_gradient, gas_flow_rate = a["pressure_gradient"], a["gas_flow_rate"]
         t0 = time.perf_counter()
 
         def solids(G):
@@ -247,18 +310,27 @@ class MovingBed:
         return self._result(s, gas, G, froude, elapsed)
 
     def _gradient_for(self, target: float, solids) -> float:
-        """DP/L carrying the gas flow rate `target`: bisection in DP/L up to
-        the fluidisation of the loosest packing (the flux grows with DP/L)."""
+        """DP/L carrying the gas flow rate `target`: Brent's method
+        (scipy.optimize.brentq) in DP/L up to the fluidisation of the
+        loosest packing (the flux grows with DP/L), to a bracket of 1e-13
+        of DP/L."""
+        from scipy import optimize  # here, not at module level: scipy takes ~1 s to import
+
         m = self.material
         hi = m.rho_p * m.phi_max * self.g * (1 - 1e-9)
         lo = 0.0
+        flows: dict = {}  # each DP/L solved once (brentq asks again for the bracket's ends)
 
         def flow(G):
-            return self._gas(solids(G), G)["flow"]
+            if G not in flows:
+                flows[G] = self._gas(solids(G), G)["flow"]
+            return flows[G]
 
         if flow(lo) >= target:
-            raise SolverError(f"gas_flow_rate = {target:.6g} is reached without any pressure gradient "
-                              "(the descending solids drag less gas down than that): no upward driving needed")
+            raise SolverError(
+                f"gas_flow_rate = {target:.6g} is reached without any pressure gradient "
+                "(the descending solids drag less gas down than that): no upward driving needed"
+            )
         # The top of the range may fluidise first: shrink it until it solves.
         for _ in range(60):
             try:
@@ -269,17 +341,21 @@ class MovingBed:
         else:
             raise SolverError("moving bed: no solvable pressure gradient below fluidisation")
         if f_hi < target:
-            raise SolverError(f"gas_flow_rate = {target:.6g} needs more than the largest pressure gradient below "
-                              f"fluidisation ({hi:.6g} Pa/m carries {f_hi:.6g})")
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if flow(mid) < target:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo <= 1e-13 * hi:
-                break
-        return 0.5 * (lo + hi)
+            raise SolverError(
+                f"gas_flow_rate = {target:.6g} needs more than the largest pressure gradient below "
+                f"fluidisation ({hi:.6g} Pa/m carries {f_hi:.6g})"
+            )
+        if f_hi == target:
+            return hi
+        # Bracket width below xtol + rtol |G|: 1e-13 of DP/L, xtol only keeps
+        # it positive.
+        try:
+            return float(optimize.brentq(lambda G: flow(G) - target, lo, hi, xtol=1e-300, rtol=1e-13, maxiter=200))
+        except RuntimeError as err:
+            raise SolverError(
+                f"moving bed: the pressure gradient for gas_flow_rate = {target:.6g} did not "
+                f"converge in 200 iterations: {err}"
+            ) from None
 
     def _result(self, s: dict, gas: dict, G: float, froude: Optional[float], elapsed: float) -> Result:
         m, y = self.material, s["y"]
@@ -288,14 +364,17 @@ class MovingBed:
         w = q / (gas["flow"] / gas["area"])
         bypass = 0.5 * _trapezoid(np.abs(w - 1.0), y, A) / gas["area"]
         phi_mean = _trapezoid(s["phi"], y, A) / gas["area"]
-        margin = float(np.min((m.rho_p - self.gas.rho_g) * (1 - eps) * self.g) / G) if G > 0 else math.inf
+        with np.errstate(over="ignore"):  # a negligible gradient: a margin beyond the float range, inf
+            margin = float(np.min((m.rho_p - self.gas.rho_g) * (1 - eps) * self.g) / G) if G > 0 else math.inf
         if margin <= 1.0:
             k = int(np.argmin((1 - eps)))
-            raise SolverError(f"moving bed: the gas fluidises the bed at y = {y[k]:.4g} m (porosity {eps[k]:.4g}): "
-                              f"DP/L = {G:.6g} Pa/m reaches (rho_s - rho_g)(1 - eps) g there")
+            raise SolverError(
+                f"moving bed: the gas fluidises the bed at y = {y[k]:.4g} m (porosity {eps[k]:.4g}): "
+                f"DP/L = {G:.6g} Pa/m reaches (rho_s - rho_g)(1 - eps) g there"
+            )
         Re = self.gas.reynolds(gas["U"])
         ratios = np.asarray(self.gas.inertial_ratio(gas["U"], eps))
-        regime = ("viscous" if ratios.max() < 0.1 else "inertial" if ratios.min() > 10 else "mixed")
+        regime = "viscous" if ratios.max() < 0.1 else "inertial" if ratios.min() > 10 else "mixed"
         w_mean_solids = s["flow_rate"] / (m.rho_p * phi_mean * gas["area"])
         w_g = gas["w_g"]
         # The band: from the wall to where the solids velocity reaches 99 %
@@ -303,27 +382,55 @@ class MovingBed:
         dist = (y[-1] - y)[::-1]
         band = shear_band_width(dist, s["u"][::-1], 0.99)
         in_band = (y[-1] - y) <= band
-        eps_band = float(_trapezoid(np.where(in_band, eps, 0.0), y, A) / max(_trapezoid(in_band * 1.0, y, A), 1e-300)) \
-            if band > 0 else float(eps[-1])
-        diag = {"shear_band_width": band, "shear_band_width_95": shear_band_width(dist, s["u"][::-1], 0.95),
-                "porosity_band_mean": eps_band,
-                "bypass_fraction": float(bypass),
-                "residence_time_ratio": float(w_g[0] / w_g[-1]) if w_g[-1] > 0 and w_g[0] > 0 else math.inf,
-                "slip_velocity": s["u_wall"], "pressure": s["p"], "pressure_gradient": G,
-                "effective_gravity": self.g - G / (m.rho_p * phi_mean),
-                "Re_p_min": float(Re.min()), "Re_p_max": float(Re.max()), "ergun_regime": regime,
-                "gas_flow_rate": gas["flow"], "solids_flow_rate": s["flow_rate"],
-                "froude": w_mean_solids / math.sqrt(self.g * m.d), "porosity_centre": float(eps[0]),
-                "porosity_wall": float(eps[-1]), "fluidisation_margin": margin,
-                "gas_reverses_at_centre": bool(w_g[0] <= 0.0), "solve_time": elapsed}
-        fields = {"porosity": eps, "phi": s["phi"], "solids_velocity": s["u"], "gas_interstitial_velocity": w_g,
-                  "gas_superficial_velocity": q, "gas_relative_superficial_velocity": gas["U"],
-                  "normalised_gas_flux": w, "I": s["I"], "tau": s["tau"]}
-        return Result(fields=fields, grid={"x": y}, diagnostics=diag,
-                      meta={"scene": self.describe(),
-                            "parameters": {"pressure_gradient": G, **({} if froude is None else {"froude": froude})},
-                            "model_level": "1D fully developed moving bed: mu(I) + dilatancy, Ergun gas",
-                            "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed}})
+        eps_band = (
+            float(_trapezoid(np.where(in_band, eps, 0.0), y, A) / max(_trapezoid(in_band * 1.0, y, A), 1e-300))
+            if band > 0
+            else float(eps[-1])
+        )
+        diag = {
+            "shear_band_width": band,
+            "shear_band_width_95": shear_band_width(dist, s["u"][::-1], 0.95),
+            "porosity_band_mean": eps_band,
+            "bypass_fraction": float(bypass),
+            "residence_time_ratio": float(w_g[0] / w_g[-1]) if w_g[-1] > 0 and w_g[0] > 0 else math.inf,
+            "slip_velocity": s["u_wall"],
+            "pressure": s["p"],
+            "pressure_gradient": G,
+            "effective_gravity": self.g - G / (m.rho_p * phi_mean),
+            "Re_p_min": float(Re.min()),
+            "Re_p_max": float(Re.max()),
+            "ergun_regime": regime,
+            "gas_flow_rate": gas["flow"],
+            "solids_flow_rate": s["flow_rate"],
+            "froude": w_mean_solids / math.sqrt(self.g * m.d),
+            "porosity_centre": float(eps[0]),
+            "porosity_wall": float(eps[-1]),
+            "fluidisation_margin": margin,
+            "gas_reverses_at_centre": bool(w_g[0] <= 0.0),
+            "solve_time": elapsed,
+        }
+        fields = {
+            "porosity": eps,
+            "phi": s["phi"],
+            "solids_velocity": s["u"],
+            "gas_interstitial_velocity": w_g,
+            "gas_superficial_velocity": q,
+            "gas_relative_superficial_velocity": gas["U"],
+            "normalised_gas_flux": w,
+            "I": s["I"],
+            "tau": s["tau"],
+        }
+        return Result(
+            fields=fields,
+            grid={"x": y},
+            diagnostics=diag,
+            meta={
+                "scene": self.describe(),
+                "parameters": {"pressure_gradient": G, **({} if froude is None else {"froude": froude})},
+                "model_level": "1D fully developed moving bed: mu(I) + dilatancy, Ergun gas",
+                "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed},
+            },
+        )
 
 
 __all__ = ["MovingBed", "LOOSEST_SOLID_FRACTION", "DEFAULT_WALL_FRICTION"]

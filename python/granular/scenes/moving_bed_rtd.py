@@ -19,6 +19,7 @@ from typing import Optional
 
 import numpy as np
 
+from granular import _validate as _v
 from granular.result import Result
 from granular.rheology import wen_fan_peclet
 
@@ -39,13 +40,17 @@ def local_rtd(t: np.ndarray, length: float, velocity: float, dispersion: float) 
     out = np.zeros_like(t)
     pos = t > 0
     tp = t[pos]
-    out[pos] = length / np.sqrt(4 * math.pi * dispersion * tp**3) * np.exp(
-        -((length - velocity * tp) ** 2) / (4 * dispersion * tp))
+    out[pos] = (
+        length
+        / np.sqrt(4 * math.pi * dispersion * tp**3)
+        * np.exp(-((length - velocity * tp) ** 2) / (4 * dispersion * tp))
+    )
     return out
 
 
-def residence_time_distribution(result: Result, length: float, t: Optional[np.ndarray] = None,
-                                schmidt: float = 0.7, points: int = 800) -> dict:
+def residence_time_distribution(
+    result: Result, length: float, t: Optional[np.ndarray] = None, schmidt: float = 0.7, points: int = 800
+) -> dict:
     """The gas RTD of a MovingBed result over a bed of `length` [m].
 
     Returns t [s], E [1/s] (the flux-weighted mixture), mean (its first
@@ -53,17 +58,18 @@ def residence_time_distribution(result: Result, length: float, t: Optional[np.nd
     mean), and the local interstitial velocity, dispersion and weight of
     each point. Raises ValueError where the gas does not rise everywhere
     (no residence time down there)."""
-    if not (length > 0 and math.isfinite(length)):
-        raise ValueError(f"length = {length!r} is outside its valid range (0, inf) m")
-    if not schmidt > 0:
-        raise ValueError(f"schmidt = {schmidt!r} is outside its valid range (0, inf)")
+    length = _v.Real(0.0, 1e6, hi_open=False, unit="m").check("length", length)
+    schmidt = _v.LAWS["wen_fan_peclet"]["schmidt"].check("schmidt", schmidt)
+    points = _v.Integer(2, 10_000_000).check("points", points)
     scene = result.meta["scene"]
     y = result["x"]
     w_g = result["gas_interstitial_velocity"]
     eps = result["porosity"]
     if np.any(w_g <= 0):
-        raise ValueError("the gas does not rise everywhere in this section (it is dragged down near the "
-                         "centre): no residence-time distribution")
+        raise ValueError(
+            "the gas does not rise everywhere in this section (it is dragged down near the "
+            "centre): no residence-time distribution"
+        )
     gas = scene["gas"]
     U = result["gas_relative_superficial_velocity"]
     Re = gas["rho_g"] * np.abs(U) * gas["d"] / gas["eta_g"]
@@ -81,8 +87,16 @@ def residence_time_distribution(result: Result, length: float, t: Optional[np.nd
     for wi, vi, Di in zip(weight, w_g, D):
         E += wi * local_rtd(t, length, vi, Di)
     mean = float(np.trapz(t * E, t) if not hasattr(np, "trapezoid") else np.trapezoid(t * E, t))
-    return {"t": np.asarray(t, dtype=float), "E": E, "mean": mean, "void_time": void_time,
-            "velocity": w_g, "dispersion": D, "weight": weight, "peclet_particle": pe}
+    return {
+        "t": np.asarray(t, dtype=float),
+        "E": E,
+        "mean": mean,
+        "void_time": void_time,
+        "velocity": w_g,
+        "dispersion": D,
+        "weight": weight,
+        "peclet_particle": pe,
+    }
 
 
 def fixed_bed_rtd(bed, gas_flow_rate: float, length: float, t: np.ndarray, schmidt: float = 0.7) -> dict:
@@ -98,8 +112,14 @@ def fixed_bed_rtd(bed, gas_flow_rate: float, length: float, t: np.ndarray, schmi
     pe = wen_fan_peclet(float(gas.reynolds(U)), schmidt)
     D = w * gas.d / pe
     E = local_rtd(t, length, w, D)
-    return {"t": np.asarray(t, dtype=float), "E": E, "mean": length / w, "velocity": w, "dispersion": D,
-            "pressure_gradient": float(gas.pressure_gradient(U, eps))}
+    return {
+        "t": np.asarray(t, dtype=float),
+        "E": E,
+        "mean": length / w,
+        "velocity": w,
+        "dispersion": D,
+        "pressure_gradient": float(gas.pressure_gradient(U, eps)),
+    }
 
 
 __all__ = ["residence_time_distribution", "fixed_bed_rtd", "local_rtd"]

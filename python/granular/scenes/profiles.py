@@ -35,10 +35,12 @@ def wall_diagnostics(distance_from_wall, u, wall_shear_rate: float) -> dict:
     u = np.asarray(u, dtype=float)
     slip = float(u[0])
     gd = abs(float(wall_shear_rate))
-    return {"shear_band_width": shear_band_width(distance_from_wall, u, 0.99),
-            "shear_band_width_95": shear_band_width(distance_from_wall, u, 0.95),
-            "slip_velocity": slip,
-            "slip_length": 0.0 if slip == 0.0 else (slip / gd if gd > 0 else float("inf"))}
+    return {
+        "shear_band_width": shear_band_width(distance_from_wall, u, 0.99),
+        "shear_band_width_95": shear_band_width(distance_from_wall, u, 0.95),
+        "slip_velocity": slip,
+        "slip_length": 0.0 if slip == 0.0 else (slip / gd if gd > 0 else float("inf")),
+    }
 
 
 __all__ = ["shear_band_width", "wall_diagnostics"]

@@ -12,7 +12,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from granular.analysis import JanssenFit, fit_janssen
-from granular.errors import SolverError
+from granular.errors import SolverError, TensionWarning
 from granular.flow2d.flow import with_levels
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
@@ -31,8 +31,15 @@ def mean_wall_friction(sigma: np.ndarray, tau: np.ndarray) -> float:
     return float(np.mean(np.abs(tau[loaded]) / sigma[loaded])) if loaded.any() else math.nan
 
 
-def janssen_diagnostics(z: np.ndarray, sigma: np.ndarray, radius: float, rho: float, g: float,
-                        z_top: float, tau: Optional[np.ndarray] = None) -> Tuple[dict, Optional[JanssenFit]]:
+def janssen_diagnostics(
+    z: np.ndarray,
+    sigma: np.ndarray,
+    radius: float,
+    rho: float,
+    g: float,
+    z_top: float,
+    tau: Optional[np.ndarray] = None,
+) -> Tuple[dict, Optional[JanssenFit]]:
     """fit_janssen on the compressed wall points given (a tensile top layer
     is left out), as janssen_* diagnostics: K and mu_w fitted together, and
     mu_w with K = 1 (janssen_k1_*: the continuum model has no normal-stress
@@ -56,10 +63,16 @@ def janssen_diagnostics(z: np.ndarray, sigma: np.ndarray, radius: float, rho: fl
     except FIT_ERRORS as err:
         out["janssen_error"] = str(err)
         return out, None
-    out.update({"janssen_wall_friction": jf.wall_friction, "janssen_stress_ratio": jf.stress_ratio,
-                "janssen_wall_friction_angle_deg": jf.wall_friction_angle_deg,
-                "janssen_internal_friction_angle_deg": jf.internal_friction_angle_deg,
-                "janssen_asymptote": jf.asymptote, "janssen_residual_rms": jf.residual_rms})
+    out.update(
+        {
+            "janssen_wall_friction": jf.wall_friction,
+            "janssen_stress_ratio": jf.stress_ratio,
+            "janssen_wall_friction_angle_deg": jf.wall_friction_angle_deg,
+            "janssen_internal_friction_angle_deg": jf.internal_friction_angle_deg,
+            "janssen_asymptote": jf.asymptote,
+            "janssen_residual_rms": jf.residual_rms,
+        }
+    )
     return out, jf
 
 
@@ -80,8 +93,66 @@ def boundary_stress_diagnostics(flow, sides: Sequence[str], scene: str) -> dict:
     out["min_boundary_normal_stress"] = worst
     out["min_boundary_normal_stress_side"] = where
     if worst < 0 and flow.comm.rank == 0:
-        warnings.warn(f"{scene}: tension on the {where} boundary (normal stress down to {worst:.4g} Pa): "
-                      "the material pulls there, which grains cannot", RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"{scene}: tension on the {where} boundary (normal stress down to {worst:.4g} Pa): "
+            "the material pulls there, which grains cannot",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    return out
+
+
+def finite_fit_diagnostics(fits: dict) -> dict:
+    """The fits' diagnostics with every number finite: an entry that is NaN
+    or infinite (a friction angle no Coulomb state gives, a mean over no
+    compressed points) is left out and ``<name>_reason`` says why."""
+    out: dict = {}
+    for name, value in fits.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            out[f"{name}_reason"] = _reason(name, fits)
+        else:
+            out[name] = value
+    return out
+
+
+def _reason(name: str, fits: dict) -> str:
+    prefix = name.split("_")[0]  # janssen or walker
+    if name.endswith("internal_friction_angle_deg"):
+        if prefix == "janssen":
+            K = fits.get("janssen_stress_ratio", math.nan)
+            return (
+                f"the fitted stress ratio K = {K:.4g} is outside (0, 1]: no active Coulomb state of a "
+                "cohesionless material gives it (the continuum model has no normal-stress difference)"
+            )
+        return (
+            f"no internal friction angle between the wall's ({fits.get('walker_wall_friction_angle_deg', math.nan):.4g}"
+            f" deg) and 90 deg gives the fitted Walker stress ratio "
+            f"{fits.get('walker_stress_ratio', math.nan):.4g} (passive Coulomb state)"
+        )
+    if name.endswith("wall_mean_friction"):
+        return "no compressed wall points to average over"
+    return "the fit gave no finite value"
+
+
+def pressure_diagnostics(p: np.ndarray, centroids: np.ndarray, comm, scene: str) -> dict:
+    """min_pressure [Pa] over the cells and where it is (min_pressure_r,
+    min_pressure_z: the cell centre [m]), and tension (bool: the least
+    pressure is negative), the same on every rank; a TensionWarning (rank
+    0) naming the least pressure and where: the incompressible pseudo-fluid
+    can pull (an imposed outlet velocity draws the material out faster than
+    it would fall), a granular material cannot."""
+    p = np.asarray(p, dtype=float)
+    k = np.unravel_index(int(np.argmin(p)), p.shape)
+    least = float(p[k])
+    r, z = (float(centroids[k][0]), float(centroids[k][1]))
+    out = {"min_pressure": least, "min_pressure_r": r, "min_pressure_z": z, "tension": bool(least < 0.0)}
+    if least < 0.0 and comm.rank == 0:
+        warnings.warn(
+            f"{scene}: tension in the material: the pressure falls to {least:.4g} Pa at r = {r:.4g} m, "
+            f"z = {z:.4g} m (the pseudo-fluid pulls there, which grains cannot)",
+            TensionWarning,
+            stacklevel=3,
+        )
     return out
 
 
@@ -98,12 +169,10 @@ def shear_band_profiles(speed: np.ndarray, centres_x: np.ndarray, wall: dict, d:
         u = np.concatenate([[abs(wall["slip_velocity"][j])], speed[j, ::-1]])
         w95[j] = shear_band_width(dist, u, 0.95) / d
         w99[j] = shear_band_width(dist, u, 0.99) / d
-    return {"band_z": np.asarray(wall["y"], dtype=float).copy(), "shear_band_width_95": w95,
-            "shear_band_width_99": w99}
+    return {"band_z": np.asarray(wall["y"], dtype=float).copy(), "shear_band_width_95": w95, "shear_band_width_99": w99}
 
 
-def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], elapsed: float,
-                        scene: dict) -> Result:
+def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], elapsed: float, scene: dict) -> Result:
     """The Result of a continuation: the last step's fields and diagnostics
     with the totals over the steps (continuation_steps, newton_iterations,
     linear_iterations, solve_time) and the steps themselves in
@@ -121,5 +190,13 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
     return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
 
 
-__all__ = ["janssen_diagnostics", "continuation_result", "boundary_stress_diagnostics", "shear_band_profiles",
-           "mean_wall_friction", "FIT_ERRORS"]
+__all__ = [
+    "janssen_diagnostics",
+    "continuation_result",
+    "boundary_stress_diagnostics",
+    "shear_band_profiles",
+    "mean_wall_friction",
+    "finite_fit_diagnostics",
+    "pressure_diagnostics",
+    "FIT_ERRORS",
+]

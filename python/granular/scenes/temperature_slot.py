@@ -33,13 +33,34 @@ from granular.errors import SolverError
 LADDER = tuple(np.geomspace(0.05, 20.0, 28))
 
 
-def _solve(scene, wall_temperature: str, constraint: str, pressure: float, flow_rate: float = 0.0,
-           edge_temperature: float = 0.0, guess: Optional[np.ndarray] = None) -> Dict:
+def _solve(
+    scene,
+    wall_temperature: str,
+    constraint: str,
+    pressure: float,
+    flow_rate: float = 0.0,
+    edge_temperature: float = 0.0,
+    guess: Optional[np.ndarray] = None,
+) -> Dict:
     return _cpp.fv.solve_temperature_chute(
-        scene.geometry, scene.half_width, scene.eyring._cpp, scene.g, pressure, wall_temperature,
-        scene.wall_temperature if wall_temperature == "fixed" else 0.0, scene.wall.slip_length, scene.cells,
-        scene.grading, 0.0, 1e-10, 200, constraint, flow_rate, edge_temperature,
-        np.zeros(0) if guess is None else guess)
+        scene.geometry,
+        scene.half_width,
+        scene.eyring._cpp,
+        scene.g,
+        pressure,
+        wall_temperature,
+        scene.wall_temperature if wall_temperature == "fixed" else 0.0,
+        scene.wall.slip_length,
+        scene.cells,
+        scene.grading,
+        0.0,
+        1e-10,
+        200,
+        constraint,
+        flow_rate,
+        edge_temperature,
+        np.zeros(0) if guess is None else guess,
+    )
 
 
 def alpha_of(scene, pressure: float) -> float:
@@ -79,8 +100,14 @@ def _refine(scene, states, k: int, target: float, key: str):
     side = 0
     for _ in range(60):
         x = (xa * fb - xb * fa) / (fb - fa)
-        s = _solve(scene, "insulated", "edge_temperature", best["pressure"], edge_temperature=math.exp(x),
-                   guess=best["theta_centres"])
+        s = _solve(
+            scene,
+            "insulated",
+            "edge_temperature",
+            best["pressure"],
+            edge_temperature=math.exp(x),
+            guess=best["theta_centres"],
+        )
         s["edge_temperature"], s["alpha"] = math.exp(x), alpha_of(scene, s["pressure"])
         f = s[key] - target
         best = s
@@ -101,8 +128,9 @@ def _refine(scene, states, k: int, target: float, key: str):
     return best
 
 
-def solve_insulated(scene, flow_rate: Optional[float] = None, pressure: Optional[float] = None,
-                    root: str = "cold") -> Dict:
+def solve_insulated(
+    scene, flow_rate: Optional[float] = None, pressure: Optional[float] = None, root: str = "cold"
+) -> Dict:
     """Steady state with an insulated wall at an imposed flow rate or
     pressure; returns the native solution with "root" ("cold"/"hot"),
     "alpha", "alpha_max" and "family_points" added. Raises SolverError where
@@ -117,32 +145,43 @@ def solve_insulated(scene, flow_rate: Optional[float] = None, pressure: Optional
     if flow_rate is not None:
         q = np.array([s["flow_rate"] for s in states])
         if not np.all(np.diff(q) > 0):
-            raise SolverError("the flow rate does not grow monotonically along the insulated family: "
-                              "the imposed flow rate may have several steady states")
+            raise SolverError(
+                "the flow rate does not grow monotonically along the insulated family: "
+                "the imposed flow rate may have several steady states"
+            )
         if not (q[0] < flow_rate <= q[-1]):
-            raise SolverError(f"flow_rate = {flow_rate:.6g} is outside the insulated-wall family traced "
-                              f"({q[0]:.4g} to {q[-1]:.4g}): no steady state found")
+            raise SolverError(
+                f"flow_rate = {flow_rate:.6g} is outside the insulated-wall family traced "
+                f"({q[0]:.4g} to {q[-1]:.4g}): no steady state found"
+            )
         k = int(np.searchsorted(q, flow_rate)) - 1
         guess = states[k]
-        s = _solve(scene, "insulated", "flow_rate", guess["pressure"], flow_rate=flow_rate,
-                   guess=guess["theta_centres"])
+        s = _solve(
+            scene, "insulated", "flow_rate", guess["pressure"], flow_rate=flow_rate, guess=guess["theta_centres"]
+        )
         s["alpha"] = alpha_of(scene, s["pressure"])
         s["root"] = "cold" if k < peak else "hot"
     else:
         target = alpha_of(scene, pressure)
         if target >= alpha_max:
-            raise SolverError(f"no steady state with an insulated wall at pressure = {pressure:.6g} Pa: "
-                              f"alpha = mu p / tau_wall = {target:.6g} is above the family's maximum "
-                              f"{alpha_max:.6g} (the section heats without bound)")
+            raise SolverError(
+                f"no steady state with an insulated wall at pressure = {pressure:.6g} Pa: "
+                f"alpha = mu p / tau_wall = {target:.6g} is above the family's maximum "
+                f"{alpha_max:.6g} (the section heats without bound)"
+            )
         if target <= alphas[0]:
-            raise SolverError(f"no flowing steady state with an insulated wall at pressure = {pressure:.6g} "
-                              f"Pa: alpha = {target:.6g} is at or below the cold end of the family "
-                              f"({alphas[0]:.6g}, a uniform section that jams)")
+            raise SolverError(
+                f"no flowing steady state with an insulated wall at pressure = {pressure:.6g} "
+                f"Pa: alpha = {target:.6g} is at or below the cold end of the family "
+                f"({alphas[0]:.6g}, a uniform section that jams)"
+            )
         branch = range(0, peak) if root == "cold" else range(peak, len(states) - 1)
         k = next((j for j in branch if (alphas[j] - target) * (alphas[j + 1] - target) <= 0), None)
         if k is None:
-            raise SolverError(f"no {root} root with an insulated wall at alpha = {target:.6g} within the "
-                              f"traced family (alpha from {alphas.min():.4g} to {alpha_max:.4g})")
+            raise SolverError(
+                f"no {root} root with an insulated wall at alpha = {target:.6g} within the "
+                f"traced family (alpha from {alphas.min():.4g} to {alpha_max:.4g})"
+            )
         s = _refine(scene, states, k, target, "alpha")
         s["root"] = root
     s["alpha_max"] = alpha_max
@@ -175,9 +214,11 @@ def solve_fixed_flow_rate(scene, flow_rate: float, alphas=None) -> Dict:
     q = np.array([st["flow_rate"] for st in states])
     if len(states) < 2 or not (q.min() <= flow_rate <= q.max()):
         reach = f" ({q.min():.4g} to {q.max():.4g})" if len(q) else ""
-        raise SolverError(f"flow_rate = {flow_rate:.6g} is beyond the cold branch with a fixed wall "
-                          f"temperature{reach}: no physical steady state (above it only the hot runaway "
-                          "root exists)")
+        raise SolverError(
+            f"flow_rate = {flow_rate:.6g} is beyond the cold branch with a fixed wall "
+            f"temperature{reach}: no physical steady state (above it only the hot runaway "
+            "root exists)"
+        )
     near = states[int(np.argmin(np.abs(np.log(q / flow_rate))))]
     out = _solve(scene, "fixed", "flow_rate", near["pressure"], flow_rate=flow_rate, guess=near["theta_centres"])
     out["alpha"] = alpha_of(scene, out["pressure"])

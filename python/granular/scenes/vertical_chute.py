@@ -10,12 +10,14 @@ from typing import Optional, Union
 import numpy as np
 
 from granular import _cpp
+from granular import _validate as _v
 from granular import materials as _materials
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
 from granular.scenes.walls import WallLike, wall_spec
 
-MODELS = ("mu_i", "phi_closure", "granular_temperature")
+#: Model levels, cheapest first (from the catalogue, granular._validate.SCENES).
+MODELS = tuple(m for m in _v.SCENES["VerticalChute"]["model"].choices if m != "auto")
 
 #: Default viscosity cap of the granular-temperature chute, over the hot
 #: limit rho d^2 eta_0: the creep it allows in the core must cool far less
@@ -25,7 +27,7 @@ TEMPERATURE_CHUTE_CONTRAST = 1e12
 
 
 def _material(material) -> "_materials.Material":
-    return material if isinstance(material, _materials.Material) else _materials.get(material)
+    return _v.material(material)
 
 
 class VerticalChute:
@@ -44,7 +46,9 @@ class VerticalChute:
     ----------
     material: a name of :mod:`granular.materials` or a Material (needs d,
         rho_p and the mu(I) constants).
-    half_width: b of the slot or R of the pipe [m], > 0.
+    half_width: b of the slot or R of the pipe [m]: the width 2 b (the
+        diameter 2 R) at least 4 grains (a narrower channel is no
+        continuum: ValueError).
     geometry: "slot" or "pipe".
     model: "mu_i" (incompressible mu(I); the velocity is the integral of the
         inverted law, exact in the plug) or "phi_closure" (compressible,
@@ -80,38 +84,60 @@ class VerticalChute:
         clustering towards the wall.
     """
 
-    def __init__(self, material: Union[str, "_materials.Material"] = "glass_beads", half_width: float = 0.02,
-                 geometry: str = "slot", model: str = "mu_i", wall: WallLike = "coulomb",
-                 wall_friction: Optional[float] = None, slip_length_factor: float = 1.0,
-                 solid_fraction: float = 0.6, g: float = 9.81, cells: int = 400, grading: float = 2.0,
-                 wall_temperature: Union[float, str, None] = None, regularization=None,
-                 temperature_root: str = "cold"):
+    def __init__(
+        self,
+        material: Union[str, "_materials.Material"] = "glass_beads",
+        half_width: float = 0.02,
+        geometry: str = "slot",
+        model: str = "mu_i",
+        wall: WallLike = "coulomb",
+        wall_friction: Optional[float] = None,
+        slip_length_factor: float = 1.0,
+        solid_fraction: float = 0.6,
+        g: float = 9.81,
+        cells: int = 400,
+        grading: float = 2.0,
+        wall_temperature: Union[float, str, None] = None,
+        regularization=None,
+        temperature_root: str = "cold",
+    ):
         # Kept so that the same chute can be built at another model level
         # (model="auto" and granular.advisor).
-        self._arguments = dict(material=material, half_width=half_width, geometry=geometry, model=model,
-                               wall=wall, wall_friction=wall_friction, slip_length_factor=slip_length_factor,
-                               solid_fraction=solid_fraction, g=g, cells=cells, grading=grading,
-                               wall_temperature=wall_temperature, regularization=regularization,
-                               temperature_root=temperature_root)
-        if temperature_root not in ("cold", "hot"):
-            raise ValueError(f"temperature_root = {temperature_root!r} is not one of 'cold', 'hot'")
+        self._arguments = dict(
+            material=material,
+            half_width=half_width,
+            geometry=geometry,
+            model=model,
+            wall=wall,
+            wall_friction=wall_friction,
+            slip_length_factor=slip_length_factor,
+            solid_fraction=solid_fraction,
+            g=g,
+            cells=cells,
+            grading=grading,
+            wall_temperature=wall_temperature,
+            regularization=regularization,
+            temperature_root=temperature_root,
+        )
+        a = _v.arguments(_v.SCENES["VerticalChute"], self._arguments)
         self.temperature_root = temperature_root
         if model == "auto":
             self._init_auto()
             return
         self.material = _material(material)
-        if model not in MODELS:
-            raise ValueError(f"model = {model!r} is not one of {MODELS + ('auto',)}")
-        if geometry not in ("slot", "pipe"):
-            raise ValueError(f"geometry = {geometry!r} is not one of ('slot', 'pipe')")
-        if not (half_width > 0 and math.isfinite(half_width)):
-            raise ValueError(f"half_width = {half_width!r} is outside its valid range (0, inf) m")
-        self.half_width, self.geometry, self.model = float(half_width), geometry, model
+        self.half_width, self.geometry, self.model = a["half_width"], geometry, model
         self.material._need("d", "rho_p")
+        _v.grains(
+            "half_width",
+            self.half_width,
+            self.material.d,
+            "the slot's width 2 half_width" if geometry == "slot" else "the pipe's diameter 2 half_width",
+            factor=2.0,
+        )
         if model == "granular_temperature":
             self._init_temperature(wall, wall_temperature, slip_length_factor, regularization)
-            self.solid_fraction, self.g = float(solid_fraction), float(g)
-            self.cells, self.grading = int(cells), float(grading)
+            self.solid_fraction, self.g = a["solid_fraction"], a["g"]
+            self.cells, self.grading = a["cells"], a["grading"]
             return
         self.law = self.material.mu_i()
         if model == "phi_closure":
@@ -120,8 +146,8 @@ class VerticalChute:
         if wall == "coulomb" and wall_friction is None and self.material.wall_friction_deg:
             wall_friction = self.material.wall_friction()
         self.wall = wall_spec(wall, self.material.d, wall_friction, slip_length_factor)
-        self.solid_fraction, self.g = float(solid_fraction), float(g)
-        self.cells, self.grading = int(cells), float(grading)
+        self.solid_fraction, self.g = a["solid_fraction"], a["g"]
+        self.cells, self.grading = a["cells"], a["grading"]
 
     def _init_auto(self) -> None:
         """model="auto": resolved at solve time. The cheapest level this chute
@@ -147,8 +173,10 @@ class VerticalChute:
             return self
         other = VerticalChute(**dict(self._arguments, model=model))
         if model == "granular_temperature" and self._arguments["wall_temperature"] is None:
-            raise ValueError("model = 'granular_temperature' needs the fixed wall temperature, which this "
-                             "chute was not given (wall_temperature=... m^2/s^2)")
+            raise ValueError(
+                "model = 'granular_temperature' needs the fixed wall temperature, which this "
+                "chute was not given (wall_temperature=... m^2/s^2)"
+            )
         return other
 
     def _init_temperature(self, wall, wall_temperature, slip_length_factor, regularization):
@@ -158,8 +186,10 @@ class VerticalChute:
         if wall_temperature is None:
             wall_temperature = 1.0
         if not m.temperature:
-            raise ValueError(f"model = 'granular_temperature' needs the material's temperature constants; "
-                             f"{m.name!r} has none (try 'silo_hopper')")
+            raise ValueError(
+                f"model = 'granular_temperature' needs the material's temperature constants; "
+                f"{m.name!r} has none (try 'silo_hopper')"
+            )
         if regularization is None:
             hot = m.temperature["rho"] * m.d**2 * m.temperature["eta_0"]
             regularization = Regularization(eta_max=TEMPERATURE_CHUTE_CONTRAST * hot)
@@ -175,23 +205,42 @@ class VerticalChute:
         elif isinstance(wall_temperature, (int, float)) and wall_temperature > 0 and math.isfinite(wall_temperature):
             self.wall_temperature = float(wall_temperature)
         else:
-            raise ValueError(f"wall_temperature = {wall_temperature!r} is outside its valid range: "
-                             "(0, inf) m^2/s^2 or 'insulated'")
+            raise ValueError(
+                f"wall_temperature = {wall_temperature!r} is outside its valid range: (0, inf) m^2/s^2 or 'insulated'"
+            )
 
     def describe(self) -> dict:
         if self.model == "granular_temperature":
-            return {"scene": "VerticalChute", "geometry": self.geometry, "half_width": self.half_width,
-                    "model": self.model, "material": self.material.as_dict(), "wall": self.wall.as_dict(),
-                    "wall_temperature": self.wall_temperature, "temperature_root": self.temperature_root,
-                    "eyring": self.eyring.as_dict(), "g": self.g,
-                    "cells": self.cells, "grading": self.grading}
-        return {"scene": "VerticalChute", "geometry": self.geometry, "half_width": self.half_width,
-                "model": self.model, "material": self.material.as_dict(), "wall": self.wall.as_dict(),
-                "solid_fraction": self.solid_fraction, "g": self.g, "cells": self.cells,
-                "grading": self.grading}
+            return {
+                "scene": "VerticalChute",
+                "geometry": self.geometry,
+                "half_width": self.half_width,
+                "model": self.model,
+                "material": self.material.as_dict(),
+                "wall": self.wall.as_dict(),
+                "wall_temperature": self.wall_temperature,
+                "temperature_root": self.temperature_root,
+                "eyring": self.eyring.as_dict(),
+                "g": self.g,
+                "cells": self.cells,
+                "grading": self.grading,
+            }
+        return {
+            "scene": "VerticalChute",
+            "geometry": self.geometry,
+            "half_width": self.half_width,
+            "model": self.model,
+            "material": self.material.as_dict(),
+            "wall": self.wall.as_dict(),
+            "solid_fraction": self.solid_fraction,
+            "g": self.g,
+            "cells": self.cells,
+            "grading": self.grading,
+        }
 
-    def solve(self, flow_rate: Optional[float] = None, plug_velocity: Optional[float] = None,
-              pressure: Optional[float] = None) -> Result:
+    def solve(
+        self, flow_rate: Optional[float] = None, plug_velocity: Optional[float] = None, pressure: Optional[float] = None
+    ) -> Result:
         """Solve at an imposed mass flow rate (per unit depth [kg/(m s)] for
         the slot, [kg/s] for the pipe), plug (centre-line) velocity [m/s] or
         pressure [Pa]: exactly one of them.
@@ -202,27 +251,45 @@ class VerticalChute:
         plug_velocity, shear_flow_rate (carried by the shear alone: the
         smallest flow rate a Coulomb wall admits), wall_shear_stress,
         wall_normal_stress, pressure, plug_edge, I_min/I_max (over the
-        sheared part), evaluations.
+        sheared part), evaluations. I_max above 1, beyond the dense flows
+        mu(I) is calibrated on, gives a CalibrationWarning.
         """
-        given = {k: v for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity),
-                                   ("pressure", pressure)) if v is not None}
+        given = {
+            k: v
+            for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity), ("pressure", pressure))
+            if v is not None
+        }
         if len(given) != 1:
-            raise ValueError("give exactly one of flow_rate, plug_velocity, pressure "
-                             f"(got {sorted(given) or 'none'})")
-        (constraint, value), = given.items()
+            raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
+        ((constraint, value),) = _v.arguments(_v.SOLVE["VerticalChute"], given).items()
         if self.model == "auto":
             from granular.advisor import solve_auto  # here: the advisor imports the scenes
 
-            return solve_auto(self, **given)
+            return solve_auto(self, **{constraint: value})
         if self.model == "granular_temperature":
-            return self._solve_temperature(constraint, float(value))
+            return self._solve_temperature(constraint, value)
         m, w = self.material, self.wall
         t0 = time.perf_counter()
         s = _cpp.fv.solve_vertical_chute(
-            self.geometry, self.model, self.half_width, self.law._cpp, m.d, m.rho_p, self.solid_fraction,
-            m.phi_max or 0.0, m.phi_min or 0.0, self.g,
-            w.kind, w.mu_w, w.slip_length, None if w.law is None else w.law._cpp, self.cells,
-            self.grading, constraint, float(value))
+            self.geometry,
+            self.model,
+            self.half_width,
+            self.law._cpp,
+            m.d,
+            m.rho_p,
+            self.solid_fraction,
+            m.phi_max or 0.0,
+            m.phi_min or 0.0,
+            self.g,
+            w.kind,
+            w.mu_w,
+            w.slip_length,
+            None if w.law is None else w.law._cpp,
+            self.cells,
+            self.grading,
+            constraint,
+            float(value),
+        )
         elapsed = time.perf_counter() - t0
         y, u = s["y"], s["u"]
         dist = self.half_width - y[::-1]
@@ -232,32 +299,52 @@ class VerticalChute:
             "shear_band_width_95": shear_band_width(dist, u[::-1], 0.95),
             "slip_velocity": s["u_wall"],
             "slip_length": s["u_wall"] / s["wall_shear_rate"] if s["wall_shear_rate"] > 0 else math.inf,
-            "flow_rate": s["flow_rate"], "plug_velocity": s["u_plug"],
+            "flow_rate": s["flow_rate"],
+            "plug_velocity": s["u_plug"],
             "shear_flow_rate": s["shear_flow_rate"],
-            "wall_shear_stress": float(s["tau"][-1]), "wall_normal_stress": s["p"], "pressure": s["p"],
+            "wall_shear_stress": float(s["tau"][-1]),
+            "wall_normal_stress": s["p"],
+            "pressure": s["p"],
             "plug_edge": s["plug_edge"],
             "I_min": float(s["I"][sheared].min()) if sheared.any() else 0.0,
             "I_max": float(s["I"].max()),
-            "evaluations": s["evaluations"], "solve_time": elapsed,
+            "evaluations": s["evaluations"],
+            "solve_time": elapsed,
         }
+        _v.warn_uncalibrated(f"VerticalChute ({self.geometry}, {self.model})", diag["I_max"])
         n = y.size
-        fields = {"u": u, "tau": s["tau"], "p": np.full(n, s["p"]), "phi": s["phi"],
-                  "mu_star": s["mu_star"], "I": s["I"], "shear_rate": s["shear_rate"]}
-        return Result(fields=fields, grid={"y": y}, diagnostics=diag,
-                      meta={"scene": self.describe(), "parameters": {constraint: float(value)},
-                            "model_level": "1D fully developed, " + (
-                                "incompressible mu(I)" if self.model == "mu_i"
-                                else "compressible phi closure (mu(I) + linear dilatancy)"),
-                            "regularization": None,
-                            "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed}})
-
+        fields = {
+            "u": u,
+            "tau": s["tau"],
+            "p": np.full(n, s["p"]),
+            "phi": s["phi"],
+            "mu_star": s["mu_star"],
+            "I": s["I"],
+            "shear_rate": s["shear_rate"],
+        }
+        return Result(
+            fields=fields,
+            grid={"y": y},
+            diagnostics=diag,
+            meta={
+                "scene": self.describe(),
+                "parameters": {constraint: float(value)},
+                "model_level": "1D fully developed, "
+                + (
+                    "incompressible mu(I)"
+                    if self.model == "mu_i"
+                    else "compressible phi closure (mu(I) + linear dilatancy)"
+                ),
+                "regularization": None,
+                "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed},
+            },
+        )
 
     def _solve_temperature(self, constraint: str, value: float) -> Result:
         from granular.scenes import temperature_slot
 
         if constraint == "plug_velocity":
-            raise ValueError("the granular_temperature model takes an imposed flow_rate or pressure, "
-                             "not plug_velocity")
+            raise ValueError("the granular_temperature model takes an imposed flow_rate or pressure, not plug_velocity")
         insulated = self.wall_temperature == "insulated"
         t0 = time.perf_counter()
         if insulated:
@@ -266,8 +353,20 @@ class VerticalChute:
             s = temperature_slot.solve_fixed_flow_rate(self, value)
         else:
             s = _cpp.fv.solve_temperature_chute(
-                self.geometry, self.half_width, self.eyring._cpp, self.g, value, "fixed", self.wall_temperature,
-                self.wall.slip_length, self.cells, self.grading, 0.0, 1e-10, 200)
+                self.geometry,
+                self.half_width,
+                self.eyring._cpp,
+                self.g,
+                value,
+                "fixed",
+                self.wall_temperature,
+                self.wall.slip_length,
+                self.cells,
+                self.grading,
+                0.0,
+                1e-10,
+                200,
+            )
         elapsed = time.perf_counter() - t0
         pressure = float(s["pressure"])
         y, u = s["y"], s["u"]
@@ -279,36 +378,62 @@ class VerticalChute:
             "shear_band_width_95": shear_band_width(dist, u[::-1], 0.95),
             "slip_velocity": s["u_wall"],
             "slip_length": self.wall.slip_length,
-            "flow_rate": s["flow_rate"], "plug_velocity": float(u[0]),
-            "wall_shear_stress": float(s["tau"][-1]), "wall_normal_stress": pressure, "pressure": pressure,
-            "wall_heat_flux": s["wall_heat_flux"], "source_integral": s["source_integral"],
+            "flow_rate": s["flow_rate"],
+            "plug_velocity": float(u[0]),
+            "wall_shear_stress": float(s["tau"][-1]),
+            "wall_normal_stress": pressure,
+            "pressure": pressure,
+            "wall_heat_flux": s["wall_heat_flux"],
+            "source_integral": s["source_integral"],
             "energy_residual": s["energy_residual"],
             "theta_max_over_wall": float(theta.max() / theta_ref),
             # With a fixed wall temperature the physical (cold) root keeps the
             # section near or below the wall value; a section far hotter than
             # its wall is the runaway root MODELS 2.5 warns of. With an
             # insulated wall the family says which root it is.
-            "state": (("hot_runaway" if s["root"] == "hot" else "cold") if insulated else
-                      "hot_runaway" if theta.max() > 10.0 * theta_ref else "cold"),
+            "state": (
+                ("hot_runaway" if s["root"] == "hot" else "cold")
+                if insulated
+                else "hot_runaway"
+                if theta.max() > 10.0 * theta_ref
+                else "cold"
+            ),
             "alpha": temperature_slot.alpha_of(self, pressure),
             "theta_contrast": float(theta.max() / theta.min()),
-            "newton_iterations": s["newton_iterations"], "continuation_steps": s["continuation_steps"],
+            "newton_iterations": s["newton_iterations"],
+            "continuation_steps": s["continuation_steps"],
             "solve_time": elapsed,
         }
         rho = self.eyring.rho
         I = s["shear_rate"] * self.material.d / np.sqrt(pressure / rho)
         sheared = s["shear_rate"] > 0
         diag.update(I_min=float(I[sheared].min()) if sheared.any() else 0.0, I_max=float(I.max()))
-        fields = {"u": u, "tau": s["tau"], "p": np.full(y.size, pressure), "theta": theta,
-                  "viscosity": s["viscosity"], "shear_rate": s["shear_rate"], "I": I,
-                  "mu_star": s["tau"] / pressure}
-        return Result(fields=fields, grid={"y": y}, diagnostics=diag,
-                      meta={"scene": self.describe(), "parameters": {constraint: value},
-                            "model_level": "1D fully developed, granular temperature (Eyring)",
-                            "regularization": self.eyring.regularization.as_dict(),
-                            "solver_statistics": {"newton_iterations": s["newton_iterations"],
-                                                  "continuation_steps": s["continuation_steps"],
-                                                  "time": elapsed}})
+        fields = {
+            "u": u,
+            "tau": s["tau"],
+            "p": np.full(y.size, pressure),
+            "theta": theta,
+            "viscosity": s["viscosity"],
+            "shear_rate": s["shear_rate"],
+            "I": I,
+            "mu_star": s["tau"] / pressure,
+        }
+        return Result(
+            fields=fields,
+            grid={"y": y},
+            diagnostics=diag,
+            meta={
+                "scene": self.describe(),
+                "parameters": {constraint: value},
+                "model_level": "1D fully developed, granular temperature (Eyring)",
+                "regularization": self.eyring.regularization.as_dict(),
+                "solver_statistics": {
+                    "newton_iterations": s["newton_iterations"],
+                    "continuation_steps": s["continuation_steps"],
+                    "time": elapsed,
+                },
+            },
+        )
 
 
 __all__ = ["VerticalChute"]

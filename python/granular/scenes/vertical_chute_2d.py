@@ -14,14 +14,15 @@ keep the flow from developing.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from granular import _validate as _v
 from granular import materials as _materials
 from granular._collective import require_all_same
+from granular._progress import progress_bar
 from granular.errors import SolverError
 from granular.flow2d import GranularTemperatureModel, NavierSlip, StokesFlow2D, StructuredGrid2D, Traction, Velocity
 from granular.flow2d.flow import with_levels
@@ -43,62 +44,135 @@ class VerticalChute2D:
     cells: (across, along); grading: clustering towards the walls.
     """
 
-    def __init__(self, material: Union[str, "_materials.Material"] = "silo_hopper", half_width: float = 0.02,
-                 height: Optional[float] = None, slip_length_factor: float = 1.0, wall_temperature: float = 0.5,
-                 viscosity_max: float = 1e5, cells: Tuple[int, int] = (24, 40), grading: float = 1.5,
-                 g: float = 9.81, comm=None, options_prefix: str = "chute2d_"):
-        m = material if isinstance(material, _materials.Material) else _materials.get(material)
+    def __init__(
+        self,
+        material: Union[str, "_materials.Material"] = "silo_hopper",
+        half_width: float = 0.02,
+        height: Optional[float] = None,
+        slip_length_factor: float = 1.0,
+        wall_temperature: float = 0.5,
+        viscosity_max: float = 1e5,
+        cells: Tuple[int, int] = (24, 40),
+        grading: float = 1.5,
+        g: float = 9.81,
+        comm=None,
+        options_prefix: str = "chute2d_",
+    ):
+        a = _v.arguments(
+            _v.SCENES["VerticalChute2D"],
+            dict(
+                material=material,
+                half_width=half_width,
+                height=height,
+                slip_length_factor=slip_length_factor,
+                wall_temperature=wall_temperature,
+                viscosity_max=viscosity_max,
+                cells=cells,
+                grading=grading,
+                g=g,
+                options_prefix=options_prefix,
+            ),
+        )
+        m = _v.material(material)
         if not m.temperature:
             raise ValueError(f"material {m.name!r} has no granular-temperature constants (MODELS 2.5)")
-        height = 20 * half_width if height is None else height
-        for name, v in (("half_width", half_width), ("height", height), ("slip_length_factor", slip_length_factor),
-                        ("wall_temperature", wall_temperature), ("viscosity_max", viscosity_max), ("g", g)):
-            if not (v > 0 and math.isfinite(v)):
-                raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf)")
-        nx, ny = cells
-        if int(nx) != nx or int(ny) != ny or nx < 4 or ny < 4:
-            raise ValueError(f"cells = {cells!r}: (across >= 4, along >= 4) integers are needed")
+        m._need("d")
+        half_width = a["half_width"]
+        height = 20 * half_width if a["height"] is None else a["height"]
+        _v.grains("half_width", half_width, m.d, "the slot's width 2 half_width", factor=2.0)
+        _v.grains("height", height, m.d, "the slot's height")
+        slip_length_factor, wall_temperature, viscosity_max = (
+            a["slip_length_factor"],
+            a["wall_temperature"],
+            a["viscosity_max"],
+        )
+        grading, g = a["grading"], a["g"]
+        nx, ny = a["cells"]
         # Collective: ranks given different parameters would build different
         # grids and wait for each other forever, or mix their inputs.
-        require_all_same(comm, {"material": m.as_dict(), "half_width": half_width, "height": height,
-                                "slip_length_factor": slip_length_factor, "wall_temperature": wall_temperature,
-                                "viscosity_max": viscosity_max, "cells": (nx, ny), "grading": grading, "g": g,
-                                "options_prefix": options_prefix})
+        require_all_same(
+            comm,
+            {
+                "material": m.as_dict(),
+                "half_width": half_width,
+                "height": height,
+                "slip_length_factor": slip_length_factor,
+                "wall_temperature": wall_temperature,
+                "viscosity_max": viscosity_max,
+                "cells": (nx, ny),
+                "grading": grading,
+                "g": g,
+                "options_prefix": options_prefix,
+            },
+        )
         self.material, self.half_width, self.height = m, float(half_width), float(height)
         self.wall_temperature, self.g = float(wall_temperature), float(g)
         self.slip_length = float(slip_length_factor) * m.d
         t = m.temperature
         self.rho = t["rho"]
-        self.model = GranularTemperatureModel(rho=t["rho"], d=m.d, eta_0=t["eta_0"], k_0=t["k_0"],
-                                              theta_star=t["theta_star"], friction=t["mu"],
-                                              viscosity_max=viscosity_max, shear_rate_min=1e-9)
+        self.model = GranularTemperatureModel(
+            rho=t["rho"],
+            d=m.d,
+            eta_0=t["eta_0"],
+            k_0=t["k_0"],
+            theta_star=t["theta_star"],
+            friction=t["mu"],
+            viscosity_max=viscosity_max,
+            shear_rate_min=1e-9,
+        )
         # The fully developed counterpart, with the same smooth viscosity cap.
         from granular.scenes.vertical_chute import VerticalChute
 
-        self.reference = VerticalChute(m, half_width=self.half_width, model="granular_temperature", wall="navier",
-                                       slip_length_factor=slip_length_factor, wall_temperature=self.wall_temperature,
-                                       regularization=Regularization(eta_max=viscosity_max, cap_form="smooth"),
-                                       cells=400, g=self.g)
-        self.grid = StructuredGrid2D.rectangle(2 * self.half_width, self.height, int(nx), int(ny),
-                                               grading_x=grading, cluster_x="both")
+        self.reference = VerticalChute(
+            m,
+            half_width=self.half_width,
+            model="granular_temperature",
+            wall="navier",
+            slip_length_factor=slip_length_factor,
+            wall_temperature=self.wall_temperature,
+            regularization=Regularization(eta_max=viscosity_max, cap_form="smooth"),
+            cells=400,
+            g=self.g,
+        )
+        self.grid = StructuredGrid2D.rectangle(
+            2 * self.half_width, self.height, int(nx), int(ny), grading_x=grading, cluster_x="both"
+        )
         self.cells = (int(nx), int(ny))
         theta = {"west": self.wall_temperature, "east": self.wall_temperature, "north": self.wall_temperature}
-        self.flow = StokesFlow2D(self.grid, self.model, self._boundary(1e-9, 0.0), body_force=(0.0, -self.rho * self.g),
-                                 theta_boundary=theta, initial_theta=self.wall_temperature, comm=comm,
-                                 options_prefix=options_prefix)
+        self.flow = StokesFlow2D(
+            self.grid,
+            self.model,
+            self._boundary(1e-9, 0.0),
+            body_force=(0.0, -self.rho * self.g),
+            theta_boundary=theta,
+            initial_theta=self.wall_temperature,
+            comm=comm,
+            options_prefix=options_prefix,
+        )
 
     def _boundary(self, inlet_velocity: float, outlet_pressure: float) -> dict:
         wall = NavierSlip(self.slip_length)
         # The outlet traction sigma.n with n = (0, -1): -p n = (0, p).
-        return {"west": wall, "east": wall, "north": Velocity(0.0, -inlet_velocity),
-                "south": Traction(0.0, outlet_pressure)}
+        return {
+            "west": wall,
+            "east": wall,
+            "north": Velocity(0.0, -inlet_velocity),
+            "south": Traction(0.0, outlet_pressure),
+        }
 
     def describe(self) -> dict:
-        return {"scene": "VerticalChute2D", "material": self.material.as_dict(), "half_width": self.half_width,
-                "height": self.height, "slip_length": self.slip_length, "wall_temperature": self.wall_temperature,
-                "cells": list(self.cells), "model": self.model.describe()}
+        return {
+            "scene": "VerticalChute2D",
+            "material": self.material.as_dict(),
+            "half_width": self.half_width,
+            "height": self.height,
+            "slip_length": self.slip_length,
+            "wall_temperature": self.wall_temperature,
+            "cells": list(self.cells),
+            "model": self.model.describe(),
+        }
 
-    def solve(self, pressure: float, ramp: Optional[Sequence[float]] = None, progress: bool = False) -> Result:
+    def solve(self, pressure: float, ramp: Optional[Sequence[float]] = None, progress: bool = True) -> Result:
         """The developing flow whose fully developed state has the pressure
         ``pressure`` [Pa]: the 1D solver gives that state's flow rate, which
         enters at the top as a uniform descent, and the outlet holds the
@@ -111,12 +185,11 @@ class VerticalChute2D:
         centre-line velocity is more than 1 % off its value there),
         developed_velocity_error and developed_theta_error (largest
         deviation from the 1D profile over the middle half of the height,
-        relative to its maximum)."""
-        if not (pressure > 0 and math.isfinite(pressure)):
-            raise ValueError(f"pressure = {pressure!r} is outside its valid range (0, inf) Pa")
-        fractions = list(ramp) if ramp is not None else [1e-3, 1e-2, 0.1, 0.3, 1.0]
-        if not fractions or fractions[-1] != 1.0 or any(not (0 < f <= 1) for f in fractions):
-            raise ValueError(f"ramp = {ramp!r}: fractions in (0, 1] ending at 1 are needed")
+        relative to its maximum). ``progress``: a bar over the ramp's steps
+        (stderr, rank 0, a terminal only; granular._progress)."""
+        a = _v.arguments(_v.SOLVE["VerticalChute2D"], {"pressure": pressure, "ramp": ramp, "progress": progress})
+        pressure = a["pressure"]
+        fractions = a["ramp"] if ramp is not None else [1e-3, 1e-2, 0.1, 0.3, 1.0]
         require_all_same(self.flow.comm, {"pressure": pressure, "ramp": fractions})
         t0 = time.perf_counter()
         ref = self.reference.solve(pressure=pressure)
@@ -124,18 +197,28 @@ class VerticalChute2D:
         U = Q / (self.rho * 2 * self.half_width)
         self.flow.set_boundary("south", self._boundary(U, pressure)["south"])
         steps = []
-        for f in fractions:
-            self.flow.set_boundary("north", self._boundary(f * U, pressure)["north"])
-            try:
-                r = self.flow.solve()
-            except SolverError as err:
-                raise SolverError(f"2D chute: inlet velocity {f * U:.4g} m/s (ramp step {len(steps) + 1} of "
-                                  f"{len(fractions)}) did not converge: {err}") from err
-            steps.append({"inlet_velocity": f * U, "newton_iterations": r.diagnostics["newton_iterations"],
-                          "linear_iterations": r.diagnostics["linear_iterations"]})
-            if progress and self.flow.comm.rank == 0:
-                print(f"  2D chute: inlet velocity {f * U:.3g} m/s, {r.diagnostics['newton_iterations']} Newton "
-                      "iterations", flush=True)
+        bar = progress_bar(len(fractions), "2D chute", enabled=progress, comm=self.flow.comm)
+        try:
+            for f in fractions:
+                self.flow.set_boundary("north", self._boundary(f * U, pressure)["north"])
+                try:
+                    r = self.flow.solve()
+                except SolverError as err:
+                    raise SolverError(
+                        f"2D chute: inlet velocity {f * U:.4g} m/s (ramp step {len(steps) + 1} of "
+                        f"{len(fractions)}) did not converge: {err}"
+                    ) from err
+                steps.append(
+                    {
+                        "inlet_velocity": f * U,
+                        "newton_iterations": r.diagnostics["newton_iterations"],
+                        "linear_iterations": r.diagnostics["linear_iterations"],
+                    }
+                )
+                bar.set_postfix(inlet=f"{f * U:.3g} m/s", newton=r.diagnostics["newton_iterations"], refresh=False)
+                bar.update()
+        finally:
+            bar.close()
         out = self._result(r, ref, steps, time.perf_counter() - t0)
         out.diagnostics["flow_rate"] = Q
         return out

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Optional, Union
 
+from granular import _validate as _v
 from granular.rheology.wall_laws import ConstantWallFriction, WallLaw
 
 WallLike = Union[str, WallLaw]
@@ -16,7 +16,7 @@ WALL_NAMES = ("no_slip", "coulomb", "navier", "perfect_slip")
 class WallSpec:
     """What the native solvers take: a kind and its constants."""
 
-    kind: str                     # no_slip, coulomb, navier, law
+    kind: str  # no_slip, coulomb, navier, law
     mu_w: float = 0.0
     slip_length: float = 0.0
     law: Optional[WallLaw] = None
@@ -32,8 +32,9 @@ class WallSpec:
         return d
 
 
-def wall_spec(wall: WallLike, d: float, wall_friction: Optional[float], slip_length_factor: float,
-              what: str = "wall") -> WallSpec:
+def wall_spec(
+    wall: WallLike, d: float, wall_friction: Optional[float], slip_length_factor: float, what: str = "wall"
+) -> WallSpec:
     """Resolve a wall given by name ("no_slip", "coulomb", "navier",
     "perfect_slip") or a WallLaw. Coulomb needs wall_friction (mu_w =
     tan(wall friction angle)); Navier uses lambda = slip_length_factor d."""
@@ -41,20 +42,20 @@ def wall_spec(wall: WallLike, d: float, wall_friction: Optional[float], slip_len
         return WallSpec("coulomb", mu_w=wall._params["mu_w"])
     if isinstance(wall, WallLaw):
         return WallSpec("law", law=wall)
-    if wall not in WALL_NAMES:
+    if not isinstance(wall, str) or wall not in WALL_NAMES:
         raise ValueError(f"{what} = {wall!r} is not one of {WALL_NAMES} or a granular.rheology.WallLaw")
     if wall == "perfect_slip":
-        raise ValueError(f"{what} = 'perfect_slip' carries no shear stress, so no fully developed flow "
-                         "exists (the material accelerates); use coulomb, navier or no_slip")
+        raise ValueError(
+            f"{what} = 'perfect_slip' carries no shear stress, so no fully developed flow "
+            "exists (the material accelerates); use coulomb, navier or no_slip"
+        )
     if wall == "coulomb":
-        if wall_friction is None or not (wall_friction > 0 and math.isfinite(wall_friction)):
-            raise ValueError(f"wall_friction = {wall_friction!r} is outside its valid range (0, inf): "
-                             "a Coulomb wall needs mu_w")
-        return WallSpec("coulomb", mu_w=float(wall_friction))
+        if wall_friction is None:
+            raise ValueError(f"wall_friction = None: a Coulomb wall needs mu_w, in {_v.WALL_FRICTION.range}")
+        return WallSpec("coulomb", mu_w=_v.WALL_FRICTION.check("wall_friction", wall_friction))
     if wall == "navier":
-        if not (slip_length_factor >= 0 and math.isfinite(slip_length_factor)):
-            raise ValueError(f"slip_length_factor = {slip_length_factor!r} is outside its valid range [0, inf)")
-        return WallSpec("navier", slip_length=float(slip_length_factor) * d)
+        k = _v.SLIP_LENGTH_FACTOR.check("slip_length_factor", slip_length_factor)
+        return WallSpec("navier", slip_length=k * d)
     return WallSpec("no_slip")
 
 

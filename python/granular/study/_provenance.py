@@ -21,8 +21,13 @@ def machine() -> dict:
                     break
     except OSError:
         pass
-    return {"node": platform.node(), "cpu": cpu, "cores": os.cpu_count(),
-            "python": platform.python_version(), "system": platform.platform()}
+    return {
+        "node": platform.node(),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "system": platform.platform(),
+    }
 
 
 def commit(root: Union[str, Path], exclude: Sequence[str] = ("benchmarks/results",)) -> str:
@@ -32,9 +37,21 @@ def commit(root: Union[str, Path], exclude: Sequence[str] = ("benchmarks/results
     try:
         out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True)
         # The figures themselves do not make the code dirty.
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no",
-                                "--", ".", *(f":!{path}" for path in exclude)],
-                               capture_output=True, text=True).stdout.strip()
+        dirty = subprocess.run(
+            [
+                "git",
+                "-C",
+                str(root),
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                *(f":!{path}" for path in exclude),
+            ],
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
         return out.stdout.strip() + ("-dirty" if dirty else "")
     except OSError:
         return "unknown"

@@ -83,17 +83,33 @@ def save_json(maps: Dict, path: PathLike) -> Path:
 
 
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # pyplot's own backend choice (Agg without a display): setting one here
+    # would switch a notebook's.
     import matplotlib.pyplot as plt
 
     return plt
 
 
+def _save_figure(plt, fig, path: Path) -> None:
+    """Write ``fig`` to ``path`` all at once (granular.io.plot.save_figure:
+    never a half-written PNG, nothing written through a planted link), then
+    close it in pyplot."""
+    from granular.io.plot import save_figure
+
+    try:
+        save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
+
+
 # ----------------------------------------------------- the granular-temperature slot
-def temperature_chute(half_width: float = 0.06, cells: int = 100, contrast: Optional[float] = None,
-                      wall_temperature: float = 1.0, material: str = "silo_hopper"):
+def temperature_chute(
+    half_width: float = 0.06,
+    cells: int = 100,
+    contrast: Optional[float] = None,
+    wall_temperature: float = 1.0,
+    material: str = "silo_hopper",
+):
     """The granular-temperature vertical slot of the maps: no-slip wall at a
     fixed temperature, viscosity cap `contrast` times rho d^2 eta_0 (None:
     the scene's default)."""
@@ -105,8 +121,15 @@ def temperature_chute(half_width: float = 0.06, cells: int = 100, contrast: Opti
     if contrast is not None:
         hot = m.temperature["rho"] * m.d**2 * m.temperature["eta_0"]
         reg = Regularization(eta_max=contrast * hot)
-    return granular.VerticalChute(m, half_width=half_width, model="granular_temperature", wall="no_slip",
-                                  wall_temperature=wall_temperature, cells=cells, regularization=reg)
+    return granular.VerticalChute(
+        m,
+        half_width=half_width,
+        model="granular_temperature",
+        wall="no_slip",
+        wall_temperature=wall_temperature,
+        cells=cells,
+        regularization=reg,
+    )
 
 
 def hot_viscosity(chute) -> float:
@@ -132,21 +155,41 @@ def solve_point(chute, pressure: float, continuation: bool, theta_guess: Optiona
     and viscosity (faces); on failure the solver's message as error."""
     try:
         s = _cpp.fv.solve_temperature_chute(
-            chute.geometry, chute.half_width, chute.eyring._cpp, chute.g, pressure, "fixed",
-            chute.wall_temperature, chute.wall.slip_length, chute.cells, chute.grading, 0.0,
-            NEWTON_TOLERANCE, NEWTON_ITERATIONS, "pressure", 0.0, 0.0,
+            chute.geometry,
+            chute.half_width,
+            chute.eyring._cpp,
+            chute.g,
+            pressure,
+            "fixed",
+            chute.wall_temperature,
+            chute.wall.slip_length,
+            chute.cells,
+            chute.grading,
+            0.0,
+            NEWTON_TOLERANCE,
+            NEWTON_ITERATIONS,
+            "pressure",
+            0.0,
+            0.0,
             np.zeros(0) if theta_guess is None else np.asarray(theta_guess, dtype=float),
-            CONTINUATION_STEPS if continuation else 0)
+            CONTINUATION_STEPS if continuation else 0,
+        )
     except SolverError as e:
         return {"converged": False, "error": str(e)}
     theta = np.asarray(s["theta"])
     ratio = float(theta.max() / chute.wall_temperature)
-    return {"converged": True, "newton_iterations": int(s["newton_iterations"]),
-            "continuation_steps": int(s["continuation_steps"]), "flow_rate": float(s["flow_rate"]),
-            "plug_velocity": float(s["u"][0]), "theta_max_over_wall": ratio,
-            "state": "hot_runaway" if ratio > HOT_RUNAWAY else "cold",
-            "theta": theta, "theta_centres": np.asarray(s["theta_centres"]),
-            "viscosity": np.asarray(s["viscosity"])}
+    return {
+        "converged": True,
+        "newton_iterations": int(s["newton_iterations"]),
+        "continuation_steps": int(s["continuation_steps"]),
+        "flow_rate": float(s["flow_rate"]),
+        "plug_velocity": float(s["u"][0]),
+        "theta_max_over_wall": ratio,
+        "state": "hot_runaway" if ratio > HOT_RUNAWAY else "cold",
+        "theta": theta,
+        "theta_centres": np.asarray(s["theta_centres"]),
+        "viscosity": np.asarray(s["viscosity"]),
+    }
 
 
 def critical_contrast(chute, alpha: float) -> float:
@@ -183,13 +226,15 @@ def cold_branch_end(chute, alpha_high: float = 2.0, alpha_low: float = 0.5, poin
 
 # -------------------------------------------------------------- map 1: Newton
 def _grid_records(records: List[List[Dict]], key: str, missing=math.nan) -> np.ndarray:
-    return np.array([[r.get(key, missing) if r["converged"] else missing for r in row] for row in records],
-                    dtype=float)
+    return np.array([[r.get(key, missing) if r["converged"] else missing for r in row] for row in records], dtype=float)
 
 
-def chute_newton_map(half_width: float = 0.06, cells: int = 100,
-                     contrasts: Sequence[float] = tuple(10.0 ** np.arange(4, 15)),
-                     alphas: Sequence[float] = tuple(np.geomspace(0.5, 2.0, 17))) -> Dict:
+def chute_newton_map(
+    half_width: float = 0.06,
+    cells: int = 100,
+    contrasts: Sequence[float] = tuple(10.0 ** np.arange(4, 15)),
+    alphas: Sequence[float] = tuple(np.geomspace(0.5, 2.0, 17)),
+) -> Dict:
     """Plain Newton and Newton + continuation over (cap contrast, alpha) on
     the slot; rows are contrasts, columns alphas. Adds the theory checks
     (same root where both converge; cold and above critical_contrast for
@@ -203,19 +248,27 @@ def chute_newton_map(half_width: float = 0.06, cells: int = 100,
         for m, cont in methods.items():
             records[m].append([solve_point(chute, pressure_of(chute, a), cont) for a in alphas])
     base = temperature_chute(half_width, cells)
-    out = {"half_width": half_width, "cells": cells, "wall_temperature": base.wall_temperature,
-           "contrasts": contrasts, "alphas": alphas,
-           "critical_contrast": [critical_contrast(base, a) for a in alphas],
-           "cold_branch_end": [cold_branch_end(temperature_chute(half_width, cells, c), max(alphas), min(alphas))
-                               for c in contrasts]}
+    out = {
+        "half_width": half_width,
+        "cells": cells,
+        "wall_temperature": base.wall_temperature,
+        "contrasts": contrasts,
+        "alphas": alphas,
+        "critical_contrast": [critical_contrast(base, a) for a in alphas],
+        "cold_branch_end": [
+            cold_branch_end(temperature_chute(half_width, cells, c), max(alphas), min(alphas)) for c in contrasts
+        ],
+    }
     for m in methods:
         rec = records[m]
-        out[m] = {"converged": [[r["converged"] for r in row] for row in rec],
-                  "newton_iterations": _grid_records(rec, "newton_iterations"),
-                  "continuation_steps": _grid_records(rec, "continuation_steps"),
-                  "flow_rate": _grid_records(rec, "flow_rate"),
-                  "theta_max_over_wall": _grid_records(rec, "theta_max_over_wall"),
-                  "state": [[r.get("state", "failed") for r in row] for row in rec]}
+        out[m] = {
+            "converged": [[r["converged"] for r in row] for row in rec],
+            "newton_iterations": _grid_records(rec, "newton_iterations"),
+            "continuation_steps": _grid_records(rec, "continuation_steps"),
+            "flow_rate": _grid_records(rec, "flow_rate"),
+            "theta_max_over_wall": _grid_records(rec, "theta_max_over_wall"),
+            "state": [[r.get("state", "failed") for r in row] for row in rec],
+        }
     out["checks"] = _chute_checks(out)
     return out
 
@@ -232,8 +285,14 @@ def _chute_checks(m: Dict) -> Dict:
     for i, c in enumerate(m["contrasts"]):
         for j, a in enumerate(m["alphas"]):
             if cont["converged"][i][j] and not plain["converged"][i][j]:
-                rescued.append({"contrast": c, "alpha": a, "state": cont["state"][i][j],
-                                "continuation_steps": cont["continuation_steps"][i][j]})
+                rescued.append(
+                    {
+                        "contrast": c,
+                        "alpha": a,
+                        "state": cont["state"][i][j],
+                        "continuation_steps": cont["continuation_steps"][i][j],
+                    }
+                )
             for name, meth in (("plain", plain), ("continuation", cont)):
                 if not meth["converged"][i][j] or a < 1.0:
                     continue
@@ -242,15 +301,17 @@ def _chute_checks(m: Dict) -> Dict:
                     violations.append({"method": name, "contrast": c, "alpha": a, "rule": "theta <= theta_wall"})
                 if c < m["critical_contrast"][j]:
                     violations.append({"method": name, "contrast": c, "alpha": a, "rule": "contrast > critical"})
-    return {"both_converged": int(both.sum()),
-            "max_flow_rate_difference": float(diff[both].max()) if both.any() else math.nan,
-            "same_root_where_both_converge": bool(np.all(diff[both] <= SAME_ROOT)),
-            "plain_converged": int(np.sum(plain["converged"])),
-            "continuation_converged": int(np.sum(cont["converged"])),
-            "rescued_by_continuation": rescued,
-            "rescued_states": sorted({r["state"] for r in rescued}),
-            "plain_only": int(np.sum(np.array(plain["converged"]) & ~np.array(cont["converged"]))),
-            "theory_violations": violations}
+    return {
+        "both_converged": int(both.sum()),
+        "max_flow_rate_difference": float(diff[both].max()) if both.any() else math.nan,
+        "same_root_where_both_converge": bool(np.all(diff[both] <= SAME_ROOT)),
+        "plain_converged": int(np.sum(plain["converged"])),
+        "continuation_converged": int(np.sum(cont["converged"])),
+        "rescued_by_continuation": rescued,
+        "rescued_states": sorted({r["state"] for r in rescued}),
+        "plain_only": int(np.sum(np.array(plain["converged"]) & ~np.array(cont["converged"]))),
+        "theory_violations": violations,
+    }
 
 
 def yield_stress_incline(depth: float = 0.02, z0: float = 0.001, cells: int = 60):
@@ -258,8 +319,7 @@ def yield_stress_incline(depth: float = 0.02, z0: float = 0.001, cells: int = 60
     base and surface)."""
     import granular
 
-    return granular.InclinedChute("dem_yield_stress", depth=depth, angle=25.0, z0=z0, model="yield_stress",
-                                  cells=cells)
+    return granular.InclinedChute("dem_yield_stress", depth=depth, angle=25.0, z0=z0, model="yield_stress", cells=cells)
 
 
 def _incline_problem(chute, angle: float, continuation: bool):
@@ -267,9 +327,22 @@ def _incline_problem(chute, angle: float, continuation: bool):
     # continuation switched on or off.
     y = chute._yield
     return _cpp.fv.YieldStressChuteProblem(
-        chute.depth, math.radians(angle), chute.z0, chute.g, y.model._cpp, y.base_energy, y.base_temperature,
-        y.surface_energy, y.surface_temperature, y.temperature_floor, chute.cells, chute.grading,
-        NEWTON_TOLERANCE, NEWTON_ITERATIONS, CONTINUATION_STEPS if continuation else 0)
+        chute.depth,
+        math.radians(angle),
+        chute.z0,
+        chute.g,
+        y.model._cpp,
+        y.base_energy,
+        y.base_temperature,
+        y.surface_energy,
+        y.surface_temperature,
+        y.temperature_floor,
+        chute.cells,
+        chute.grading,
+        NEWTON_TOLERANCE,
+        NEWTON_ITERATIONS,
+        CONTINUATION_STEPS if continuation else 0,
+    )
 
 
 def incline_point(chute, angle: float, continuation: bool, T_initial: np.ndarray) -> Dict:
@@ -281,14 +354,23 @@ def incline_point(chute, angle: float, continuation: bool, T_initial: np.ndarray
     except SolverError as e:
         return {"converged": False, "state": "failed", "error": str(e)}
     jammed = s["u_surface"] < chute._yield.jammed_velocity()
-    return {"converged": True, "state": "jammed" if jammed else "flowing",
-            "surface_velocity": float(s["u_surface"]), "flow_rate": float(s["flow_rate"]),
-            "newton_iterations": int(s["newton_iterations"]),
-            "continuation_steps": int(s["continuation_steps"])}
+    return {
+        "converged": True,
+        "state": "jammed" if jammed else "flowing",
+        "surface_velocity": float(s["u_surface"]),
+        "flow_rate": float(s["flow_rate"]),
+        "newton_iterations": int(s["newton_iterations"]),
+        "continuation_steps": int(s["continuation_steps"]),
+    }
 
 
-def incline_newton_map(angles: Optional[Sequence[float]] = None, depth: float = 0.02, z0: float = 0.001,
-                       cells: int = 60, transient_time: float = 2000.0) -> Dict:
+def incline_newton_map(
+    angles: Optional[Sequence[float]] = None,
+    depth: float = 0.02,
+    z0: float = 0.001,
+    cells: int = 60,
+    transient_time: float = 2000.0,
+) -> Dict:
     """Plain Newton and Newton + continuation on the yield-stress incline
     over the angle, from the scene's default guess (T = 0.1 g d) and from
     rest (T = 1e-6 g d). Checks: every converged flowing state lies above
@@ -317,48 +399,69 @@ def incline_newton_map(angles: Optional[Sequence[float]] = None, depth: float = 
     accel = None
     if above:
         t = chute.with_angle(above[0]).transient(transient_time, initial=np.full(cells, guesses["default"]))
-        accel = {"angle": above[0], "outcome": t.diagnostics["outcome"],
-                 "final_time": t.diagnostics["final_time"]}
+        accel = {"angle": above[0], "outcome": t.diagnostics["outcome"], "final_time": t.diagnostics["final_time"]}
     # Above theta_start the jammed state is linearly unstable (thesis 3.7):
     # a jammed steady root there is one the dynamics leave.
-    jam_above = sorted({a for rs in runs.values() for a, r in zip(angles, rs)
-                        if r["state"] == "jammed" and a > theta_start})
+    jam_above = sorted(
+        {a for rs in runs.values() for a, r in zip(angles, rs) if r["state"] == "jammed" and a > theta_start}
+    )
     jam = None
     if jam_above:
         t = chute.with_angle(jam_above[0]).transient(transient_time)
-        jam = {"angle": jam_above[0], "outcome": t.diagnostics["outcome"],
-               "final_time": t.diagnostics["final_time"]}
-    table = {k: {"state": [r["state"] for r in rs],
-                 "surface_velocity": [r.get("surface_velocity", math.nan) for r in rs],
-                 "flow_rate": [r.get("flow_rate", math.nan) for r in rs],
-                 "newton_iterations": [r.get("newton_iterations", math.nan) for r in rs],
-                 "continuation_steps": [r.get("continuation_steps", math.nan) for r in rs]}
-             for k, rs in runs.items()}
-    return {"depth": depth, "z0": z0, "cells": cells, "angles": angles, "theta_stop": theta_stop,
-            "theta_start": theta_start, "guesses": guesses, "runs": table,
-            "checks": {"flowing_angles": sorted(by_angle),
-                       "lowest_flowing_angle": min(by_angle) if by_angle else None,
-                       "highest_flowing_angle": top,
-                       "flowing_below_theta_start": [a for a in by_angle if a <= theta_start],
-                       "max_flow_rate_spread": spread,
-                       "plain_converged": {k: sum(s != "failed" for s in v["state"])
-                                           for k, v in table.items() if k.startswith("plain")},
-                       "above_branch_transient": accel,
-                       "jammed_roots_above_theta_start": jam_above,
-                       "jammed_root_transient_from_rest": jam}}
+        jam = {"angle": jam_above[0], "outcome": t.diagnostics["outcome"], "final_time": t.diagnostics["final_time"]}
+    table = {
+        k: {
+            "state": [r["state"] for r in rs],
+            "surface_velocity": [r.get("surface_velocity", math.nan) for r in rs],
+            "flow_rate": [r.get("flow_rate", math.nan) for r in rs],
+            "newton_iterations": [r.get("newton_iterations", math.nan) for r in rs],
+            "continuation_steps": [r.get("continuation_steps", math.nan) for r in rs],
+        }
+        for k, rs in runs.items()
+    }
+    return {
+        "depth": depth,
+        "z0": z0,
+        "cells": cells,
+        "angles": angles,
+        "theta_stop": theta_stop,
+        "theta_start": theta_start,
+        "guesses": guesses,
+        "runs": table,
+        "checks": {
+            "flowing_angles": sorted(by_angle),
+            "lowest_flowing_angle": min(by_angle) if by_angle else None,
+            "highest_flowing_angle": top,
+            "flowing_below_theta_start": [a for a in by_angle if a <= theta_start],
+            "max_flow_rate_spread": spread,
+            "plain_converged": {
+                k: sum(s != "failed" for s in v["state"]) for k, v in table.items() if k.startswith("plain")
+            },
+            "above_branch_transient": accel,
+            "jammed_roots_above_theta_start": jam_above,
+            "jammed_root_transient_from_rest": jam,
+        },
+    }
 
 
-def newton_map(half_width: float = 0.06, cells: int = 100,
-               contrasts: Sequence[float] = tuple(10.0 ** np.arange(4, 15)),
-               alphas: Sequence[float] = tuple(np.geomspace(0.5, 2.0, 17)),
-               angles: Optional[Sequence[float]] = None, incline_cells: int = 60,
-               png: Optional[PathLike] = None, json_path: Optional[PathLike] = None) -> Dict:
+def newton_map(
+    half_width: float = 0.06,
+    cells: int = 100,
+    contrasts: Sequence[float] = tuple(10.0 ** np.arange(4, 15)),
+    alphas: Sequence[float] = tuple(np.geomspace(0.5, 2.0, 17)),
+    angles: Optional[Sequence[float]] = None,
+    incline_cells: int = 60,
+    png: Optional[PathLike] = None,
+    json_path: Optional[PathLike] = None,
+) -> Dict:
     """Map 1: where plain Newton fails and continuation succeeds, on the
     granular-temperature slot (:func:`chute_newton_map`) and the
     yield-stress incline (:func:`incline_newton_map`). Writes the figure to
     `png` and the numbers to `json_path` when given."""
-    out = {"chute": chute_newton_map(half_width, cells, contrasts, alphas),
-           "incline": incline_newton_map(angles, cells=incline_cells)}
+    out = {
+        "chute": chute_newton_map(half_width, cells, contrasts, alphas),
+        "incline": incline_newton_map(angles, cells=incline_cells),
+    }
     if png is not None:
         plot_newton_map(out, png)
     if json_path is not None:
@@ -383,8 +486,10 @@ def plot_newton_map(m: Dict, path: PathLike) -> Path:
     its = np.concatenate([np.asarray(c[k]["newton_iterations"]).ravel() for k in ("plain", "continuation")])
     its = its[np.isfinite(its)]
     norm = LogNorm(vmin=max(its.min(), 1), vmax=max(its.max(), 2)) if its.size else None
-    for ax, key, title in ((axes[0], "plain", "plain Newton (no continuation)"),
-                           (axes[1], "continuation", "Newton + pseudo-transient continuation")):
+    for ax, key, title in (
+        (axes[0], "plain", "plain Newton (no continuation)"),
+        (axes[1], "continuation", "Newton + pseudo-transient continuation"),
+    ):
         d = c[key]
         ok = np.array(d["converged"])
         hot = np.array(d["state"]) == "hot_runaway"
@@ -393,14 +498,29 @@ def plot_newton_map(m: Dict, path: PathLike) -> Path:
         sc = None
         for mask, marker, label in ((ok & ~hot, "o", "cold root"), (ok & hot, "s", "hot runaway root")):
             if mask.any():
-                sc = ax.scatter(A[mask], C[mask], c=it[mask], marker=marker, s=55, cmap="viridis", norm=norm,
-                                edgecolors="k", linewidths=0.4, label=label)
+                sc = ax.scatter(
+                    A[mask],
+                    C[mask],
+                    c=it[mask],
+                    marker=marker,
+                    s=55,
+                    cmap="viridis",
+                    norm=norm,
+                    edgecolors="k",
+                    linewidths=0.4,
+                    label=label,
+                )
         crit = np.array(c["critical_contrast"], dtype=float)
         ax.plot(c["alphas"], crit, "r--", lw=1.2, label="existence bound (alpha >= 1)")
         ax.axvline(1.0, color="0.3", lw=0.8, ls=":")
-        ax.set(xscale="log", yscale="log", xlabel="alpha = mu p / (rho g b)",
-               ylabel="cap eta_max / (rho d^2 eta_0)", title=title,
-               ylim=(min(c["contrasts"]) / 3, max(c["contrasts"]) * 3))
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="alpha = mu p / (rho g b)",
+            ylabel="cap eta_max / (rho d^2 eta_0)",
+            title=title,
+            ylim=(min(c["contrasts"]) / 3, max(c["contrasts"]) * 3),
+        )
         ax.legend(loc="lower left", fontsize=7)
     if sc is not None:
         fig.colorbar(sc, ax=axes[:2], label="Newton iterations")
@@ -414,13 +534,17 @@ def plot_newton_map(m: Dict, path: PathLike) -> Path:
         ax.scatter([], [], color=col, marker="x" if s == "failed" else "o", label=s)
     ax.axvline(inc["theta_start"], color="k", ls="--", lw=1, label="theta_start")
     ax.set_yticks(range(len(inc["runs"])), list(inc["runs"]))
-    ax.set(xlabel="angle [deg]", ylim=(-0.7, len(inc["runs"]) + 0.3),   # room for the legend on top
-           title=f"yield-stress incline, H = {inc['depth'] / 1e-3:.0f} d, insulated")
+    ax.set(
+        xlabel="angle [deg]",
+        ylim=(-0.7, len(inc["runs"]) + 0.3),  # room for the legend on top
+        title=f"yield-stress incline, H = {inc['depth'] / 1e-3:.0f} d, insulated",
+    )
     ax.legend(fontsize=7, loc="upper center", ncol=4)
-    fig.suptitle(f"Newton without and with continuation; slot b = {c['half_width']} m, {c['cells']} cells, "
-                 f"theta_wall = {c['wall_temperature']}")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.suptitle(
+        f"Newton without and with continuation; slot b = {c['half_width']} m, {c['cells']} cells, "
+        f"theta_wall = {c['wall_temperature']}"
+    )
+    _save_figure(plt, fig, path)
     return path
 
 
@@ -468,7 +592,7 @@ class SlotBalance:
     def residual(self, theta: np.ndarray) -> np.ndarray:
         """R_i [W/m^2 per unit depth]: conduction in minus out plus source."""
         ext = np.concatenate((theta[:1], theta, [self.theta_wall]))
-        flux = self.G * np.diff(ext)                     # at faces 0..n, F[0] = 0
+        flux = self.G * np.diff(ext)  # at faces 0..n, F[0] = 0
         q = self.tau / self.viscosity(theta) * (self.tau - self.mu * self.pressure)
         return flux[1:] - flux[:-1] + q * self.h
 
@@ -481,9 +605,15 @@ class SlotBalance:
         diag = -(self.G[:-1] + self.G[1:])
         if source:
             eta_raw = self.hot * np.exp(np.minimum(self.theta_star / theta, 700.0))
-            free = eta_raw < self.eta_max               # the cap's derivative is 0 where it binds
-            dq = np.where(free, self.tau * (self.tau - self.mu * self.pressure) * self.theta_star
-                          / (np.minimum(eta_raw, self.eta_max) * theta**2), 0.0)
+            free = eta_raw < self.eta_max  # the cap's derivative is 0 where it binds
+            dq = np.where(
+                free,
+                self.tau
+                * (self.tau - self.mu * self.pressure)
+                * self.theta_star
+                / (np.minimum(eta_raw, self.eta_max) * theta**2),
+                0.0,
+            )
             diag = diag + dq * self.h
         return diag, self.G[1:-1].copy()
 
@@ -517,9 +647,16 @@ class SlotBalance:
         return 1.5 * self.rho * self.chute.half_width**2 / self.k
 
 
-def explicit_march(slot: SlotBalance, theta0: np.ndarray, dt: float, steps: int,
-                   reference: Optional[np.ndarray] = None, growth_limit: float = math.inf,
-                   tolerance: float = 0.0, record: bool = False) -> Dict:
+def explicit_march(
+    slot: SlotBalance,
+    theta0: np.ndarray,
+    dt: float,
+    steps: int,
+    reference: Optional[np.ndarray] = None,
+    growth_limit: float = math.inf,
+    tolerance: float = 0.0,
+    record: bool = False,
+) -> Dict:
     """Explicit Euler, theta += dt R/M, for at most `steps` steps; stops when
     the energy norm of theta - reference exceeds growth_limit times its
     start or falls below tolerance theta_wall (max norm), or theta leaves
@@ -549,8 +686,7 @@ def grid_perturbation(slot: SlotBalance, amplitude: float = 1e-4) -> np.ndarray:
     return amplitude * slot.theta_wall * (-1.0) ** np.arange(slot.centres.size)
 
 
-def largest_stable_step(slot: SlotBalance, theta_ss: np.ndarray, rtol: float = 2e-3,
-                        amplitude: float = 1e-4) -> Dict:
+def largest_stable_step(slot: SlotBalance, theta_ss: np.ndarray, rtol: float = 2e-3, amplitude: float = 1e-4) -> Dict:
     """Largest dt for which explicit Euler from theta_ss plus a grid-scale
     perturbation stays bounded and decays back to theta_ss, by bisection
     (geometric, to rtol). A step counts as stable when the perturbation's
@@ -575,8 +711,14 @@ def largest_stable_step(slot: SlotBalance, theta_ss: np.ndarray, rtol: float = 2
     return {"dt": lo, "dt_unstable": hi, "bisection_marches": tries, "steps_per_march": steps}
 
 
-def backward_euler(slot: SlotBalance, theta0: np.ndarray, dt: float, reference: np.ndarray,
-                   tolerance: float = 1e-8, max_steps: int = 10000) -> Dict:
+def backward_euler(
+    slot: SlotBalance,
+    theta0: np.ndarray,
+    dt: float,
+    reference: np.ndarray,
+    tolerance: float = 1e-8,
+    max_steps: int = 10000,
+) -> Dict:
     """Fixed-step backward Euler, M (theta - theta_old)/dt = R(theta), each
     step by Newton on ln theta (as the native solver) with step halving,
     until max |theta - reference| < tolerance theta_wall. Returns converged,
@@ -636,14 +778,22 @@ def _yield_stress_explicit_step(chute, result) -> float:
     h = np.diff(faces)
     dz = np.concatenate(([centres[0]], np.diff(centres), [chute.depth - centres[-1]]))
     cond = model.conductivity(np.asarray(result["shear_rate"])) / dz
-    cond[0] = cond[-1] = 0.0                             # insulated base and surface
+    cond[0] = cond[-1] = 0.0  # insulated base and surface
     return float(np.min(1.5 * model.rho * h / (cond[:-1] + cond[1:])))
 
 
-def time_step_map(half_width: float = 0.06, alpha: float = 1.2, cells: Sequence[int] = (25, 50, 100, 200, 400),
-                  march_cells: int = 25, history_cells: int = 100, rtol: float = 2e-3,
-                  implicit_steps: Sequence[float] = (1e-2, 1.0, 1e6), incline_angle: float = 25.5,
-                  png: Optional[PathLike] = None, json_path: Optional[PathLike] = None) -> Dict:
+def time_step_map(
+    half_width: float = 0.06,
+    alpha: float = 1.2,
+    cells: Sequence[int] = (25, 50, 100, 200, 400),
+    march_cells: int = 25,
+    history_cells: int = 100,
+    rtol: float = 2e-3,
+    implicit_steps: Sequence[float] = (1e-2, 1.0, 1e6),
+    incline_angle: float = 25.5,
+    png: Optional[PathLike] = None,
+    json_path: Optional[PathLike] = None,
+) -> Dict:
     """Map 2: the largest stable explicit step against the bounds, across
     grids, and the implicit integrators at steps far beyond it.
 
@@ -672,17 +822,32 @@ def time_step_map(half_width: float = 0.06, alpha: float = 1.2, cells: Sequence[
         meas = largest_stable_step(slot, th, rtol) if n in cells else None
         states[n] = (slot, s)
         if n in cells:
-            grids.append({"cells": n, "h_min": float(slot.h.min()), "dt_max": meas["dt"],
-                          "dt_unstable": meas["dt_unstable"], "von_neumann": slot.von_neumann_step(),
-                          "linear_bound": 2.0 / abs(lam[0]), "linear_bound_diffusion": 2.0 / abs(lam_d[0]),
-                          "slowest_rate": float(-lam[-1]), "stable_steady_state": bool(lam[-1] < 0),
-                          "residual_check": float(np.abs(slot.residual(th)).max() / slot.scale)})
+            grids.append(
+                {
+                    "cells": n,
+                    "h_min": float(slot.h.min()),
+                    "dt_max": meas["dt"],
+                    "dt_unstable": meas["dt_unstable"],
+                    "von_neumann": slot.von_neumann_step(),
+                    "linear_bound": 2.0 / abs(lam[0]),
+                    "linear_bound_diffusion": 2.0 / abs(lam_d[0]),
+                    "slowest_rate": float(-lam[-1]),
+                    "stable_steady_state": bool(lam[-1] < 0),
+                    "residual_check": float(np.abs(slot.residual(th)).max() / slot.scale),
+                }
+            )
     h = np.array([g["h_min"] for g in grids])
     dtm = np.array([g["dt_max"] for g in grids])
     slope = float(np.polyfit(np.log(h), np.log(dtm), 1)[0]) if len(grids) > 1 else math.nan
-    out = {"half_width": half_width, "alpha": alpha, "pressure": p, "grids": grids, "slope_dt_vs_h_min": slope,
-           "ratio_to_von_neumann": [g["dt_max"] / g["von_neumann"] for g in grids],
-           "ratio_to_linear_bound": [g["dt_max"] / g["linear_bound"] for g in grids]}
+    out = {
+        "half_width": half_width,
+        "alpha": alpha,
+        "pressure": p,
+        "grids": grids,
+        "slope_dt_vs_h_min": slope,
+        "ratio_to_von_neumann": [g["dt_max"] / g["von_neumann"] for g in grids],
+        "ratio_to_linear_bound": [g["dt_max"] / g["linear_bound"] for g in grids],
+    }
     out["march"] = _march_to_steady(states[march_cells], grids, march_cells, implicit_steps)
     known = next((g["dt_max"] for g in grids if g["cells"] == history_cells), None)
     out["history"] = _history(*states[history_cells], rtol, known)
@@ -712,10 +877,16 @@ def _march_to_steady(state, grids, n: int, implicit_steps) -> Dict:
     for q in implicit_steps:
         be = backward_euler(slot, start, q * td, ref)
         implicit.append(dict(be, dt=q * td, dt_over_diffusion_time=q, dt_over_explicit_limit=q * td / dt_max))
-    return {"cells": n, "dt": dt, "explicit_steps": ex["steps"], "explicit_converged": converged,
-            "time_to_steady": t_conv, "diffusion_time": td,
-            "explicit_steps_same_time": {g["cells"]: int(math.ceil(t_conv / (0.9 * g["dt_max"]))) for g in grids},
-            "backward_euler": implicit}
+    return {
+        "cells": n,
+        "dt": dt,
+        "explicit_steps": ex["steps"],
+        "explicit_converged": converged,
+        "time_to_steady": t_conv,
+        "diffusion_time": td,
+        "explicit_steps_same_time": {g["cells"]: int(math.ceil(t_conv / (0.9 * g["dt_max"]))) for g in grids},
+        "backward_euler": implicit,
+    }
 
 
 def _history(slot: SlotBalance, s: Dict, rtol: float, dt_max: Optional[float] = None) -> Dict:
@@ -732,11 +903,16 @@ def _history(slot: SlotBalance, s: Dict, rtol: float, dt_max: Optional[float] = 
     big = np.abs(dev) > 1e-3 * np.abs(dev).max()
     flips = np.sign(dev[:-1]) != np.sign(dev[1:])
     both = big[:-1] & big[1:]
-    return {"cells": slot.centres.size, "dt_max": dt_max, "y_over_b": slot.centres / slot.chute.half_width,
-            "stable_history": below["history"], "unstable_history": above["history"],
-            "unstable_deviation": dev / np.abs(dev).max(),
-            "sign_change_fraction": float(flips[both].mean()) if both.any() else 0.0,
-            "growth_per_step": float(above["history"][-1] ** (1.0 / above["steps"]))}
+    return {
+        "cells": slot.centres.size,
+        "dt_max": dt_max,
+        "y_over_b": slot.centres / slot.chute.half_width,
+        "stable_history": below["history"],
+        "unstable_history": above["history"],
+        "unstable_deviation": dev / np.abs(dev).max(),
+        "sign_change_fraction": float(flips[both].mean()) if both.any() else 0.0,
+        "growth_per_step": float(above["history"][-1] ** (1.0 / above["steps"])),
+    }
 
 
 def _package_continuation(chute, pressure: float, steady: Dict) -> Dict:
@@ -747,10 +923,14 @@ def _package_continuation(chute, pressure: float, steady: Dict) -> Dict:
     plain = solve_point(chute, pressure, False, guess)
     cont = solve_point(chute, pressure, True, guess)
     diff = abs(cont["flow_rate"] / steady["flow_rate"] - 1.0) if cont["converged"] else math.nan
-    return {"guess_over_wall": 200.0, "plain_converged": plain["converged"],
-            "continuation_converged": cont["converged"],
-            "continuation_steps": cont.get("continuation_steps"),
-            "newton_iterations": cont.get("newton_iterations"), "flow_rate_difference": diff}
+    return {
+        "guess_over_wall": 200.0,
+        "plain_converged": plain["converged"],
+        "continuation_converged": cont["converged"],
+        "continuation_steps": cont.get("continuation_steps"),
+        "newton_iterations": cont.get("newton_iterations"),
+        "flow_rate_difference": diff,
+    }
 
 
 def _ida_against_explicit(angle: float) -> Dict:
@@ -763,14 +943,21 @@ def _ida_against_explicit(angle: float) -> Dict:
     dt = _yield_stress_explicit_step(chute, r)
     steady = chute.solve()
     t_end = r.diagnostics["final_time"]
-    return {"angle": angle, "outcome": r.diagnostics["outcome"], "final_time": t_end,
-            "ida_steps": int(st["steps"]), "ida_residual_evaluations": int(st["residual_evaluations"]),
-            "explicit_step_bound": dt, "explicit_steps_estimate": int(math.ceil(t_end / dt)),
-            "mean_ida_step": t_end / st["steps"],
-            "steady_solve": {k: steady.meta["solver_statistics"].get(k) for k in
-                             ("method", "newton_iterations", "continuation_steps")},
-            "steady_surface_velocity": steady.diagnostics["surface_velocity"],
-            "transient_surface_velocity": r.diagnostics["surface_velocity"]}
+    return {
+        "angle": angle,
+        "outcome": r.diagnostics["outcome"],
+        "final_time": t_end,
+        "ida_steps": int(st["steps"]),
+        "ida_residual_evaluations": int(st["residual_evaluations"]),
+        "explicit_step_bound": dt,
+        "explicit_steps_estimate": int(math.ceil(t_end / dt)),
+        "mean_ida_step": t_end / st["steps"],
+        "steady_solve": {
+            k: steady.meta["solver_statistics"].get(k) for k in ("method", "newton_iterations", "continuation_steps")
+        },
+        "steady_surface_velocity": steady.diagnostics["surface_velocity"],
+        "transient_surface_velocity": r.diagnostics["surface_velocity"],
+    }
 
 
 def plot_time_step_map(m: Dict, path: PathLike) -> Path:
@@ -789,28 +976,36 @@ def plot_time_step_map(m: Dict, path: PathLike) -> Path:
     ax.loglog(h, [x["linear_bound"] for x in g], "r:", label="2 / |lambda|max (with source)")
     ax.loglog(h, [x["linear_bound_diffusion"] for x in g], "g-.", lw=0.8, label="2 / |lambda|max (diffusion)")
     for x in g:
-        ax.annotate(str(x["cells"]), (x["h_min"], x["dt_max"]), textcoords="offset points", xytext=(4, -10),
-                    fontsize=7)
+        ax.annotate(str(x["cells"]), (x["h_min"], x["dt_max"]), textcoords="offset points", xytext=(4, -10), fontsize=7)
     from matplotlib.ticker import NullFormatter
 
     ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.set(xlabel="h_min [m] (wall cell)", ylabel="dt [s]",
-           title=f"largest stable explicit step: dt ~ h_min^{m['slope_dt_vs_h_min']:.3f}")
+    ax.set(
+        xlabel="h_min [m] (wall cell)",
+        ylabel="dt [s]",
+        title=f"largest stable explicit step: dt ~ h_min^{m['slope_dt_vs_h_min']:.3f}",
+    )
     ax.legend(fontsize=7)
     hist = m["history"]
     ax = axes[1]
     ax.semilogy(np.arange(1, len(hist["stable_history"]) + 1), hist["stable_history"], label="0.9 dt_max")
     ax.semilogy(np.arange(1, len(hist["unstable_history"]) + 1), hist["unstable_history"], label="1.1 dt_max")
-    ax.set(xlabel="step", ylabel="||theta - theta_steady|| / start",
-           title=f"explicit Euler from a perturbed steady state, {hist['cells']} cells")
+    ax.set(
+        xlabel="step",
+        ylabel="||theta - theta_steady|| / start",
+        title=f"explicit Euler from a perturbed steady state, {hist['cells']} cells",
+    )
     ax.legend(fontsize=8)
     ax = axes[2]
-    dev = np.asarray(hist["unstable_deviation"])[::-1]       # from the wall cell inwards
+    dev = np.asarray(hist["unstable_deviation"])[::-1]  # from the wall cell inwards
     shown = min(dev.size, 30)
     ax.plot(np.arange(shown), dev[:shown], "o-", lw=0.8, ms=3)
     ax.axhline(0.0, color="0.6", lw=0.6)
-    ax.set(xlabel="cell, counted from the wall (smallest cells)", ylabel="(theta - theta_steady) / max",
-           title=f"at 1.1 dt_max: grid-scale growth, x{hist['growth_per_step']:.3f} per step")
+    ax.set(
+        xlabel="cell, counted from the wall (smallest cells)",
+        ylabel="(theta - theta_steady) / max",
+        title=f"at 1.1 dt_max: grid-scale growth, x{hist['growth_per_step']:.3f} per step",
+    )
     ax = axes[3]
     mr, ida = m["march"], m["ida"]
     labels = [f"explicit, {mr['cells']} cells"]
@@ -830,10 +1025,11 @@ def plot_time_step_map(m: Dict, path: PathLike) -> Path:
     ax.barh(range(len(counts)), counts, color=["tab:red" if "explicit" in s else "tab:blue" for s in labels])
     ax.set_yticks(range(len(counts)), labels, fontsize=7)
     ax.set(xscale="log", xlabel="steps to the steady state", title="explicit against implicit")
-    fig.suptitle(f"Time steps: granular-temperature slot b = {m['half_width']} m, alpha = {m['alpha']}; "
-                 f"yield-stress incline at {ida['angle']} deg")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.suptitle(
+        f"Time steps: granular-temperature slot b = {m['half_width']} m, alpha = {m['alpha']}; "
+        f"yield-stress incline at {ida['angle']} deg"
+    )
+    _save_figure(plt, fig, path)
     return path
 
 
@@ -852,18 +1048,30 @@ def _cap_row(half_width: float, cells: int, alpha: float, contrast: float) -> Di
         slot = SlotBalance(ch, p)
         th = s["theta_centres"]
         eta = slot.viscosity(th)
-        row.update(flow_rate=s["flow_rate"], plug_velocity=s["plug_velocity"],
-                   newton_iterations=s["newton_iterations"], continuation_steps=s["continuation_steps"],
-                   binding_cells=int(np.sum(eta >= slot.eta_max)), viscosity_ratio=float(eta.max() / eta.min()),
-                   max_viscosity=float(eta.max()), theta_min_over_wall=float(th.min() / ch.wall_temperature),
-                   jacobian_condition=float(np.linalg.cond(slot.newton_jacobian(th))), state=s["state"])
+        row.update(
+            flow_rate=s["flow_rate"],
+            plug_velocity=s["plug_velocity"],
+            newton_iterations=s["newton_iterations"],
+            continuation_steps=s["continuation_steps"],
+            binding_cells=int(np.sum(eta >= slot.eta_max)),
+            viscosity_ratio=float(eta.max() / eta.min()),
+            max_viscosity=float(eta.max()),
+            theta_min_over_wall=float(th.min() / ch.wall_temperature),
+            jacobian_condition=float(np.linalg.cond(slot.newton_jacobian(th))),
+            state=s["state"],
+        )
     return row
 
 
-def regularisation_map(half_width: float = 0.15, alpha: float = 1.2, cells: int = 100,
-                       contrasts: Sequence[float] = tuple(np.geomspace(1e7, 1e14, 15)),
-                       approach: Sequence[float] = tuple(np.geomspace(0.01, 2.0, 9)),
-                       png: Optional[PathLike] = None, json_path: Optional[PathLike] = None) -> Dict:
+def regularisation_map(
+    half_width: float = 0.15,
+    alpha: float = 1.2,
+    cells: int = 100,
+    contrasts: Sequence[float] = tuple(np.geomspace(1e7, 1e14, 15)),
+    approach: Sequence[float] = tuple(np.geomspace(0.01, 2.0, 9)),
+    png: Optional[PathLike] = None,
+    json_path: Optional[PathLike] = None,
+) -> Dict:
     """Map 3: the viscosity cap against its error, Newton iterations and
     conditioning on the slot at load alpha.
 
@@ -890,19 +1098,25 @@ def regularisation_map(half_width: float = 0.15, alpha: float = 1.2, cells: int 
     if not ref["converged"]:
         raise SolverError(f"regularisation_map: the reference cap {max(contrasts):.3g} did not converge")
     hot = hot_viscosity(temperature_chute(half_width, cells))
-    threshold = ref["max_viscosity"] / hot                    # eta*, as a contrast
+    threshold = ref["max_viscosity"] / hot  # eta*, as a contrast
     caps = sorted(set(float(c) for c in contrasts if c < max(contrasts)) | {threshold * math.exp(-d) for d in approach})
     rows = [_cap_row(half_width, cells, alpha, c) for c in caps] + [ref]
     ok = [r for r in rows if r["converged"]]
     for r in ok:
         r["flow_rate_error"] = abs(r["flow_rate"] / ref["flow_rate"] - 1.0)
         r["plug_velocity_error"] = abs(r["plug_velocity"] / ref["plug_velocity"] - 1.0)
-        r["distance"] = math.log(threshold / r["contrast"])   # D = ln(eta*/eta_max)
-    out = {"half_width": half_width, "alpha": alpha, "cells": cells, "rows": rows,
-           "reference_contrast": ref["contrast"], "reference_binding_cells": ref["binding_cells"],
-           "threshold_contrast": threshold,
-           "critical_contrast": critical_contrast(temperature_chute(half_width, cells), alpha),
-           "checks": _regularisation_checks(ok, threshold)}
+        r["distance"] = math.log(threshold / r["contrast"])  # D = ln(eta*/eta_max)
+    out = {
+        "half_width": half_width,
+        "alpha": alpha,
+        "cells": cells,
+        "rows": rows,
+        "reference_contrast": ref["contrast"],
+        "reference_binding_cells": ref["binding_cells"],
+        "threshold_contrast": threshold,
+        "critical_contrast": critical_contrast(temperature_chute(half_width, cells), alpha),
+        "checks": _regularisation_checks(ok, threshold),
+    }
     if png is not None:
         plot_regularisation_map(out, png)
     if json_path is not None:
@@ -916,18 +1130,27 @@ def _regularisation_checks(ok: List[Dict], threshold: float) -> Dict:
     err = [r["flow_rate_error"] for r in below]
     # Observed order in D over the two caps nearest the threshold.
     near = sorted((r for r in below if r["flow_rate_error"] > 0), key=lambda r: r["distance"])[:2]
-    order = (math.log(near[1]["flow_rate_error"] / near[0]["flow_rate_error"])
-             / math.log(near[1]["distance"] / near[0]["distance"])) if len(near) == 2 else math.nan
-    return {"smallest_converged_contrast": ok[0]["contrast"],
-            "error_monotone_below_threshold": bool(np.all(np.diff(err) < 0)) if len(err) > 1 else True,
-            "max_error_at_or_above_threshold": max((max(r["flow_rate_error"], r["plug_velocity_error"])
-                                                    for r in above), default=math.nan),
-            "binding_above_threshold": sum(r["binding_cells"] for r in above),
-            "order_near_threshold": order,
-            "iterations_below_threshold": [r["newton_iterations"] for r in below],
-            "iterations_above_threshold": sorted({r["newton_iterations"] for r in above}),
-            "condition_range": [min(r["jacobian_condition"] for r in ok), max(r["jacobian_condition"] for r in ok)],
-            "viscosity_ratio_range": [min(r["viscosity_ratio"] for r in ok), max(r["viscosity_ratio"] for r in ok)]}
+    order = (
+        (
+            math.log(near[1]["flow_rate_error"] / near[0]["flow_rate_error"])
+            / math.log(near[1]["distance"] / near[0]["distance"])
+        )
+        if len(near) == 2
+        else math.nan
+    )
+    return {
+        "smallest_converged_contrast": ok[0]["contrast"],
+        "error_monotone_below_threshold": bool(np.all(np.diff(err) < 0)) if len(err) > 1 else True,
+        "max_error_at_or_above_threshold": max(
+            (max(r["flow_rate_error"], r["plug_velocity_error"]) for r in above), default=math.nan
+        ),
+        "binding_above_threshold": sum(r["binding_cells"] for r in above),
+        "order_near_threshold": order,
+        "iterations_below_threshold": [r["newton_iterations"] for r in below],
+        "iterations_above_threshold": sorted({r["newton_iterations"] for r in above}),
+        "condition_range": [min(r["jacobian_condition"] for r in ok), max(r["jacobian_condition"] for r in ok)],
+        "viscosity_ratio_range": [min(r["viscosity_ratio"] for r in ok), max(r["viscosity_ratio"] for r in ok)],
+    }
 
 
 def plot_regularisation_map(m: Dict, path: PathLike) -> Path:
@@ -954,8 +1177,12 @@ def plot_regularisation_map(m: Dict, path: PathLike) -> Path:
     for b in bad:
         ax.axvline(b, color="0.8", lw=3, zorder=0)
     ax.plot([], [], color="0.8", lw=3, label="no steady state")
-    ax.set(xlabel="cap eta_max / (rho d^2 eta_0)", ylabel="relative error against the largest cap",
-           ylim=(floor / 3, 1.0), title="error (exactly 0 drawn at 1e-16)")
+    ax.set(
+        xlabel="cap eta_max / (rho d^2 eta_0)",
+        ylabel="relative error against the largest cap",
+        ylim=(floor / 3, 1.0),
+        title="error (exactly 0 drawn at 1e-16)",
+    )
     ax.legend(fontsize=7)
     ax = axes[1]
     below = sorted((r for r in ok if r["distance"] > 0), key=lambda r: r["distance"])
@@ -979,14 +1206,31 @@ def plot_regularisation_map(m: Dict, path: PathLike) -> Path:
     ax.legend(fontsize=8)
     for a in axes[2:]:
         a.axvline(m["threshold_contrast"], color="r", ls="--", lw=1)
-    fig.suptitle(f"Regularisation: granular-temperature slot b = {m['half_width']} m, alpha = {m['alpha']}, "
-                 f"{m['cells']} cells")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.suptitle(
+        f"Regularisation: granular-temperature slot b = {m['half_width']} m, alpha = {m['alpha']}, {m['cells']} cells"
+    )
+    _save_figure(plt, fig, path)
     return path
 
 
-__all__ = ["newton_map", "chute_newton_map", "incline_newton_map", "time_step_map", "regularisation_map",
-           "SlotBalance", "explicit_march", "largest_stable_step", "backward_euler", "critical_contrast",
-           "solve_point", "incline_point", "temperature_chute", "yield_stress_incline", "pressure_of",
-           "save_json", "plot_newton_map", "plot_time_step_map", "plot_regularisation_map"]
+__all__ = [
+    "newton_map",
+    "chute_newton_map",
+    "incline_newton_map",
+    "time_step_map",
+    "regularisation_map",
+    "SlotBalance",
+    "explicit_march",
+    "largest_stable_step",
+    "backward_euler",
+    "critical_contrast",
+    "solve_point",
+    "incline_point",
+    "temperature_chute",
+    "yield_stress_incline",
+    "pressure_of",
+    "save_json",
+    "plot_newton_map",
+    "plot_time_step_map",
+    "plot_regularisation_map",
+]

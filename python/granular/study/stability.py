@@ -88,8 +88,10 @@ def base_coefficients(law: FrictionLaw, I: Union[float, Sequence[float], np.ndar
     nu = I * np.asarray(law.dmu_dI(I), dtype=float) / mu
     m = mu * (1.0 - nu / 2.0)
     if np.any(m >= 1.0):
-        raise ValueError(f"m = mu (1 - nu/2) = {m.max():.4g} >= 1 at I = {I[np.argmax(m)]:.4g}: "
-                         "the pressure equation of the linearised problem is not elliptic")
+        raise ValueError(
+            f"m = mu (1 - nu/2) = {m.max():.4g} >= 1 at I = {I[np.argmax(m)]:.4g}: "
+            "the pressure equation of the linearised problem is not elliptic"
+        )
     return nu, m
 
 
@@ -127,8 +129,9 @@ class Box:
     def wavenumbers(self) -> Tuple[np.ndarray, np.ndarray]:
         """kx, ky of the lattice, (N, N) arrays in FFT order."""
         hx, hy = self.spacing
-        return np.meshgrid(2 * np.pi * np.fft.fftfreq(self.N, d=hx), 2 * np.pi * np.fft.fftfreq(self.N, d=hy),
-                           indexing="ij")
+        return np.meshgrid(
+            2 * np.pi * np.fft.fftfreq(self.N, d=hx), 2 * np.pi * np.fft.fftfreq(self.N, d=hy), indexing="ij"
+        )
 
 
 def _growth_symbol(nu, m, Kx, Ky, c, shear: float = 1.0) -> np.ndarray:
@@ -237,7 +240,7 @@ class LinearisedShear:
     def _velocity_terms(self, u, v):
         """Momentum right-hand sides (on the x- and y-faces) of the stresses
         of the velocity and the lift-up term."""
-        t11 = _dp(u, X, self.hx) - _dp(v, Y, self.hy)             # tau'_xx = -tau'_yy at centres (eta0 = 1)
+        t11 = _dp(u, X, self.hx) - _dp(v, Y, self.hy)  # tau'_xx = -tau'_yy at centres (eta0 = 1)
         s12 = self.nu * (_dm(u, Y, self.hy) + _dm(v, X, self.hx))  # 2 eta0 nu d'_xy at corners
         fu = _dm(t11, X, self.hx) + _dp(s12, Y, self.hy) - self.shear * _am(_ap(v, Y), X)
         fv = _dp(s12, X, self.hx) - _dm(t11, Y, self.hy)
@@ -304,8 +307,14 @@ class LinearisedShear:
         """max |growth| over the lattice modes and the batch (sets dt)."""
         return float(np.nanmax(np.abs(grid_growth(self.law, self.I, self.box, self.shear))))
 
-    def run(self, duration: float = DURATION, cfl: float = CFL, seed: int = 0,
-            initial: Optional[Tuple[np.ndarray, np.ndarray]] = None, fit_from: float = 0.5) -> "TransientRun":
+    def run(
+        self,
+        duration: float = DURATION,
+        cfl: float = CFL,
+        seed: int = 0,
+        initial: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+        fit_from: float = 0.5,
+    ) -> "TransientRun":
         """Integrate from noise (or `initial`) over `duration` shear times."""
         if not duration > 0 or not cfl > 0 or not 0 <= fit_from < 1:
             raise ValueError(f"need duration > 0, cfl > 0, 0 <= fit_from < 1; got {duration}, {cfl}, {fit_from}")
@@ -332,8 +341,18 @@ class LinearisedShear:
         t = np.linspace(0.0, duration, steps + 1)
         window = t >= fit_from * duration
         slope = np.polyfit(t[window], log_norm[window], 1)[0]
-        return TransientRun(law=self.law, I=self.I, box=self.box, t=t, log_norm=log_norm,
-                            growth=np.atleast_1d(slope), dt=dt, steps=steps, divergence=div_end, final=(u, v))
+        return TransientRun(
+            law=self.law,
+            I=self.I,
+            box=self.box,
+            t=t,
+            log_norm=log_norm,
+            growth=np.atleast_1d(slope),
+            dt=dt,
+            steps=steps,
+            divergence=div_end,
+            final=(u, v),
+        )
 
 
 def _norm(u, v) -> np.ndarray:
@@ -348,8 +367,9 @@ def _noise_table(seed: int) -> np.ndarray:
     """Complex Gaussian amplitudes for the integer wave vectors, by seed."""
     if seed not in _NOISE:
         rng = np.random.default_rng(seed)
-        _NOISE[seed] = rng.standard_normal((NOISE_MODES, NOISE_MODES)) \
-            + 1j * rng.standard_normal((NOISE_MODES, NOISE_MODES))
+        _NOISE[seed] = rng.standard_normal((NOISE_MODES, NOISE_MODES)) + 1j * rng.standard_normal(
+            (NOISE_MODES, NOISE_MODES)
+        )
     return _NOISE[seed]
 
 
@@ -362,16 +382,26 @@ class TransientRun:
     I: np.ndarray
     box: Box
     t: np.ndarray
-    log_norm: np.ndarray   # (steps + 1, len(I))
-    growth: np.ndarray     # (len(I),)
+    log_norm: np.ndarray  # (steps + 1, len(I))
+    growth: np.ndarray  # (len(I),)
     dt: float
     steps: int
-    divergence: float      # max |div u'| h at the end, for unit RMS velocity (round-off)
+    divergence: float  # max |div u'| h at the end, for unit RMS velocity (round-off)
     final: Tuple[np.ndarray, np.ndarray] = field(repr=False, default=None)
 
 
-def transient_run(law: FrictionLaw, I, N: int, *, aspect: float = ASPECT, height: float = HEIGHT,
-                  duration: float = DURATION, cfl: float = CFL, seed: int = 0, shear: float = 1.0) -> TransientRun:
+def transient_run(
+    law: FrictionLaw,
+    I,
+    N: int,
+    *,
+    aspect: float = ASPECT,
+    height: float = HEIGHT,
+    duration: float = DURATION,
+    cfl: float = CFL,
+    seed: int = 0,
+    shear: float = 1.0,
+) -> TransientRun:
     """Run the linearised problem at base inertial number(s) I on an N x N
     grid from grid-scale noise; see the module docstring."""
     return LinearisedShear(law, I, Box(N, aspect, height), shear=shear).run(duration, cfl, seed)
@@ -430,34 +460,66 @@ class StabilityMap:
                 mid = math.sqrt(lo * hi)
                 steps = abs(math.log(mid / edge)) / math.log(hi / lo)
                 if best is None or steps < best["steps"]:
-                    best = {"theory": edge, "numeric": mid, "bracket": [lo, hi], "steps": steps,
-                            "bracketed": lo <= edge <= hi}
-            out.append(best or {"theory": edge, "numeric": None, "bracket": None, "steps": math.inf,
-                                "bracketed": False})
+                    best = {
+                        "theory": edge,
+                        "numeric": mid,
+                        "bracket": [lo, hi],
+                        "steps": steps,
+                        "bracketed": lo <= edge <= hi,
+                    }
+            out.append(
+                best or {"theory": edge, "numeric": None, "bracket": None, "steps": math.inf, "bracketed": False}
+            )
         return out
 
     def as_dict(self) -> dict:
         """All the numbers, JSON-ready."""
-        return {"law": self.law.as_dict(), "I": self.I.tolist(), "N": list(self.N),
-                "growth": self.growth.tolist(), "dispersion": self.dispersion.tolist(),
-                "Q": self.Q.tolist(), "refinement": self.refinement.tolist(),
-                "ill_posed_numeric": self.ill_posed.tolist(), "ill_posed_theory": (self.Q > 0).tolist(),
-                "tol": self.tol, "theory_edges": self.theory_edges(),
-                "numeric_edges": [list(b) for b in self.numeric_edges()], "comparison": self.comparison(),
-                "steps": list(self.steps), "settings": self.settings}
+        return {
+            "law": self.law.as_dict(),
+            "I": self.I.tolist(),
+            "N": list(self.N),
+            "growth": self.growth.tolist(),
+            "dispersion": self.dispersion.tolist(),
+            "Q": self.Q.tolist(),
+            "refinement": self.refinement.tolist(),
+            "ill_posed_numeric": self.ill_posed.tolist(),
+            "ill_posed_theory": (self.Q > 0).tolist(),
+            "tol": self.tol,
+            "theory_edges": self.theory_edges(),
+            "numeric_edges": [list(b) for b in self.numeric_edges()],
+            "comparison": self.comparison(),
+            "steps": list(self.steps),
+            "settings": self.settings,
+        }
 
     @classmethod
     def from_dict(cls, data: dict, law: FrictionLaw) -> "StabilityMap":
         """The map back from :meth:`as_dict` (the law is not rebuilt from JSON)."""
-        return cls(law=law, I=np.asarray(data["I"], float), N=tuple(data["N"]),
-                   growth=np.asarray(data["growth"], float), dispersion=np.asarray(data["dispersion"], float),
-                   Q=np.asarray(data["Q"], float), tol=float(data["tol"]), settings=dict(data["settings"]),
-                   steps=tuple(data["steps"]))
+        return cls(
+            law=law,
+            I=np.asarray(data["I"], float),
+            N=tuple(data["N"]),
+            growth=np.asarray(data["growth"], float),
+            dispersion=np.asarray(data["dispersion"], float),
+            Q=np.asarray(data["Q"], float),
+            tol=float(data["tol"]),
+            settings=dict(data["settings"]),
+            steps=tuple(data["steps"]),
+        )
 
 
-def stability_map(law: FrictionLaw, I_values, N_values: Sequence[int] = (16, 32, 64, 128), *,
-                  aspect: float = ASPECT, height: float = HEIGHT, duration: float = DURATION, cfl: float = CFL,
-                  seed: int = 0, tol: float = REFINEMENT_TOL) -> StabilityMap:
+def stability_map(
+    law: FrictionLaw,
+    I_values,
+    N_values: Sequence[int] = (16, 32, 64, 128),
+    *,
+    aspect: float = ASPECT,
+    height: float = HEIGHT,
+    duration: float = DURATION,
+    cfl: float = CFL,
+    seed: int = 0,
+    tol: float = REFINEMENT_TOL,
+) -> StabilityMap:
     """Transient runs at every base I (increasing) on every grid N
     (increasing, at least two): one batched run per grid."""
     I = np.asarray(I_values, dtype=float)
@@ -473,13 +535,27 @@ def stability_map(law: FrictionLaw, I_values, N_values: Sequence[int] = (16, 32,
         growth[:, j] = run.growth
         dispersion[:, j] = np.nanmax(grid_growth(law, I, box), axis=(1, 2))
         steps.append(run.steps)
-    settings = {"aspect": aspect, "height": height, "duration": duration, "cfl": cfl, "seed": seed,
-                "fit": "least-squares slope of log RMS velocity over the second half of the run",
-                "units": "time 1/gd0, length sqrt(eta0/(rho gd0)), eta0 = mu(I0) p0/gd0",
-                "frozen": "wave vectors fixed (base advection gd0 y d/dx dropped; lift-up gd0 v' kept)"}
-    return StabilityMap(law=law, I=I, N=N, growth=growth, dispersion=dispersion,
-                        Q=np.asarray(law.ill_posedness_indicator(I), dtype=float), tol=float(tol),
-                        settings=settings, steps=tuple(steps))
+    settings = {
+        "aspect": aspect,
+        "height": height,
+        "duration": duration,
+        "cfl": cfl,
+        "seed": seed,
+        "fit": "least-squares slope of log RMS velocity over the second half of the run",
+        "units": "time 1/gd0, length sqrt(eta0/(rho gd0)), eta0 = mu(I0) p0/gd0",
+        "frozen": "wave vectors fixed (base advection gd0 y d/dx dropped; lift-up gd0 v' kept)",
+    }
+    return StabilityMap(
+        law=law,
+        I=I,
+        N=N,
+        growth=growth,
+        dispersion=dispersion,
+        Q=np.asarray(law.ill_posedness_indicator(I), dtype=float),
+        tol=float(tol),
+        settings=settings,
+        steps=tuple(steps),
+    )
 
 
 def save_json(maps: Dict[str, StabilityMap], path: Union[str, Path]) -> Path:
@@ -526,26 +602,36 @@ def _plot_map(ax, smap: StabilityMap, title: str, norm, cmap):
     return mesh
 
 
-def plot_maps(maps: Dict[str, StabilityMap], path: Union[str, Path],
-              representative: Sequence[Tuple[str, float]] = (), titles: Optional[Dict[str, str]] = None) -> Path:
+def plot_maps(
+    maps: Dict[str, StabilityMap],
+    path: Union[str, Path],
+    representative: Sequence[Tuple[str, float]] = (),
+    titles: Optional[Dict[str, str]] = None,
+) -> Path:
     """Figure: one panel per map (growth rate over I and N; hatched where
     the theory says ill posed; dashed: Q = 0; green: where the runs'
     growth rate starts rising with N), and a last panel of growth rate
     against N at the `representative` (map name, I) pairs (nearest I on the
     map), transient runs (solid) and dispersion relation (dotted), with an
     N^2 reference. `titles` maps map names to panel titles."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # pyplot's own backend choice (Agg without a display): setting one here
+    # would switch a notebook's.
     import matplotlib.pyplot as plt
     from matplotlib.colors import SymLogNorm
+
+    from granular.io.plot import save_figure
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     top = max(float(np.abs(m.growth).max()) for m in maps.values())
     norm, cmap = SymLogNorm(linthresh=1.0, vmin=-top, vmax=top, base=10), "RdBu_r"
-    fig, axes = plt.subplots(1, len(maps) + 1, figsize=(5.4 * (len(maps) + 1), 4.8), layout="constrained",
-                             gridspec_kw={"width_ratios": [1.2] * len(maps) + [1.0]})
+    fig, axes = plt.subplots(
+        1,
+        len(maps) + 1,
+        figsize=(5.4 * (len(maps) + 1), 4.8),
+        layout="constrained",
+        gridspec_kw={"width_ratios": [1.2] * len(maps) + [1.0]},
+    )
     handles = {}
     for ax, (name, smap) in zip(axes, maps.items()):
         mesh = _plot_map(ax, smap, (titles or {}).get(name, name), norm, cmap)
@@ -565,13 +651,20 @@ def plot_maps(maps: Dict[str, StabilityMap], path: Union[str, Path],
         i = int(np.argmin(np.abs(np.log(smap.I / representative[0][1]))))
         N = np.asarray(smap.N, float)
         ax.plot(N, smap.dispersion[i, -1] * (N / N[-1]) ** 2, "k--", lw=0.8, label="~ N^2")
-    ax.set(xscale="log", yscale="symlog", xlabel="grid N", ylabel="growth rate / gd0",
-           title="growth against refinement (dotted: dispersion)")
+    ax.set(
+        xscale="log",
+        yscale="symlog",
+        xlabel="grid N",
+        ylabel="growth rate / gd0",
+        title="growth against refinement (dotted: dispersion)",
+    )
     ax.set_xticks(list(next(iter(maps.values())).N))
     ax.set_xticklabels([str(n) for n in next(iter(maps.values())).N])
     ax.minorticks_off()
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.legend(fontsize=7)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    try:  # all at once (granular.io.plot.save_figure): never a half-written PNG
+        save_figure(fig, path, dpi=130, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return path

@@ -73,8 +73,10 @@ HOT_P = 0.95 * 1000.0 * G * HOT_B / 0.3
 HOT_TOLERANCES = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12)  # 1e-10: the scene's; 1e-12: the reference
 # Shear cell of MODELS 7 (mu(I) of the shear-cell beads assumed as in benchmarks/oned).
 CELL_BEADS = _materials.get("glass_beads_shear_cell").replace(mu_s=0.38, mu_2=0.64, I_0=0.279)
-CELL_REGIMES = {"regime A (500 Pa, sidewall friction)": (500.0, True),
-                "regime B (50 Pa, frictionless sidewalls)": (50.0, False)}
+CELL_REGIMES = {
+    "regime A (500 Pa, sidewall friction)": (500.0, True),
+    "regime B (50 Pa, frictionless sidewalls)": (50.0, False),
+}
 # Yield-stress incline (tests/python/test_yield_stress_chute.py): H = 20 d,
 # z0 = d, 25.5 deg, insulated; and the shear cell of regime A with the
 # granular-temperature model (Eyring constants assumed, as in the example).
@@ -122,7 +124,7 @@ def slot_closed_form(y: np.ndarray) -> tuple:
         return -s - K / a * np.log(mu_2 - a * s)
 
     def F2(s):  # int s I(a s) ds / I_0
-        return -s**2 / 2 + K * (-s / a - mu_2 / a**2 * np.log(mu_2 - a * s))
+        return -(s**2) / 2 + K * (-s / a - mu_2 / a**2 * np.log(mu_2 - a * s))
 
     u_w = (SLOT_Q / (2 * rho) - scale * (F2(b) - F2(y_s))) / b
     return u_w + scale * (F1(b) - F1(np.maximum(np.asarray(y, dtype=float), y_s))), u_w
@@ -142,10 +144,23 @@ def _vertical(model: str, grading: float, scalar: str) -> Callable[[int], dict]:
     from granular import VerticalChute
 
     def solve(n: int) -> dict:
-        r = VerticalChute(BEADS, half_width=SLOT_B, model=model, wall="coulomb", wall_friction=SLOT_MU_W,
-                          solid_fraction=PHI, cells=n, grading=grading).solve(flow_rate=SLOT_Q)
-        return {"grid": r["y"], "u": r["u"], "scalar": r.diagnostics[scalar],
-                "counters": {"evaluations": r.diagnostics["evaluations"]}}
+        r = VerticalChute(
+            BEADS,
+            half_width=SLOT_B,
+            model=model,
+            wall="coulomb",
+            wall_friction=SLOT_MU_W,
+            solid_fraction=PHI,
+            cells=n,
+            grading=grading,
+        ).solve(flow_rate=SLOT_Q)
+        return {
+            "grid": r["y"],
+            "u": r["u"],
+            "scalar": r.diagnostics[scalar],
+            "counters": {"evaluations": r.diagnostics["evaluations"]},
+        }
+
     return solve
 
 
@@ -153,32 +168,60 @@ def _incline(grading: float) -> Callable[[int], dict]:
     from granular import InclinedChute
 
     def solve(n: int) -> dict:
-        r = InclinedChute(BEADS, depth=INCLINE_H, angle=INCLINE_ANGLE, solid_fraction=PHI, cells=n,
-                          grading=grading).solve()
+        r = InclinedChute(
+            BEADS, depth=INCLINE_H, angle=INCLINE_ANGLE, solid_fraction=PHI, cells=n, grading=grading
+        ).solve()
         return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["surface_velocity"], "counters": {}}
+
     return solve
 
 
 def hot_chute(cells: int):
     from granular import VerticalChute
 
-    return VerticalChute("silo_hopper", half_width=HOT_B, model="granular_temperature", wall="no_slip",
-                         wall_temperature=HOT_THETA_W, cells=cells)
+    return VerticalChute(
+        "silo_hopper",
+        half_width=HOT_B,
+        model="granular_temperature",
+        wall="no_slip",
+        wall_temperature=HOT_THETA_W,
+        cells=cells,
+    )
 
 
 def _temperature(tolerance: float) -> Callable[[int], dict]:
     """The scene's native solve with the Newton tolerance exposed (the
     scene fixes it at 1e-10): the same arguments VerticalChute passes,
     read from the scene."""
+
     def solve(n: int) -> dict:
         c = hot_chute(n)
-        s = _cpp.fv.solve_temperature_chute(c.geometry, c.half_width, c.eyring._cpp, c.g, HOT_P, "fixed",
-                                            c.wall_temperature, c.wall.slip_length, c.cells, c.grading, 0.0,
-                                            float(tolerance), 200)
-        return {"grid": s["y"], "u": s["u"], "scalar": float(s["u"][0]),
-                "counters": {"newton_iterations": int(s["newton_iterations"]),
-                             "residual_evaluations": int(s["residual_evaluations"]),
-                             "continuation_steps": int(s["continuation_steps"])}}
+        s = _cpp.fv.solve_temperature_chute(
+            c.geometry,
+            c.half_width,
+            c.eyring._cpp,
+            c.g,
+            HOT_P,
+            "fixed",
+            c.wall_temperature,
+            c.wall.slip_length,
+            c.cells,
+            c.grading,
+            0.0,
+            float(tolerance),
+            200,
+        )
+        return {
+            "grid": s["y"],
+            "u": s["u"],
+            "scalar": float(s["u"][0]),
+            "counters": {
+                "newton_iterations": int(s["newton_iterations"]),
+                "residual_evaluations": int(s["residual_evaluations"]),
+                "continuation_steps": int(s["continuation_steps"]),
+            },
+        }
+
     return solve
 
 
@@ -190,10 +233,23 @@ def _shear_cell(pressure: float, friction: bool) -> Callable[[int], dict]:
 
     def solve(n: int) -> dict:
         d = CELL_BEADS.d
-        r = ShearCellProfile(CELL_BEADS, height=45 * d, gap=10 * d, velocity=0.1, pressure=pressure,
-                             sidewall=sidewall, solid_fraction=PHI, cells=n).solve()
-        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["bottom_shear_stress"],
-                "counters": {"shooting_evaluations": r.diagnostics["shooting_evaluations"]}}
+        r = ShearCellProfile(
+            CELL_BEADS,
+            height=45 * d,
+            gap=10 * d,
+            velocity=0.1,
+            pressure=pressure,
+            sidewall=sidewall,
+            solid_fraction=PHI,
+            cells=n,
+        ).solve()
+        return {
+            "grid": r["z"],
+            "u": r["u"],
+            "scalar": r.diagnostics["bottom_shear_stress"],
+            "counters": {"shooting_evaluations": r.diagnostics["shooting_evaluations"]},
+        }
+
     return solve
 
 
@@ -201,9 +257,11 @@ def _incline_closure(grading: float) -> Callable[[int], dict]:
     from granular import InclinedChute
 
     def solve(n: int) -> dict:
-        r = InclinedChute(BEADS, depth=INCLINE_H, angle=INCLINE_ANGLE, z0=BEADS.d, model="phi_closure", cells=n,
-                          grading=grading).solve()
+        r = InclinedChute(
+            BEADS, depth=INCLINE_H, angle=INCLINE_ANGLE, z0=BEADS.d, model="phi_closure", cells=n, grading=grading
+        ).solve()
         return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["surface_velocity"], "counters": {}}
+
     return solve
 
 
@@ -216,11 +274,26 @@ def _shear_cell_closure(n_unused: float = 0.0) -> Callable[[int], dict]:
 
     def solve(n: int) -> dict:
         d = beads.d
-        r = ShearCellProfile(beads, height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=sidewall,
-                             model="phi_closure", cells=n).solve()
-        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["bottom_shear_stress"],
-                "counters": {"shooting_evaluations": r.diagnostics["shooting_evaluations"],
-                             "closure_iterations": r.diagnostics["closure_iterations"]}}
+        r = ShearCellProfile(
+            beads,
+            height=45 * d,
+            gap=10 * d,
+            velocity=0.1,
+            pressure=500.0,
+            sidewall=sidewall,
+            model="phi_closure",
+            cells=n,
+        ).solve()
+        return {
+            "grid": r["z"],
+            "u": r["u"],
+            "scalar": r.diagnostics["bottom_shear_stress"],
+            "counters": {
+                "shooting_evaluations": r.diagnostics["shooting_evaluations"],
+                "closure_iterations": r.diagnostics["closure_iterations"],
+            },
+        }
+
     return solve
 
 
@@ -228,12 +301,24 @@ def _yield_incline(grading: float) -> Callable[[int], dict]:
     from granular import InclinedChute
 
     def solve(n: int) -> dict:
-        r = InclinedChute("dem_yield_stress", depth=YIELD_H, angle=YIELD_ANGLE, z0=YIELD_Z0, model="yield_stress",
-                          cells=n, grading=grading).solve()
+        r = InclinedChute(
+            "dem_yield_stress",
+            depth=YIELD_H,
+            angle=YIELD_ANGLE,
+            z0=YIELD_Z0,
+            model="yield_stress",
+            cells=n,
+            grading=grading,
+        ).solve()
         st = r.meta["solver_statistics"]
-        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["surface_velocity"],
-                # (a transient where Newton failed adds its steps)
-                "counters": {k: int(st.get(k, 0)) for k in ("newton_iterations", "residual_evaluations", "steps")}}
+        return {
+            "grid": r["z"],
+            "u": r["u"],
+            "scalar": r.diagnostics["surface_velocity"],
+            # (a transient where Newton failed adds its steps)
+            "counters": {k: int(st.get(k, 0)) for k in ("newton_iterations", "residual_evaluations", "steps")},
+        }
+
     return solve
 
 
@@ -246,100 +331,224 @@ def _shear_cell_temperature(grading: float) -> Callable[[int], dict]:
 
     def solve(n: int) -> dict:
         d = beads.d
-        r = ShearCellProfile(beads, height=45 * d, gap=10 * d, velocity=0.1, pressure=500.0, sidewall=sidewall,
-                             model="granular_temperature", cells=n, grading=grading).solve()
-        return {"grid": r["z"], "u": r["u"], "scalar": r.diagnostics["bottom_shear_stress"],
-                "counters": {"newton_iterations": r.diagnostics["newton_iterations"],
-                             "continuation_steps": r.diagnostics["continuation_steps"]}}
+        r = ShearCellProfile(
+            beads,
+            height=45 * d,
+            gap=10 * d,
+            velocity=0.1,
+            pressure=500.0,
+            sidewall=sidewall,
+            model="granular_temperature",
+            cells=n,
+            grading=grading,
+        ).solve()
+        return {
+            "grid": r["z"],
+            "u": r["u"],
+            "scalar": r.diagnostics["bottom_shear_stress"],
+            "counters": {
+                "newton_iterations": r.diagnostics["newton_iterations"],
+                "continuation_steps": r.diagnostics["continuation_steps"],
+            },
+        }
+
     return solve
 
 
 def one_d_cases(quick: bool) -> Dict[str, Case]:
     """The 1D scenes and models, coarse to fine (cells doubling: nested grids)."""
     ladder = lambda lo, k: [lo * 2**i for i in range(k)]  # noqa: E731
-    slot = {"material": "glass_beads", "half_width": SLOT_B, "wall": "coulomb", "wall_friction": SLOT_MU_W,
-            "flow_rate": SLOT_Q, "solid_fraction": PHI}
+    slot = {
+        "material": "glass_beads",
+        "half_width": SLOT_B,
+        "wall": "coulomb",
+        "wall_friction": SLOT_MU_W,
+        "flow_rate": SLOT_Q,
+        "solid_fraction": PHI,
+    }
     out = [
-        Case("vertical_chute_mu_i", "Vertical chute, mu(I), Coulomb wall: closed form",
-             # (closed form: the grids need not be nested; the error reaches
-             # round-off within a few dozen cells, so sample them densely)
-             [4, 6, 8, 12] if quick else [4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 28, 32],
-             [Line("graded grid (2, default)", _vertical("mu_i", 2.0, "slip_velocity"), default=True),
-              Line("uniform grid", _vertical("mu_i", 0.0, "slip_velocity"))],
-             "slip_velocity", 10.0, "5-point Gauss-Legendre per cell (order 2 x 5) on a smooth integrand, "
-             "split at the plug edge; the pressure is exact (Coulomb wall)",
-             closed_form=slot_closed_form, scene={**slot, "model": "mu_i"}),
-        Case("vertical_chute_phi_closure", "Vertical chute, phi closure, Coulomb wall: Richardson",
-             ladder(128, 4) if quick else ladder(16, 8),
-             [Line("graded grid (2, default)", _vertical("phi_closure", 2.0, "pressure"), default=True),
-              Line("uniform grid", _vertical("phi_closure", 0.0, "pressure"))],
-             "pressure", 4.0, "RK4 table of the stress (4 steps per cell, at least 200: below 50 cells the "
-             "table does not refine), cubic Hermite between its points, Gauss-Legendre for u; 4 where the "
-             "stress slope is smooth, but phi(I) has a corner at the plug edge (I = 0)",
-             scene={**slot, "model": "phi_closure", "phi_max": BEADS.phi_max, "phi_min": BEADS.phi_min}),
-        Case("vertical_chute_temperature", "Vertical chute, granular temperature, no-slip wall: Richardson",
-             ladder(50, 4) if quick else ladder(25, 8),
-             [Line(f"Newton tol {tol:.0e}" + (" (default)" if tol == 1e-10 else "")
-                   + (" (reference)" if tol == HOT_TOLERANCES[-1] else ""), _temperature(tol),
-                   default=tol == 1e-10, reference_from=f"Newton tol {HOT_TOLERANCES[-1]:.0e} (reference)")
-              for tol in HOT_TOLERANCES],
-             "plug_velocity", 2.0, "cell-centred finite volumes for the theta balance, banded Newton (KINSOL) "
-             "to a scaled residual tolerance",
-             scene={"material": "silo_hopper", "half_width": HOT_B, "wall": "no_slip",
-                    "wall_temperature": HOT_THETA_W, "pressure": HOT_P, "grading": 2.0},
-             timed="the native solve (granular._cpp.fv.solve_temperature_chute, the Result not built), "
-                   "with the tolerance the scene leaves fixed"),
-        Case("inclined_chute_bagnold", "Inclined chute, mu(I), no-slip base: Bagnold closed form",
-             ladder(8, 4) if quick else ladder(4, 10),
-             [Line("graded grid (1.5, default)", _incline(1.5), default=True),
-              Line("uniform grid", _incline(0.0))],
-             "surface_velocity", 1.5, "5-point Gauss-Legendre per cell, but the shear rate ~ (H - z)^(1/2) "
-             "at the free surface: the top cell errs as h^1.5",
-             closed_form=bagnold, scene={"material": "glass_beads", "depth": INCLINE_H, "angle": INCLINE_ANGLE,
-                                         "z0": 0.0, "base": "no_slip", "solid_fraction": PHI}),
-        Case("shear_cell", "Shear-cell depth profile, mu(I): Richardson",
-             ladder(50, 4) if quick else ladder(25, 7),
-             [Line(label, _shear_cell(P, friction), default=label.startswith("regime A"))
-              for label, (P, friction) in CELL_REGIMES.items()],
-             "bottom_shear_stress", 4.0, "RK4 shooting on the bottom shear stress (Brent), each cell refined "
-             "by step doubling until two resolutions agree to 1e-10: once that binds, the tolerance and "
-             "not the cell count sets the error",
-             scene={"material": "glass_beads_shear_cell (mu_s 0.38, mu_2 0.64, I_0 0.279)",
-                    "height": 45 * CELL_BEADS.d, "gap": 10 * CELL_BEADS.d, "velocity": 0.1,
-                    "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0) in regime A"}),
-        Case("inclined_chute_yield_stress", "Inclined chute, yield-stress model, insulated: Richardson",
-             ladder(25, 4) if quick else ladder(25, 7),
-             [Line("graded grid (1.5, default)", _yield_incline(1.5), default=True),
-              Line("uniform grid", _yield_incline(0.0))],
-             "surface_velocity", 2.0, "cell-centred finite volumes for ln T, face shear rates from the "
-             "regularised law, banded Newton with pseudo-transient continuation (a transient where Newton "
-             "fails)", scene={"material": "dem_yield_stress", "depth": YIELD_H, "z0": YIELD_Z0,
-                              "angle": YIELD_ANGLE, "base_energy": "insulated", "surface_energy": "insulated"}),
-        Case("inclined_chute_phi_closure", "Inclined chute, phi closure, z0 = d: Richardson",
-             ladder(25, 4) if quick else ladder(25, 8),
-             [Line("graded grid (1.5, default)", _incline_closure(1.5), default=True),
-              Line("uniform grid", _incline_closure(0.0))],
-             "surface_velocity", 2.0, "RK4 (8 steps a cell) for the overburden and cubic Hermite between "
-             "faces (4), but phi(I) has a corner at the plug edge, inside a cell of the overburden table: 2 at "
-             "best there; 5-point Gauss-Legendre for u, split at the plug edge",
-             scene={"material": "glass_beads", "depth": INCLINE_H, "angle": INCLINE_ANGLE, "z0": BEADS.d,
-                    "model": "phi_closure"}),
-        Case("shear_cell_phi_closure", "Shear-cell depth profile, phi closure: Richardson",
-             ladder(50, 4) if quick else ladder(25, 7),
-             [Line("regime A (500 Pa, sidewall friction)", _shear_cell_closure(), default=True)],
-             "bottom_shear_stress", 2.0, "fixed-point passes on sigma_zz, built by the trapezoid rule from phi "
-             "at the faces (order 2), each pass an RK4 shooting solve",
-             scene={"material": "glass_beads_shear_cell (phi_max 0.62, phi_min 0.55 assumed)",
-                    "height": 45 * CELL_BEADS.d, "gap": 10 * CELL_BEADS.d, "velocity": 0.1, "pressure": 500.0}),
-        Case("shear_cell_temperature", "Shear-cell depth profile, granular temperature: Richardson",
-             ladder(50, 4) if quick else ladder(25, 7),
-             [Line("graded grid (2.5, default)", _shear_cell_temperature(2.5), default=True),
-              Line("graded grid (1.5)", _shear_cell_temperature(1.5))],
-             "bottom_shear_stress", 2.0, "finite volumes (sigma_zx at faces, u and ln theta at centres) in one "
-             "banded Newton system with pseudo-transient continuation",
-             scene={"material": "glass_beads_shear_cell (Eyring constants assumed)", "height": 45 * CELL_BEADS.d,
-                    "gap": 10 * CELL_BEADS.d, "velocity": 0.1, "pressure": 500.0,
-                    "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0)"}),
+        Case(
+            "vertical_chute_mu_i",
+            "Vertical chute, mu(I), Coulomb wall: closed form",
+            # (closed form: the grids need not be nested; the error reaches
+            # round-off within a few dozen cells, so sample them densely)
+            [4, 6, 8, 12] if quick else [4, 5, 6, 7, 8, 10, 12, 14, 16, 20, 24, 28, 32],
+            [
+                Line("graded grid (2, default)", _vertical("mu_i", 2.0, "slip_velocity"), default=True),
+                Line("uniform grid", _vertical("mu_i", 0.0, "slip_velocity")),
+            ],
+            "slip_velocity",
+            10.0,
+            "5-point Gauss-Legendre per cell (order 2 x 5) on a smooth integrand, "
+            "split at the plug edge; the pressure is exact (Coulomb wall)",
+            closed_form=slot_closed_form,
+            scene={**slot, "model": "mu_i"},
+        ),
+        Case(
+            "vertical_chute_phi_closure",
+            "Vertical chute, phi closure, Coulomb wall: Richardson",
+            ladder(128, 4) if quick else ladder(16, 8),
+            [
+                Line("graded grid (2, default)", _vertical("phi_closure", 2.0, "pressure"), default=True),
+                Line("uniform grid", _vertical("phi_closure", 0.0, "pressure")),
+            ],
+            "pressure",
+            4.0,
+            "RK4 table of the stress (4 steps per cell, at least 200: below 50 cells the "
+            "table does not refine), cubic Hermite between its points, Gauss-Legendre for u; 4 where the "
+            "stress slope is smooth, but phi(I) has a corner at the plug edge (I = 0)",
+            scene={**slot, "model": "phi_closure", "phi_max": BEADS.phi_max, "phi_min": BEADS.phi_min},
+        ),
+        Case(
+            "vertical_chute_temperature",
+            "Vertical chute, granular temperature, no-slip wall: Richardson",
+            ladder(50, 4) if quick else ladder(25, 8),
+            [
+                Line(
+                    f"Newton tol {tol:.0e}"
+                    + (" (default)" if tol == 1e-10 else "")
+                    + (" (reference)" if tol == HOT_TOLERANCES[-1] else ""),
+                    _temperature(tol),
+                    default=tol == 1e-10,
+                    reference_from=f"Newton tol {HOT_TOLERANCES[-1]:.0e} (reference)",
+                )
+                for tol in HOT_TOLERANCES
+            ],
+            "plug_velocity",
+            2.0,
+            "cell-centred finite volumes for the theta balance, banded Newton (KINSOL) to a scaled residual tolerance",
+            scene={
+                "material": "silo_hopper",
+                "half_width": HOT_B,
+                "wall": "no_slip",
+                "wall_temperature": HOT_THETA_W,
+                "pressure": HOT_P,
+                "grading": 2.0,
+            },
+            timed="the native solve (granular._cpp.fv.solve_temperature_chute, the Result not built), "
+            "with the tolerance the scene leaves fixed",
+        ),
+        Case(
+            "inclined_chute_bagnold",
+            "Inclined chute, mu(I), no-slip base: Bagnold closed form",
+            ladder(8, 4) if quick else ladder(4, 10),
+            [Line("graded grid (1.5, default)", _incline(1.5), default=True), Line("uniform grid", _incline(0.0))],
+            "surface_velocity",
+            1.5,
+            "5-point Gauss-Legendre per cell, but the shear rate ~ (H - z)^(1/2) "
+            "at the free surface: the top cell errs as h^1.5",
+            closed_form=bagnold,
+            scene={
+                "material": "glass_beads",
+                "depth": INCLINE_H,
+                "angle": INCLINE_ANGLE,
+                "z0": 0.0,
+                "base": "no_slip",
+                "solid_fraction": PHI,
+            },
+        ),
+        Case(
+            "shear_cell",
+            "Shear-cell depth profile, mu(I): Richardson",
+            ladder(50, 4) if quick else ladder(25, 7),
+            [
+                Line(label, _shear_cell(P, friction), default=label.startswith("regime A"))
+                for label, (P, friction) in CELL_REGIMES.items()
+            ],
+            "bottom_shear_stress",
+            4.0,
+            "RK4 shooting on the bottom shear stress (Brent), each cell refined "
+            "by step doubling until two resolutions agree to 1e-10: once that binds, the tolerance and "
+            "not the cell count sets the error",
+            scene={
+                "material": "glass_beads_shear_cell (mu_s 0.38, mu_2 0.64, I_0 0.279)",
+                "height": 45 * CELL_BEADS.d,
+                "gap": 10 * CELL_BEADS.d,
+                "velocity": 0.1,
+                "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0) in regime A",
+            },
+        ),
+        Case(
+            "inclined_chute_yield_stress",
+            "Inclined chute, yield-stress model, insulated: Richardson",
+            ladder(25, 4) if quick else ladder(25, 7),
+            [
+                Line("graded grid (1.5, default)", _yield_incline(1.5), default=True),
+                Line("uniform grid", _yield_incline(0.0)),
+            ],
+            "surface_velocity",
+            2.0,
+            "cell-centred finite volumes for ln T, face shear rates from the "
+            "regularised law, banded Newton with pseudo-transient continuation (a transient where Newton "
+            "fails)",
+            scene={
+                "material": "dem_yield_stress",
+                "depth": YIELD_H,
+                "z0": YIELD_Z0,
+                "angle": YIELD_ANGLE,
+                "base_energy": "insulated",
+                "surface_energy": "insulated",
+            },
+        ),
+        Case(
+            "inclined_chute_phi_closure",
+            "Inclined chute, phi closure, z0 = d: Richardson",
+            ladder(25, 4) if quick else ladder(25, 8),
+            [
+                Line("graded grid (1.5, default)", _incline_closure(1.5), default=True),
+                Line("uniform grid", _incline_closure(0.0)),
+            ],
+            "surface_velocity",
+            2.0,
+            "RK4 (8 steps a cell) for the overburden and cubic Hermite between "
+            "faces (4), but phi(I) has a corner at the plug edge, inside a cell of the overburden table: 2 at "
+            "best there; 5-point Gauss-Legendre for u, split at the plug edge",
+            scene={
+                "material": "glass_beads",
+                "depth": INCLINE_H,
+                "angle": INCLINE_ANGLE,
+                "z0": BEADS.d,
+                "model": "phi_closure",
+            },
+        ),
+        Case(
+            "shear_cell_phi_closure",
+            "Shear-cell depth profile, phi closure: Richardson",
+            ladder(50, 4) if quick else ladder(25, 7),
+            [Line("regime A (500 Pa, sidewall friction)", _shear_cell_closure(), default=True)],
+            "bottom_shear_stress",
+            2.0,
+            "fixed-point passes on sigma_zz, built by the trapezoid rule from phi "
+            "at the faces (order 2), each pass an RK4 shooting solve",
+            scene={
+                "material": "glass_beads_shear_cell (phi_max 0.62, phi_min 0.55 assumed)",
+                "height": 45 * CELL_BEADS.d,
+                "gap": 10 * CELL_BEADS.d,
+                "velocity": 0.1,
+                "pressure": 500.0,
+            },
+        ),
+        Case(
+            "shear_cell_temperature",
+            "Shear-cell depth profile, granular temperature: Richardson",
+            ladder(50, 4) if quick else ladder(25, 7),
+            [
+                Line("graded grid (2.5, default)", _shear_cell_temperature(2.5), default=True),
+                Line("graded grid (1.5)", _shear_cell_temperature(1.5)),
+            ],
+            "bottom_shear_stress",
+            2.0,
+            "finite volumes (sigma_zx at faces, u and ln theta at centres) in one "
+            "banded Newton system with pseudo-transient continuation",
+            scene={
+                "material": "glass_beads_shear_cell (Eyring constants assumed)",
+                "height": 45 * CELL_BEADS.d,
+                "gap": 10 * CELL_BEADS.d,
+                "velocity": 0.1,
+                "pressure": 500.0,
+                "sidewall": "SaturatingWallFriction(0.5, 0.01, 1.0)",
+            },
+        ),
     ]
     return {c.name: c for c in out}
 
@@ -405,8 +614,15 @@ def richardson(runs: Sequence[dict]) -> dict:
     u = fine + (fine - medium) / (2.0**order_u - 1.0) if _usable(order_u) else fine
     order_s = _order(a["scalar"], b["scalar"], c["scalar"])
     s = c["scalar"] + (c["scalar"] - b["scalar"]) / (2.0**order_s - 1.0) if _usable(order_s) else c["scalar"]
-    return {"grid": b["grid"], "u": u, "scalar": float(s), "order_u": order_u, "extrapolated_u": _usable(order_u),
-            "order_scalar": order_s, "extrapolated_scalar": _usable(order_s)}
+    return {
+        "grid": b["grid"],
+        "u": u,
+        "scalar": float(s),
+        "order_u": order_u,
+        "extrapolated_u": _usable(order_u),
+        "order_scalar": order_s,
+        "extrapolated_scalar": _usable(order_s),
+    }
 
 
 def _error_against(run: dict, ref: dict) -> float:
@@ -417,8 +633,9 @@ def _error_against(run: dict, ref: dict) -> float:
     return _rel_max(run["u"], _restrict(ref, run["grid"]))
 
 
-def fit_order(x: Sequence[float], err: Sequence[Optional[float]], floor: float = FLOOR,
-              points: int = FIT_POINTS) -> dict:
+def fit_order(
+    x: Sequence[float], err: Sequence[Optional[float]], floor: float = FLOOR, points: int = FIT_POINTS
+) -> dict:
     """Least-squares slope of log error against log x (cells, or force
     intervals) over the finest ``points`` errors above ``floor``:
     error ~ x^-order. Local orders between successive points too."""
@@ -428,8 +645,11 @@ def fit_order(x: Sequence[float], err: Sequence[Optional[float]], floor: float =
         local = np.log(e[:-1] / e[1:]) / np.log(x[1:] / x[:-1])
     idx = np.flatnonzero(np.isfinite(e) & (e > floor))[-points:]
     order = float(-np.polyfit(np.log(x[idx]), np.log(e[idx]), 1)[0]) if idx.size >= 2 else None
-    return {"observed_order": order, "fit_range": x[idx].tolist(),
-            "local_orders": [float(v) if np.isfinite(v) else None for v in local]}
+    return {
+        "observed_order": order,
+        "fit_range": x[idx].tolist(),
+        "local_orders": [float(v) if np.isfinite(v) else None for v in local],
+    }
 
 
 def check_reference(line: Line, ref: dict, cells: int, coarse_cells: int, coarse_error: float) -> dict:
@@ -440,9 +660,13 @@ def check_reference(line: Line, ref: dict, cells: int, coarse_cells: int, coarse
     fine = line.solve(cells)
     diff = _error_against(fine, ref)
     predicted = coarse_error * (coarse_cells / cells) ** ref["order_u"] if ref["extrapolated_u"] else None
-    return {"cells": cells, "u_difference": diff, "u_difference_predicted": predicted,
-            "ratio_to_predicted": diff / predicted if predicted else None,
-            "scalar_difference": _rel(ref["scalar"], fine["scalar"])}
+    return {
+        "cells": cells,
+        "u_difference": diff,
+        "u_difference_predicted": predicted,
+        "ratio_to_predicted": diff / predicted if predicted else None,
+        "scalar_difference": _rel(ref["scalar"], fine["scalar"]),
+    }
 
 
 def _line_record(case: Case, line: Line, runs: List[dict], ref: Optional[dict], fit_points: int) -> dict:
@@ -461,14 +685,21 @@ def _line_record(case: Case, line: Line, runs: List[dict], ref: Optional[dict], 
             err.append(_error_against(run, ref))
             s_ref = ref["scalar"]
         serr.append(_rel(run["scalar"], s_ref))
-    cells = list(case.cells[:len(shown)])
+    cells = list(case.cells[: len(shown)])
     fit, sfit = fit_order(cells, err, points=fit_points), fit_order(cells, serr, points=fit_points)
     counters = {k: [r["counters"][k] for r in shown] for k in runs[0]["counters"]}
-    return {"default": line.default, "cells": cells, "error": err, f"{case.scalar}_error": serr,
-            "time_s": [r["time_s"] for r in shown], **counters, **fit,
-            f"observed_order_{case.scalar}": sfit["observed_order"],
-            "reference_runs_cells": list(case.cells[-2:]) if own else [],
-            "reference_runs_time_s": [r["time_s"] for r in runs[-2:]] if own else []}
+    return {
+        "default": line.default,
+        "cells": cells,
+        "error": err,
+        f"{case.scalar}_error": serr,
+        "time_s": [r["time_s"] for r in shown],
+        **counters,
+        **fit,
+        f"observed_order_{case.scalar}": sfit["observed_order"],
+        "reference_runs_cells": list(case.cells[-2:]) if own else [],
+        "reference_runs_time_s": [r["time_s"] for r in runs[-2:]] if own else [],
+    }
 
 
 def _reference_record(case: Case, refs: Dict[str, dict], lines: Dict[str, dict], check_factor: int) -> dict:
@@ -478,15 +709,20 @@ def _reference_record(case: Case, refs: Dict[str, dict], lines: Dict[str, dict],
     for label, r in refs.items():
         line = next(x for x in case.lines if x.label == label)
         per_line[label] = {
-            "from_cells": list(case.cells[-2:]), "order_used_u": r["order_u"], "extrapolated_u": r["extrapolated_u"],
-            f"order_used_{case.scalar}": r["order_scalar"], f"extrapolated_{case.scalar}": r["extrapolated_scalar"],
-            "check": check_reference(line, r, check_factor * case.cells[-1], case.cells[-2],
-                                     lines[label]["error"][-1])}
-    return {"kind": "Richardson",
-            "description": "from the two finest runs of the line, with the order observed on its three finest "
-                           f"(nested grids); where that order is outside {list(ORDER_RANGE)}, the finest run "
-                           "itself (not extrapolated)",
-            "per_line": per_line}
+            "from_cells": list(case.cells[-2:]),
+            "order_used_u": r["order_u"],
+            "extrapolated_u": r["extrapolated_u"],
+            f"order_used_{case.scalar}": r["order_scalar"],
+            f"extrapolated_{case.scalar}": r["extrapolated_scalar"],
+            "check": check_reference(line, r, check_factor * case.cells[-1], case.cells[-2], lines[label]["error"][-1]),
+        }
+    return {
+        "kind": "Richardson",
+        "description": "from the two finest runs of the line, with the order observed on its three finest "
+        f"(nested grids); where that order is outside {list(ORDER_RANGE)}, the finest run "
+        "itself (not extrapolated)",
+        "per_line": per_line,
+    }
 
 
 def measure_case(case: Case, repeats: int, min_time: float, fit_points: int, check_factor: int) -> dict:
@@ -505,13 +741,25 @@ def measure_case(case: Case, repeats: int, min_time: float, fit_points: int, che
             source = line.reference_from or line.label
             if source not in refs:
                 refs[source] = richardson(runs[source])
-    lines = {line.label: _line_record(case, line, runs[line.label], refs.get(line.reference_from or line.label),
-                                      fit_points) for line in case.lines}
+    lines = {
+        line.label: _line_record(case, line, runs[line.label], refs.get(line.reference_from or line.label), fit_points)
+        for line in case.lines
+    }
     default = next(line.label for line in case.lines if line.default)
-    return {"title": case.title, "scene": case.scene, "resolution": "cells", "error_norm": ERROR_NORM,
-            "scalar": case.scalar, "reference": _reference_record(case, refs, lines, check_factor),
-            "expected_order": case.expected_order, "expected_note": case.expected_note, "timed": case.timed,
-            "default_line": default, "observed_order": lines[default]["observed_order"], "lines": lines}
+    return {
+        "title": case.title,
+        "scene": case.scene,
+        "resolution": "cells",
+        "error_norm": ERROR_NORM,
+        "scalar": case.scalar,
+        "reference": _reference_record(case, refs, lines, check_factor),
+        "expected_order": case.expected_order,
+        "expected_note": case.expected_note,
+        "timed": case.timed,
+        "default_line": default,
+        "observed_order": lines[default]["observed_order"],
+        "lines": lines,
+    }
 
 
 # ---------------------------------------------------------------- stochastic wall
@@ -540,8 +788,10 @@ def stochastic_case(quick: bool) -> dict:
     durations = [100.0 * 4**k for k in range(4 if quick else 6)]
     grains = [16 * 4**k for k in range(4 if quick else 5)]
     fixed_duration = 400.0 if quick else 1600.0
-    plan = {"64 grains, longer runs (default)": [(64, D) for D in durations],
-            f"duration {fixed_duration:g}, more grains": [(g, fixed_duration) for g in grains]}
+    plan = {
+        "64 grains, longer runs (default)": [(64, D) for D in durations],
+        f"duration {fixed_duration:g}, more grains": [(g, fixed_duration) for g in grains],
+    }
     lines = {}
     for label, points in plan.items():
         rows = []
@@ -554,39 +804,60 @@ def stochastic_case(quick: bool) -> dict:
                 rel.extend(r.fields["V_mean"] / V_ref - 1.0)
                 est.extend(r.fields["V_mean_err"] / V_ref)
                 intervals = int(r.fields["segments"].sum())
-            rows.append({"grains": g, "duration": D, "intervals": intervals, "time_s": statistics.median(secs),
-                         "error": float(np.sqrt(np.mean(np.square(rel)))),
-                         "estimated_standard_error": float(np.sqrt(np.mean(np.square(est)))),
-                         # mean over seeds, per T': a bias shows as a deviation
-                         # that more samples do not shrink
-                         "mean_deviation": np.mean(np.reshape(rel, (len(seeds), len(T))), axis=0).tolist()})
+            rows.append(
+                {
+                    "grains": g,
+                    "duration": D,
+                    "intervals": intervals,
+                    "time_s": statistics.median(secs),
+                    "error": float(np.sqrt(np.mean(np.square(rel)))),
+                    "estimated_standard_error": float(np.sqrt(np.mean(np.square(est)))),
+                    # mean over seeds, per T': a bias shows as a deviation
+                    # that more samples do not shrink
+                    "mean_deviation": np.mean(np.reshape(rel, (len(seeds), len(T))), axis=0).tolist(),
+                }
+            )
         x = [r["intervals"] for r in rows]
         fit = fit_order(x, [r["error"] for r in rows], floor=0.0, points=len(rows))
-        lines[label] = {"default": label.endswith("(default)"), "force_intervals": x,
-                        "grains": [r["grains"] for r in rows], "duration": [r["duration"] for r in rows],
-                        "error": [r["error"] for r in rows], "time_s": [r["time_s"] for r in rows],
-                        "estimated_standard_error": [r["estimated_standard_error"] for r in rows],
-                        "mean_deviation_per_T_prime": [r["mean_deviation"] for r in rows], **fit}
+        lines[label] = {
+            "default": label.endswith("(default)"),
+            "force_intervals": x,
+            "grains": [r["grains"] for r in rows],
+            "duration": [r["duration"] for r in rows],
+            "error": [r["error"] for r in rows],
+            "time_s": [r["time_s"] for r in rows],
+            "estimated_standard_error": [r["estimated_standard_error"] for r in rows],
+            "mean_deviation_per_T_prime": [r["mean_deviation"] for r in rows],
+            **fit,
+        }
     default = next(k for k, v in lines.items() if v["default"])
-    return {"title": "Stochastic wall model, mean slip velocity at imposed T': long-run reference",
-            "scene": {"model": StochasticWall().parameters(), "T_prime": T, "seeds": seeds, "blocks": 16},
-            "resolution": "force_intervals",
-            "error_norm": "RMS over seeds and T' of |V'_ave / V'_ref - 1| (V'_ave: mean slip velocity at "
-                          "imposed T', i.e. the mean friction law T'(V'))",
-            "scalar": None,
-            "notes": "estimated_standard_error: RMS of the runs' own standard errors (V_mean_err, from "
-                     "blocks) over V'_ref; mean_deviation_per_T_prime: mean over the seeds of V'_ave/V'_ref - 1 "
-                     "for each T' (a bias shows as a deviation that more samples do not shrink)",
-            "reference": {"kind": "long run", "description": f"one independent run (seed 10^6) of {ref_grains} "
-                          f"grains x duration {ref_duration:g} per T'",
-                          "V_mean": V_ref.tolist(),
-                          "relative_standard_error": (ref.fields["V_mean_err"] / V_ref).tolist(),
-                          "force_intervals": int(ref.fields["segments"].sum()), "time_s": ref_time},
-            "expected_order": 0.5, "expected_note": "Monte Carlo: the integrator is exact (no step error), the "
-            "statistical error falls as (force intervals)^-1/2; order = -slope of log error vs log intervals",
-            "timed": f"StochasticWall.run (one call per seed, median); constructing the model costs "
-                     f"{construct:.3f} s once, not timed", "default_line": default,
-            "observed_order": lines[default]["observed_order"], "lines": lines}
+    return {
+        "title": "Stochastic wall model, mean slip velocity at imposed T': long-run reference",
+        "scene": {"model": StochasticWall().parameters(), "T_prime": T, "seeds": seeds, "blocks": 16},
+        "resolution": "force_intervals",
+        "error_norm": "RMS over seeds and T' of |V'_ave / V'_ref - 1| (V'_ave: mean slip velocity at "
+        "imposed T', i.e. the mean friction law T'(V'))",
+        "scalar": None,
+        "notes": "estimated_standard_error: RMS of the runs' own standard errors (V_mean_err, from "
+        "blocks) over V'_ref; mean_deviation_per_T_prime: mean over the seeds of V'_ave/V'_ref - 1 "
+        "for each T' (a bias shows as a deviation that more samples do not shrink)",
+        "reference": {
+            "kind": "long run",
+            "description": f"one independent run (seed 10^6) of {ref_grains} grains x duration {ref_duration:g} per T'",
+            "V_mean": V_ref.tolist(),
+            "relative_standard_error": (ref.fields["V_mean_err"] / V_ref).tolist(),
+            "force_intervals": int(ref.fields["segments"].sum()),
+            "time_s": ref_time,
+        },
+        "expected_order": 0.5,
+        "expected_note": "Monte Carlo: the integrator is exact (no step error), the "
+        "statistical error falls as (force intervals)^-1/2; order = -slope of log error vs log intervals",
+        "timed": f"StochasticWall.run (one call per seed, median); constructing the model costs "
+        f"{construct:.3f} s once, not timed",
+        "default_line": default,
+        "observed_order": lines[default]["observed_order"],
+        "lines": lines,
+    }
 
 
 # ---------------------------------------------------------------- charts
@@ -619,6 +890,8 @@ def plot_case(name: str, case: dict, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from granular.io.plot import save_figure
+
     fig = Figure(figsize=(11, 4.4))
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2)
@@ -648,7 +921,7 @@ def plot_case(name: str, case: dict, path: Path) -> None:
     left.legend(fontsize=7, loc="best")
     fig.suptitle(f"{case['title']} (reference: {case['reference']['kind']})", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_summary(cases: Dict[str, dict], path: Path) -> None:
@@ -657,6 +930,8 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from granular.io.plot import save_figure
+
     fig = Figure(figsize=(12, 4.8))
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
@@ -664,8 +939,13 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
     for k, name in enumerate(names):
         case = cases[name]
         line = case["lines"][case["default_line"]]
-        left.loglog(line["time_s"], _positive(line["error"]), "o-", color=f"C{k}",
-                    label=f"{name}: {_order_text(line['observed_order'])}")
+        left.loglog(
+            line["time_s"],
+            _positive(line["error"]),
+            "o-",
+            color=f"C{k}",
+            label=f"{name}: {_order_text(line['observed_order'])}",
+        )
     left.set_xlabel("wall time per solve (stochastic wall: per run) [s]")
     left.set_ylabel("error against the reference")
     left.grid(True, which="both", alpha=0.3)
@@ -682,13 +962,22 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
     right.legend(fontsize=8)
     right.set_title("observed against expected order")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 # ---------------------------------------------------------------- driver
-CASES = ("vertical_chute_mu_i", "vertical_chute_phi_closure", "vertical_chute_temperature",
-         "inclined_chute_bagnold", "inclined_chute_phi_closure", "inclined_chute_yield_stress", "shear_cell",
-         "shear_cell_phi_closure", "shear_cell_temperature", "stochastic_wall")
+CASES = (
+    "vertical_chute_mu_i",
+    "vertical_chute_phi_closure",
+    "vertical_chute_temperature",
+    "inclined_chute_bagnold",
+    "inclined_chute_phi_closure",
+    "inclined_chute_yield_stress",
+    "shear_cell",
+    "shear_cell_phi_closure",
+    "shear_cell_temperature",
+    "stochastic_wall",
+)
 
 
 def _plain(x):
@@ -715,9 +1004,15 @@ def _check_temperature_line(cells: int = 64) -> dict:
     return {"cells": cells, "max_difference_from_scene_solve": float(np.max(np.abs(ours - theirs)))}
 
 
-def run(out_dir: Union[str, Path], quick: bool = False, cases: Optional[Iterable[str]] = None, *,
-        json_path: Optional[Union[str, Path]] = None, source_tree: Optional[Union[str, Path]] = None,
-        progress: bool = True) -> dict:
+def run(
+    out_dir: Union[str, Path],
+    quick: bool = False,
+    cases: Optional[Iterable[str]] = None,
+    *,
+    json_path: Optional[Union[str, Path]] = None,
+    source_tree: Optional[Union[str, Path]] = None,
+    progress: bool = True,
+) -> dict:
     """Measure every case (or those named in ``cases``, from CASES), write
     one PNG per case, ``summary.png`` and the JSON record (default
     ``out_dir/workprecision.json``) under ``out_dir``, and return the
@@ -751,25 +1046,48 @@ def run(out_dir: Union[str, Path], quick: bool = False, cases: Optional[Iterable
         if progress:
             r = results[name]
             order = r["observed_order"]
-            print(f"workprecision: {name}: observed order {'-' if order is None else f'{order:.2f}'} "
-                  f"(expected {r['expected_order']:g}), {len(r['lines'])} lines, "
-                  f"{time.perf_counter() - t0:.1f} s", flush=True)
+            print(
+                f"workprecision: {name}: observed order {'-' if order is None else f'{order:.2f}'} "
+                f"(expected {r['expected_order']:g}), {len(r['lines'])} lines, "
+                f"{time.perf_counter() - t0:.1f} s",
+                flush=True,
+            )
     root = Path(source_tree) if source_tree is not None else Path.cwd()
-    record = _plain({
-        "benchmark": "workprecision", "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "commit": _provenance.commit(root) or "unknown", "source_tree": str(root.resolve()),
-        "machine": _provenance.machine(), "granular": granular.info(), "quick": quick, "threads": 1,
-        "settings": {"repeats": repeats, "min_time_per_trial_s": min_time, "fit_points": fit_points,
-                     "floor": FLOOR, "order_range_for_extrapolation": list(ORDER_RANGE),
-                     "reference_check_factor": check_factor,
-                     "timing": "median over the repeats of the mean time of enough calls to last "
-                               "min_time_per_trial_s (time.perf_counter), after one warm-up call"},
-        "error_norm": ERROR_NORM, "observed_order": "least-squares slope of log error against log cells "
-        "(stochastic wall: log force intervals), sign reversed, over the finest fit_points errors above floor",
-        "total_time_s": time.perf_counter() - started,
-        "summary": {n: {"observed_order": r["observed_order"], "expected_order": r["expected_order"],
-                        "reference": r["reference"]["kind"]} for n, r in results.items()},
-        "cases": results})
+    record = _plain(
+        {
+            "benchmark": "workprecision",
+            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "commit": _provenance.commit(root) or "unknown",
+            "source_tree": str(root.resolve()),
+            "machine": _provenance.machine(),
+            "granular": granular.info(),
+            "quick": quick,
+            "threads": 1,
+            "settings": {
+                "repeats": repeats,
+                "min_time_per_trial_s": min_time,
+                "fit_points": fit_points,
+                "floor": FLOOR,
+                "order_range_for_extrapolation": list(ORDER_RANGE),
+                "reference_check_factor": check_factor,
+                "timing": "median over the repeats of the mean time of enough calls to last "
+                "min_time_per_trial_s (time.perf_counter), after one warm-up call",
+            },
+            "error_norm": ERROR_NORM,
+            "observed_order": "least-squares slope of log error against log cells "
+            "(stochastic wall: log force intervals), sign reversed, over the finest fit_points errors above floor",
+            "total_time_s": time.perf_counter() - started,
+            "summary": {
+                n: {
+                    "observed_order": r["observed_order"],
+                    "expected_order": r["expected_order"],
+                    "reference": r["reference"]["kind"],
+                }
+                for n, r in results.items()
+            },
+            "cases": results,
+        }
+    )
     if MPI.COMM_WORLD.Get_rank() == 0:
         out_dir.mkdir(parents=True, exist_ok=True)
         for name, case in record["cases"].items():
