@@ -90,7 +90,8 @@ std::vector<BoundaryFace> boundary_faces(const py::tuple& side)
 
 void declare_fv_flow2d(py::module_& m)
 {
-  py::class_<MappedGrid2D, std::shared_ptr<MappedGrid2D>>(m, "MappedGrid2D")
+  py::class_<MappedGrid2D, std::shared_ptr<MappedGrid2D>>(m, "MappedGrid2D",
+      "A structured 2D grid of quadrilateral cells (planar or axisymmetric) with its metric: centroids, face normals, areas, volumes.")
       .def(py::init([](Array vertices, bool axisymmetric, bool periodic_i) {
              if (vertices.ndim() != 3 || vertices.shape(2) != 2)
                throw core::InvalidArgument("vertices: an array of shape (ny + 1, nx + 1, 2) is needed");
@@ -186,7 +187,8 @@ void declare_fv_flow2d(py::module_& m)
       .value("wall_law", ThetaBoundaryKind::wall_law);
 
   using GN = rheology::GeneralizedNewtonian;
-  py::class_<GN>(m, "GeneralizedNewtonian")
+  py::class_<GN>(m, "GeneralizedNewtonian",
+      "The viscosity of a generalised Newtonian fluid (Newtonian, Bingham, Herschel-Bulkley, mu(I)) with its regularisation.")
       .def(py::init([](const std::string& kind, double viscosity, double yield_stress,
                        double consistency, double exponent,
                        std::shared_ptr<const rheology::FrictionLaw> law, double d, double rho_p,
@@ -214,10 +216,11 @@ void declare_fv_flow2d(py::module_& m)
         for (std::size_t k = 0; k < a.size(); ++k)
           out[k] = v(a[k], b[k]);
         return as_array(out);
-      })
+      }, py::arg("gd"), py::arg("p"))
       .def_property_readonly("name", &GN::name);
 
-  py::class_<TemperatureModel2D>(m, "TemperatureModel2D")
+  py::class_<TemperatureModel2D>(m, "TemperatureModel2D",
+      "Parameters of the 2D granular-temperature model (Eyring viscosity in theta, conduction, frictional cooling).")
       .def(py::init([](double rho, double d, double eta_0, double k_0, double theta_star,
                        double friction, double viscosity_max, double heat_capacity, double shear_rate_min) {
              TemperatureModel2D t;
@@ -231,7 +234,8 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("friction"), py::arg("viscosity_max") = 1e6, py::arg("heat_capacity") = 1.5,
            py::arg("shear_rate_min") = 1e-3);
 
-  py::class_<FlowSolver2D>(m, "FlowSolver2D")
+  py::class_<FlowSolver2D>(m, "FlowSolver2D",
+      "The 2D finite-volume solver (PETSc DMDA, SNES, TS): steady Newton with pseudo-transient continuation, transients, exact Jacobian.")
       .def(py::init([](long comm_f, std::shared_ptr<const MappedGrid2D> grid, const GN& viscosity,
                        Array body_force, Array factor_cells, Array factor_i, Array factor_j,
                        py::tuple boundary, bool pin_pressure, double pressure_reference,
@@ -306,7 +310,7 @@ void declare_fv_flow2d(py::module_& m)
         const auto& g = *s.problem().grid;
         return shaped(s.state(), {g.ny(), g.nx(), s.dof()});
       })
-      .def("set_state", [](FlowSolver2D& s, Array a) { s.set_state(as_vector(a)); })
+      .def("set_state", [](FlowSolver2D& s, Array a) { s.set_state(as_vector(a)); }, py::arg("a"))
       .def("residual", [](const FlowSolver2D& s) {
         const auto& g = *s.problem().grid;
         return shaped(s.residual(), {g.ny(), g.nx(), s.dof()});
@@ -326,8 +330,8 @@ void declare_fv_flow2d(py::module_& m)
             return shaped(v, {static_cast<py::ssize_t>(v.size() / 6), 6});
           },
           py::arg("side"))
-      .def("set_viscosity", &FlowSolver2D::set_viscosity)
-      .def("set_temperature", &FlowSolver2D::set_temperature)
+      .def("set_viscosity", &FlowSolver2D::set_viscosity, py::arg("viscosity"))
+      .def("set_temperature", &FlowSolver2D::set_temperature, py::arg("model"))
       .def(
           "set_boundary",
           [](FlowSolver2D& s, const std::string& side, py::tuple faces) {

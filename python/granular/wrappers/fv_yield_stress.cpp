@@ -50,7 +50,8 @@ py::dict fields(const YieldStressChuteSolution& s)
 
 void declare_fv_yield_stress(py::module_& m)
 {
-  py::class_<Problem>(m, "YieldStressChuteProblem")
+  py::class_<Problem>(m, "YieldStressChuteProblem",
+      "The inclined chute with the yield-stress model: parameters of its steady and transient solves.")
       .def(py::init([](double depth, double angle, double z0, double g,
                        const rheology::YieldStressModel& model, const std::string& base_energy,
                        double T_base, const std::string& surface_energy, double T_surface,
