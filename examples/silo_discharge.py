@@ -10,9 +10,10 @@ radius 0.1 m and height 0.6 m over a 20 deg hopper to an outlet of radius
 entering the stress-free top at theta 0.5. The steady discharge comes by
 continuation in the outlet velocity.
 
-It shows: plug flow with a wall shear band in the cylinder (the velocity
-across the radius at mid-height), the theta field (hot in the band and the
-hopper, cold in the plug), and the wall normal stress along the wall:
+It shows: the speed on a log colour scale (fast over the outlet, slow in
+the wall band), plug flow with a wall shear band in the cylinder (the
+velocity across the radius at mid-height), the theta field (hot in the
+band and the hopper, cold in the plug), and the wall normal stress along the wall:
 Janssen-like saturation with depth in the cylinder, a peak at the
 cylinder-hopper transition and decay towards the outlet, with the Janssen
 fit of the cylinder and the Walker fit of the hopper (granular.analysis)
@@ -124,23 +125,27 @@ def main():
 
 
 def plot(silo, r, onset, path):
-    import matplotlib
+    # A Figure with its own canvas (no pyplot): PNG whatever the backend.
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from granular.io.plot import save_figure, speed_map
 
-    fig, (a, b, c, e, o) = plt.subplots(1, 5, figsize=(21, 6), gridspec_kw={"width_ratios": [1, 1, 1.3, 1.3, 1.3]})
+    fig = Figure(figsize=(21, 6), layout="constrained")
+    a, b, c, e, o = fig.subplots(1, 5, gridspec_kw={"width_ratios": [1, 1, 1.3, 1.3, 1.3]})
     V = r.grid["vertices"]
-    for ax, name, label in ((a, "speed", "speed [m/s]"), (b, "theta", "theta [m^2/s^2]")):
-        m = ax.pcolormesh(V[..., 0], V[..., 1], r[name], shading="flat", cmap="viridis")
-        ax.pcolormesh(-V[..., 0], V[..., 1], r[name], shading="flat", cmap="viridis")
-        fig.colorbar(m, ax=ax, label=label)
-        ax.set(aspect="equal", xlabel="r [m]", ylabel="z [m]", title=name)
+    # The speed spans decades (the core over the outlet, the slow wall
+    # band): a log colour scale.
+    speed_map(a, V, r["speed"], label="speed [m/s]")
+    a.set_title("speed")
+    m = b.pcolormesh(V[..., 0], V[..., 1], r["theta"], shading="flat", cmap="inferno")
+    b.pcolormesh(-V[..., 0], V[..., 1], r["theta"], shading="flat", cmap="inferno")
+    fig.colorbar(m, ax=b, label="theta [m^2/s^2]")
+    b.set(aspect="equal", xlabel="r [m]", ylabel="z [m]", title="theta")
     # Velocity across the radius at mid-cylinder: plug and wall band.
     zc = silo.hopper_height + 0.5 * silo.cylinder_height
     j = int(np.argmin(np.abs(r["y"][:, 0] - zc)))
     c.plot(r["x"][j], -r["v"][j], "o-")
-    c.set(xlabel="r [m]", ylabel="-v [m/s]", title=f"descent velocity at z = {r['y'][j, 0]:.3g} m: plug + wall band")
+    c.set(xlabel="r [m]", ylabel="-v [m/s]", title=f"descent velocity at z = {r['y'][j, 0]:.3g} m\nplug + wall band")
     d = r.diagnostics
     z, s = r["wall_z"], r["wall_normal_stress"]
     e.plot(s, z, "k.-", label="wall normal stress")
@@ -164,15 +169,14 @@ def plot(silo, r, onset, path):
             label=f"Janssen fit, phi_w {d['janssen_wall_friction_angle_deg']:.3g} deg",
         )
     e.axhline(silo.hopper_height, color="grey", lw=0.8, ls=":")
-    e.set(xlabel="stress [Pa]", ylabel="z [m]", title="wall stresses (transition dotted)")
+    e.set(xlabel="stress [Pa]", ylabel="z [m]", title="wall stresses\n(transition dotted)")
     e.legend(fontsize=8)
     for t, sn in zip(onset["onset_times"], onset["onset_wall_normal_stress"]):
         o.plot(sn, onset["wall_z"], label=f"t = {t:.3g} s")
     o.axhline(silo.hopper_height, color="grey", lw=0.8, ls=":")
-    o.set(xlabel="wall normal stress [Pa]", ylabel="z [m]", title="onset of discharge (outlet ramped over 20 s)")
+    o.set(xlabel="wall normal stress [Pa]", ylabel="z [m]", title="onset of discharge\n(outlet ramped over 20 s)")
     o.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 if __name__ == "__main__":

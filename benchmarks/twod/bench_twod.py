@@ -511,12 +511,16 @@ def print_silo(row):
 
 
 def plot(payload, path: Path):
-    import matplotlib
+    # A Figure with its own canvas (no pyplot, no backend switch); constrained
+    # layout keeps the titles, labels and legends apart.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from granular.io.plot import save_figure
 
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.6))
+    fig = Figure(figsize=(15, 5.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots(1, 3)
     colours = {"silo_solve": "C3", "scaled_predictor": "C0"}
     labels = {"silo_solve": "Silo.solve()", "scaled_predictor": "scaled velocity predictor"}
     for variant, rows in payload["silo_refinement"]["cases"].items():
@@ -569,8 +573,8 @@ def plot(payload, path: Path):
     for a in ax[:2]:
         a.set_xticks(ticks, [str(t) for t in ticks], minor=False)
         a.set_xticks([], minor=True)
-    ax[0].legend(fontsize=7)
-    ax[1].legend(fontsize=7)
+    ax[0].legend(fontsize=7, loc="best", framealpha=0.8)
+    ax[1].legend(fontsize=7, loc="best", framealpha=0.8)
     bw = payload["bandwidth"]["triad_GBps"] * 1e9
     for kind, col in (("newtonian_planar", "C2"), ("silo_temperature", "C1")):
         rows = payload["residual"][kind]
@@ -593,15 +597,14 @@ def plot(payload, path: Path):
         yscale="log",
         xlabel="cells",
         ylabel="cells / s",
-        title=f"residual evaluation, 1 rank (triad {payload['bandwidth']['triad_GBps']:.1f} GB/s)",
+        title=f"residual evaluation, 1 rank\n(triad {payload['bandwidth']['triad_GBps']:.1f} GB/s)",
     )
     sizes = [r["cells"] for r in payload["residual"]["newtonian_planar"]]
     ax[2].set_xticks(sizes, [f"{int(round(math.sqrt(c)))}^2" for c in sizes], minor=False)
     ax[2].set_xticks([], minor=True)
-    ax[2].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    # Below the axes: the bandwidth lines run across the whole panel.
+    ax[2].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
+    save_figure(fig, path, dpi=110)
 
 
 def write(out: Path, payload: dict) -> Path:

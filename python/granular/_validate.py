@@ -25,6 +25,11 @@ What the specs say
   resolved direction of a scene (below it the continuum model is
   meaningless), at most MAX_GRAINS. The laws' constants are of magnitude
   1e-30 to 1e30, their exponents at most 100.
+* memory: the cells of a scene or of a 2D solver are refused up front
+  (ValueError naming ``cells``) when the memory the solve needs
+  (:func:`solve_memory_2d`, :func:`solve_memory_1d`: measured bytes per
+  cell, generously) is more than the machine has available
+  (:func:`available_memory`; under MPI the least over the ranks).
 * calibration: a mu(I) scene whose inertial number exceeds
   CALIBRATED_I_MAX warns (:class:`granular.errors.CalibrationWarning`).
 
@@ -44,6 +49,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 import re
 import reprlib
 import warnings
@@ -445,6 +451,137 @@ def warn_uncalibrated(scene: str, I_max: float, stacklevel: int = 3) -> None:
             CalibrationWarning,
             stacklevel=stacklevel,
         )
+
+
+# -- memory -----------------------------------------------------------------
+#: Bytes a 2D solve (StokesFlow2D: Jacobian, MUMPS's LU factors, Newton's
+#: vectors) takes per cell and per unknown squared: MEMORY_2D_BASE +
+#: MEMORY_2D_LOG2 log2(cells) (the nested-dissection fill of a 2D grid grows
+#: as N log N). Measured peak resident memory, one rank: 18-23 kB per cell
+#: with 3 unknowns (Newtonian, 4096 to 65536 cells), 42-49 kB with 4 (the
+#: temperature model, 8192 to 32768 cells); these constants give 1.3 to 1.7
+#: times that.
+MEMORY_2D_BASE = 400.0
+MEMORY_2D_LOG2 = 250.0
+#: Bytes a 2D grid (StructuredGrid2D: vertices, centroids, volumes, face
+#: geometry, in NumPy and in the native grid) takes per cell, generously.
+MEMORY_GRID_2D = 512.0
+#: Bytes a 1D solve (banded Newton or IDA: the band of the Jacobian, its
+#: factors and the profiles) takes per cell and per unknown: measured 140 to
+#: 310 bytes per cell in all, for up to 3 unknowns.
+MEMORY_1D = 256.0
+
+
+def _size(n: float) -> str:
+    """``3.2e+13 bytes (32 TB)``."""
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n:.3g} bytes ({n / scale:.3g} {unit})"
+    return f"{n:.0f} bytes"
+
+
+def solve_memory_2d(cells: int, unknowns: int) -> float:
+    """The bytes a 2D solve on ``cells`` cells with ``unknowns`` per cell
+    (3: u, v, p; 4 with the temperature) needs, with its grid; generous."""
+    n = max(int(cells), 2)
+    return n * (unknowns * unknowns * (MEMORY_2D_BASE + MEMORY_2D_LOG2 * math.log2(n)) + MEMORY_GRID_2D)
+
+
+def solve_memory_1d(cells: int, unknowns: int = 3) -> float:
+    """The bytes a 1D solve on ``cells`` cells with ``unknowns`` per cell
+    needs; generous."""
+    return max(int(cells), 1) * unknowns * MEMORY_1D
+
+
+def _meminfo(key: str) -> Optional[int]:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _cgroup_room() -> Optional[int]:
+    """What a cgroup memory limit leaves (limit - usage), if there is one."""
+    for limit_file, usage_file in (
+        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+        ("/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"),
+    ):
+        try:
+            with open(limit_file) as f:
+                text = f.read().strip()
+            if text == "max":
+                return None
+            limit = int(text)
+            with open(usage_file) as f:
+                usage = int(f.read().strip())
+        except (OSError, ValueError):
+            continue
+        if limit < 2**60:  # cgroup v1 writes a huge number for no limit
+            return max(limit - usage, 0)
+    return None
+
+
+def available_memory(comm: Any = None) -> int:
+    """The bytes this machine can give a solve now: /proc/meminfo's
+    MemAvailable (else the physical memory, sysconf), less under a cgroup
+    limit. With ``comm`` (an MPI communicator), the least over its ranks:
+    one small allreduce, collective."""
+    room = _meminfo("MemAvailable")
+    if room is None:
+        try:
+            room = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError, AttributeError):
+            room = 2**62  # unknown: the estimate is not compared
+    cgroup = _cgroup_room()
+    if cgroup is not None:
+        room = min(room, cgroup)
+    if comm is not None and comm.Get_size() > 1:
+        from mpi4py import MPI
+
+        room = comm.allreduce(int(room), op=MPI.MIN)
+    return int(room)
+
+
+def require_memory(name: str, value: Any, estimate: float, what: str, comm: Any = None) -> None:
+    """Refuse (ValueError naming ``name`` and its value) a size whose memory
+    ``estimate`` [bytes] is more than the available memory
+    (:func:`available_memory`; with ``comm``, the least over its ranks,
+    collective: every rank raises alike). ``what`` names the work ("a 2D
+    solve of 64 x 320 cells with 4 unknowns per cell")."""
+    room = available_memory(comm)
+    if estimate > room:
+        raise ValueError(
+            f"{name} = {show(value)} is too large for this machine: {what} needs about "
+            f"{_size(estimate)} of memory, more than the {_size(room)} available; use fewer cells"
+        )
+
+
+def require_memory_2d(name: str, value: Any, cells: int, unknowns: int, comm: Any = None) -> None:
+    """:func:`require_memory` for a 2D solve of ``cells`` cells in all;
+    collective over ``comm`` (default MPI.COMM_WORLD, as the 2D solvers)."""
+    if comm is None:
+        from mpi4py import MPI
+
+        comm = MPI.COMM_WORLD
+    require_memory(
+        name,
+        value,
+        solve_memory_2d(cells, unknowns),
+        f"a 2D solve of {cells} cells with {unknowns} unknowns per cell",
+        comm,
+    )
+
+
+def require_memory_1d(name: str, value: Any, cells: int, unknowns: int = 3) -> None:
+    """:func:`require_memory` for a 1D solve (local to the process: the 1D
+    scenes are not collective)."""
+    require_memory(
+        name, value, solve_memory_1d(cells, unknowns), f"a 1D solve of {cells} cells with {unknowns} unknowns per cell"
+    )
 
 
 # -- the laws' pointwise functions ------------------------------------------
@@ -953,6 +1090,12 @@ __all__ = [
     "MIN_GRAINS",
     "MAX_GRAINS",
     "CALIBRATED_I_MAX",
+    "available_memory",
+    "require_memory",
+    "require_memory_1d",
+    "require_memory_2d",
+    "solve_memory_1d",
+    "solve_memory_2d",
     "material",
     "show",
     "interval",

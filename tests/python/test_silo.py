@@ -79,6 +79,34 @@ def test_bad_input():
         Silo(cells=(4, 8)).solve(ramp=[0.5])
 
 
+def test_speed_map_log_scale():
+    """The speed map (granular.io.plot.speed_map): a log colour scale over
+    the decades of a discharge, a labelled colour bar, metres, equal aspect."""
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    from granular.io.plot import speed_map
+
+    r, z = np.meshgrid(np.linspace(0.0, 0.1, 9), np.linspace(0.0, 0.6, 21))
+    V = np.stack([r, z], axis=-1)
+    rc, zc = 0.5 * (r[1:, 1:] + r[:-1, :-1]), 0.5 * (z[1:, 1:] + z[:-1, :-1])
+    speed = 0.05 * np.exp(-30.0 * zc - 40.0 * rc)  # 0.05 m/s over the outlet, decades slower above
+    speed[-1, -1] = 0.0  # a stagnant cell
+    fig = Figure()
+    ax = fig.subplots()
+    mesh = speed_map(ax, V, speed)
+    assert isinstance(mesh.norm, LogNorm)
+    assert mesh.norm.vmax == pytest.approx(speed.max()) and mesh.norm.vmin == pytest.approx(1e-4 * speed.max())
+    assert len(ax.collections) == 2  # and its mirror image, r < 0
+    (cax,) = [a for a in fig.axes if a is not ax]
+    assert cax.get_ylabel() == "speed [m/s], log scale"
+    assert ax.get_xlabel() == "r [m]" and ax.get_ylabel() == "z [m]" and ax.get_aspect() == 1.0
+    with pytest.raises(ValueError, match="floor"):
+        speed_map(ax, V, speed, floor=1.0)
+    with pytest.raises(ValueError, match="shape"):
+        speed_map(ax, V, speed[:-1])
+
+
 @pytest.mark.slow
 def test_discharge_onset_transient():
     """The onset of discharge (backward Euler, outlet velocity ramped): at

@@ -218,6 +218,42 @@ def test_outputs(tmp_path, jop_map, pr_map):
     assert png.stat().st_size > 20_000
 
 
+def synthetic_map(law, n_I):
+    """A map of made-up growth rates (no runs): for the figure alone."""
+    I = np.geomspace(1e-3, 2.0, n_I)
+    growth = np.outer(np.linspace(-3.0, 300.0, n_I), [1.0, 4.0, 16.0])
+    return st.StabilityMap(law, I, GRIDS, growth, growth, np.zeros(n_I), st.REFINEMENT_TOL, {}, (1, 1, 1))
+
+
+def test_cell_labels_fit_and_contrast(jop):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import SymLogNorm, to_rgb
+    from matplotlib.figure import Figure
+
+    norm = SymLogNorm(linthresh=1.0, vmin=-5000.0, vmax=5000.0, base=10)
+    fig = Figure(figsize=(6.5, 4.8), layout="constrained")
+    ax = fig.subplots()
+    smap = synthetic_map(jop, 11)
+    ax.pcolormesh(st._cell_edges(smap.I), st._cell_edges(np.asarray(GRIDS, float)), smap.growth.T, norm=norm)
+    ax.set(xscale="log", yscale="log")
+    fig.draw_without_rendering()
+    size = st._label_cells(ax, smap, norm, "RdBu_r")
+    assert st.LABEL_FONT[1] <= size <= st.LABEL_FONT[0]
+    texts = {t.get_text(): t for t in ax.texts}
+    assert len(ax.texts) == smap.growth.size and "-3.0" in texts and "4800" in texts
+    assert to_rgb(texts["4800"].get_color()) == (1.0, 1.0, 1.0)  # on dark red
+    assert to_rgb(texts["-3.0"].get_color()) == (0.0, 0.0, 0.0)  # on pale blue
+    # Labels no wider than their cells (the widest, laid out).
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    cell = ax.get_window_extent(renderer).width / smap.I.size
+    assert max(t.get_window_extent(renderer).width for t in ax.texts) < cell
+    # Too many cells for the smallest font: none.
+    crowded = synthetic_map(jop, 80)
+    fig2 = Figure(figsize=(6.5, 4.8))
+    ax2 = fig2.subplots()
+    assert st._label_cells(ax2, crowded, norm, "RdBu_r") is None and not ax2.texts
+
+
 def test_validation(jop):
     with pytest.raises(ValueError, match="> 0"):
         st.base_coefficients(jop, [0.0, 0.1])

@@ -135,6 +135,29 @@ def test_closed_forms_match_the_scenes_at_fine_resolution():
     assert u[0] == 0.0 and u[-1] == u_H and math.isfinite(u_H) and np.all(np.diff(u) > 0)
 
 
+def test_progress_bar_over_the_cases(tmp_path, monkeypatch, capsys):
+    """One bar unit per case (granular._progress), one report line per case."""
+    bars, updates = [], []
+
+    def progress_bar(total, desc, **options):
+        bars.append((total, options))
+        bar = real(total, desc, **options)
+        bar.update = lambda n=1: updates.append(n)  # a disabled bar counts nothing itself
+        return bar
+
+    real = wp.progress_bar
+    monkeypatch.setattr(wp, "progress_bar", progress_bar)
+    cases = ["vertical_chute_mu_i", "inclined_chute_bagnold"]
+    wp.run(tmp_path, quick=True, cases=cases, progress=MPI.COMM_WORLD.rank == 0)
+    ((total, options),) = bars
+    assert total == len(cases) and sum(updates) == len(cases) and options["unit"] == "case"
+    out = capsys.readouterr().out
+    if MPI.COMM_WORLD.rank == 0:
+        assert [line.split(":")[1].strip() for line in out.splitlines()] == cases
+    wp.run(tmp_path, quick=True, cases=cases[:1], progress=False)
+    assert capsys.readouterr().out == "" and bars[-1][1]["enabled"] is False
+
+
 def test_unknown_case_is_refused(tmp_path):
     with pytest.raises(ValueError, match="not among"):
         wp.run(tmp_path, quick=True, cases=["silo"])

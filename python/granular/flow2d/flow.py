@@ -20,6 +20,7 @@ import numpy as np
 from mpi4py import MPI
 
 from granular import _cpp
+from granular import _validate as _v
 from granular._collective import require_all_same
 from granular._progress import progress_bar
 from granular.errors import SolverError
@@ -126,6 +127,15 @@ class StokesFlow2D:
             raise ValueError(f"grid must be a StructuredGrid2D, got {type(grid).__name__}")
         if not isinstance(viscosity, Viscosity):
             raise ValueError(f"viscosity must be a granular.flow2d viscosity, got {type(viscosity).__name__}")
+        # Refused before anything is allocated: the Jacobian and its LU
+        # factors need far more than the grid (collective: every rank).
+        _v.require_memory_2d(
+            "cells",
+            (grid.nx, grid.ny),
+            grid.nx * grid.ny,
+            4 if isinstance(viscosity, GranularTemperatureModel) else 3,
+            MPI.COMM_WORLD if comm is None else comm,
+        )
         needed = ("south", "north") if grid.periodic_x else SIDES
         unknown = set(boundary) - set(SIDES)
         if unknown:

@@ -14,8 +14,18 @@ from typing import Callable, Optional, Tuple
 import numpy as np
 
 from granular import _cpp
+from granular import _validate as _v
 
 SIDES = ("west", "east", "south", "north")
+
+
+def require_grid_memory(nx: int, ny: int) -> None:
+    """Refuse (ValueError naming the cells) a grid of nx x ny cells whose
+    geometry alone needs more memory than is available (a solve on it needs
+    far more: StokesFlow2D checks that)."""
+    _v.require_memory(
+        "cells (nx, ny)", (nx, ny), nx * ny * _v.MEMORY_GRID_2D, f"a 2D grid of {nx} x {ny} = {nx * ny} cells"
+    )
 
 
 def graded_points(n: int, grading: float = 0.0, cluster: str = "none") -> np.ndarray:
@@ -54,6 +64,7 @@ class StructuredGrid2D:
         v = np.ascontiguousarray(vertices, dtype=float)
         if v.ndim != 3 or v.shape[2] != 2 or v.shape[0] < 3 or v.shape[1] < 3:
             raise ValueError(f"vertices must have shape (ny + 1, nx + 1, 2) with nx, ny >= 2, got {v.shape}")
+        require_grid_memory(v.shape[1] - 1, v.shape[0] - 1)
         if not np.isfinite(v).all():
             raise ValueError("vertices contain non-finite values")
         self.vertices = v
@@ -84,6 +95,7 @@ class StructuredGrid2D:
         for name, n in (("nx", nx), ("ny", ny)):
             if int(n) != n or n < 2:
                 raise ValueError(f"{name} = {n!r} is outside its valid range [2, inf) (an integer)")
+        require_grid_memory(int(nx), int(ny))  # before any array of the grid
         xi = graded_points(int(nx), grading_x, cluster_x)
         eta = graded_points(int(ny), grading_y, cluster_y)
         XI, ETA = np.meshgrid(xi, eta)

@@ -1,4 +1,4 @@
-"""A quick figure of a 1D Result: its main profiles against its coordinate."""
+"""Figures: the profiles of a 1D Result, the speed map of a 2D one, and an atomic save."""
 
 from __future__ import annotations
 
@@ -68,6 +68,55 @@ def save_figure(fig: Any, path: Union[str, Path], **options: Any) -> Path:
     return path
 
 
+def speed_map(
+    ax: Any,
+    vertices: Any,
+    speed: Any,
+    *,
+    floor: float = 1e-4,
+    mirror: bool = True,
+    label: str = "speed [m/s]",
+    cmap: str = "viridis",
+) -> Any:
+    """Draw a 2D (axisymmetric: ``mirror`` about r = 0) speed field on a
+    logarithmic colour scale, with a labelled colour bar beside ``ax``, axes
+    in metres and equal aspect; returns the QuadMesh. The speed of a
+    discharging silo spans decades, from the core over the outlet to the
+    nearly stagnant zones: the scale runs to the largest speed from the
+    smallest, but from no lower than ``floor`` (in (0, 1)) times the
+    largest; slower cells take the lowest colour (an arrow on the bar).
+    ``vertices``: the cell corners, shape (ny + 1, nx + 1, 2) (x or r, z);
+    ``speed``: the cell values, shape (ny, nx)."""
+    import numpy as np
+    from matplotlib.colors import LogNorm
+
+    if not 0.0 < floor < 1.0:
+        raise ValueError(f"floor = {floor!r} is outside its valid range (0, 1)")
+    V = np.asarray(vertices, dtype=float)
+    f = np.abs(np.asarray(speed, dtype=float))
+    if V.ndim != 3 or V.shape[2] != 2 or f.shape != (V.shape[0] - 1, V.shape[1] - 1):
+        raise ValueError(
+            f"vertices of shape {V.shape} and speed of shape {f.shape}: need (ny + 1, nx + 1, 2), (ny, nx)"
+        )
+    top = float(np.nanmax(f)) if np.isfinite(f).any() else 0.0
+    if not top > 0.0:
+        raise ValueError("speed: no positive value to draw on a log scale")
+    # From the slowest cell, or floor * top if that is slower still: no
+    # empty decades at the foot of the colour bar.
+    low = max(floor * top, float(np.nanmin(np.where(f > 0.0, f, np.inf))))
+    norm = LogNorm(vmin=min(low, 0.5 * top), vmax=top, clip=True)
+    shown = np.maximum(f, norm.vmin)
+    mesh = ax.pcolormesh(V[..., 0], V[..., 1], shown, shading="flat", cmap=cmap, norm=norm)
+    if mirror:
+        ax.pcolormesh(-V[..., 0], V[..., 1], shown, shading="flat", cmap=cmap, norm=norm)
+    clipped = bool(np.nanmin(f) < norm.vmin)  # an arrow at the foot: slower cells below the scale
+    ax.figure.colorbar(mesh, ax=ax, label=f"{label}, log scale", extend="min" if clipped else "neither")
+    ax.set_aspect("equal")
+    ax.set_xlabel("r [m]" if mirror else "x [m]")
+    ax.set_ylabel("z [m]")
+    return mesh
+
+
 def plot_result(result: Any, path: Union[str, Path], title: str = "", comm: Optional[Any] = None) -> Path:
     """Draw the profiles of ``result`` (:func:`result_figure`) to a PNG at
     ``path``; returns the path. Collective over
@@ -92,4 +141,4 @@ def plot_result(result: Any, path: Union[str, Path], title: str = "", comm: Opti
     return path
 
 
-__all__ = ["plot_result", "result_figure", "save_figure"]
+__all__ = ["plot_result", "result_figure", "save_figure", "speed_map"]

@@ -24,6 +24,9 @@ or, instead of ``[sweep.grid]``, explicit cases with the same keys::
 A swept key is any constructor or solve keyword of the scene that takes a
 number or a string (tables, e.g. wall laws, cannot be swept: Sweep keys its
 cases by JSON scalars); each swept value is checked like the fixed ones.
+A sweep of more than ``granular.study.sweep.MAX_CASES`` cases (the product
+of the grid's arrays' lengths, counted before any case is built) is
+refused.
 
 The fixed inputs (the scene, every key of ``[sweep.parameters]`` and
 ``[sweep.solve]``) are recorded in the sweep's HDF5 file: resuming it after
@@ -104,11 +107,18 @@ def _check_name(schema: SceneSchema, name: Any, section: str, fixed: Mapping[str
 
 def _check_grid(schema: SceneSchema, grid: Any, fixed: Mapping[str, Any]) -> Dict[str, List[Any]]:
     from granular.study import case_key
+    from granular.study.sweep import grid_size
 
     if not isinstance(grid, dict):
         raise Invalid(f"[sweep.grid] must be a table of arrays, got {show(grid)}")
     if not grid:
         raise Invalid("[sweep.grid] is empty: give at least one key with its array of values")
+    # The number of cases (the product of the arrays' lengths) before any
+    # value is checked or any case built.
+    try:
+        grid_size({name: len(values) for name, values in grid.items() if isinstance(values, list)})
+    except ValueError as err:
+        raise Invalid(f"[sweep.grid]: {err}") from None
     out = {}
     for name, values in grid.items():
         _check_name(schema, name, "sweep.grid", fixed)
@@ -125,9 +135,12 @@ def _check_grid(schema: SceneSchema, grid: Any, fixed: Mapping[str, Any]) -> Dic
 
 def _check_cases(schema: SceneSchema, cases: Any, fixed: Mapping[str, Any]) -> List[Dict[str, Any]]:
     from granular.study import case_key
+    from granular.study.sweep import MAX_CASES, too_many_cases
 
     if not (isinstance(cases, list) and cases and all(isinstance(c, dict) for c in cases)):
         raise Invalid(f"[[sweep.cases]] must be a non-empty array of tables, got {show(cases)}")
+    if len(cases) > MAX_CASES:
+        raise Invalid(f"[[sweep.cases]]: {too_many_cases(len(cases), 'tables of [[sweep.cases]]')}")
     names = list(cases[0])
     if not names:
         raise Invalid("[[sweep.cases]] case 1 is empty: give the swept keys and their values")

@@ -163,6 +163,9 @@ class FlatBottomSilo:
         require_all_same(
             comm, {**a, "material": m.as_dict(), "radius": radius, "height": height, "orifice_radius": orifice_radius}
         )
+        # Refused before the grid is built (collective, as the solver is).
+        n_o, n_w, n_z = a["cells"]
+        _v.require_memory_2d("cells", a["cells"], (n_o + n_w) * n_z, 4, comm)
         orifice_velocity, inflow_theta, stagnant_fraction, g = (
             a["orifice_velocity"],
             a["inflow_theta"],

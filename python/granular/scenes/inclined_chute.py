@@ -109,6 +109,7 @@ class InclinedChute:
                 temperature_floor=temperature_floor,
             ),
         )
+        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         self.material = _v.material(material)
         self.depth, self.angle, self.z0, self.model = a["depth"], a["angle"], a["z0"], model
         self.material._need("d", "rho_p")

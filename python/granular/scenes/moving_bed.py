@@ -100,6 +100,7 @@ class MovingBed:
                 g=g,
             ),
         )
+        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         m = _v.material(material)
         m._need("d", "rho_p", "phi_max", "dilatancy_slope")
         self.material, self.geometry, self.law_name = m, geometry, law

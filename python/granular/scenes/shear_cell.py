@@ -145,6 +145,7 @@ class ShearCellProfile:
             grading=grading,
         )
         a = _v.arguments(_v.SCENES["ShearCellProfile"], self._arguments)
+        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         self.model = model
         self.material = _v.material(material)
         self.material._need("d", "rho_p")

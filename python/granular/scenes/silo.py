@@ -122,6 +122,8 @@ class Silo:
         # Collective: ranks given different parameters would build different
         # grids and wait for each other forever, or mix their inputs.
         require_all_same(comm, {**a, "material": m.as_dict()})
+        # Refused before the grid is built (collective, as the solver is).
+        _v.require_memory_2d("cells", a["cells"], a["cells"][0] * a["cells"][1], 4, comm)
         hopper_half_angle_deg, outlet_velocity, inflow_theta = (
             a["hopper_half_angle_deg"],
             a["outlet_velocity"],

@@ -120,6 +120,7 @@ class VerticalChute:
             temperature_root=temperature_root,
         )
         a = _v.arguments(_v.SCENES["VerticalChute"], self._arguments)
+        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         self.temperature_root = temperature_root
         if model == "auto":
             self._init_auto()

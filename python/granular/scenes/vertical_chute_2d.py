@@ -105,6 +105,8 @@ class VerticalChute2D:
                 "options_prefix": options_prefix,
             },
         )
+        # Refused before the grid is built (collective, as the solver is).
+        _v.require_memory_2d("cells", (nx, ny), nx * ny, 4, comm)
         self.material, self.half_width, self.height = m, float(half_width), float(height)
         self.wall_temperature, self.g = float(wall_temperature), float(g)
         self.slip_length = float(slip_length_factor) * m.d

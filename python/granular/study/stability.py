@@ -573,15 +573,56 @@ def _cell_edges(x: np.ndarray) -> np.ndarray:
     return np.exp(np.r_[2 * lx[0] - mid[0], mid, 2 * lx[-1] - mid[-1]])
 
 
+#: Cell labels: the largest and the smallest font size [pt]; cells too
+#: small for the smallest go unlabelled.
+LABEL_FONT = (9.0, 5.0)
+
+
+def _cell_text(g: float) -> str:
+    """A growth rate in at most five characters: -0.12, 3.4, 312."""
+    return f"{g:.0f}" if abs(g) >= 10 else f"{g:.1f}" if abs(g) >= 1 else f"{g:.2f}"
+
+
+def _label_cells(ax, smap: StabilityMap, norm, cmap) -> Optional[float]:
+    """The growth rate written in each cell, in a font sized to the cells
+    (from the axes' size in the laid-out figure, the cell count and the
+    longest label) and in black or white, whichever contrasts with the
+    cell's colour, with a thin outline of the other over the hatching; no
+    labels where the cells are too small for LABEL_FONT[1]. Returns the
+    font size used (None: no labels)."""
+    import matplotlib.patheffects as pe
+    from matplotlib import colormaps
+
+    width, height = ax.get_position().size * ax.figure.get_size_inches() * 72.0  # points
+    texts = [[_cell_text(g) for g in row] for row in smap.growth]
+    longest = max(len(t) for row in texts for t in row)
+    # Digits are about 0.62 em wide; a line is about 1.2 em high.
+    size = min(LABEL_FONT[0], 0.85 * width / smap.I.size / (0.62 * longest), 0.5 * height / len(smap.N))
+    if size < LABEL_FONT[1]:
+        return None
+    colours = colormaps[cmap](norm(smap.growth))
+    for i, I in enumerate(smap.I):
+        for j, n in enumerate(smap.N):
+            r, g, b = colours[i, j, :3]
+            dark = 0.2126 * r + 0.7152 * g + 0.0722 * b < 0.5  # relative luminance
+            ink, halo = ("white", "black") if dark else ("black", "white")
+            ax.text(
+                I,
+                n,
+                texts[i][j],
+                ha="center",
+                va="center",
+                fontsize=size,
+                color=ink,
+                path_effects=[pe.withStroke(linewidth=1.2, foreground=halo, alpha=0.6)],
+            )
+    return size
+
+
 def _plot_map(ax, smap: StabilityMap, title: str, norm, cmap):
     """One map: growth rate over (I, N), theory and numerical boundaries."""
     N = np.asarray(smap.N, float)
     mesh = ax.pcolormesh(_cell_edges(smap.I), _cell_edges(N), smap.growth.T, norm=norm, cmap=cmap)
-    if smap.I.size <= 12:  # values in the cells while they stay legible
-        for i, I in enumerate(smap.I):
-            for j, n in enumerate(N):
-                g = smap.growth[i, j]
-                ax.text(I, n, f"{g:.3g}" if abs(g) < 100 else f"{g:.0f}", ha="center", va="center", fontsize=5)
     lo, hi = _cell_edges(smap.I)[[0, -1]]
     # Theory: hatch where Q > 0 (outside the well-posed window), dashed at Q = 0.
     inside = [(max(a, lo), min(b, hi)) for a, b in smap.law.well_posed_window() if b > lo and a < hi]
@@ -663,6 +704,10 @@ def plot_maps(
     ax.minorticks_off()
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.legend(fontsize=7)
+    # The cells' values last, sized to the cells of the laid-out figure.
+    fig.draw_without_rendering()
+    for ax, smap in zip(axes, maps.values()):
+        _label_cells(ax, smap, norm, cmap)
     try:  # all at once (granular.io.plot.save_figure): never a half-written PNG
         save_figure(fig, path, dpi=130, bbox_inches="tight")
     finally:

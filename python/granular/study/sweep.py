@@ -35,6 +35,7 @@ import itertools
 import json
 import math
 import os
+import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
@@ -63,6 +64,9 @@ DIED = "ProcessDied"
 VERSION_INPUT = "granular version"
 
 Parameters = Union[Mapping[str, Sequence[Any]], Sequence[Mapping[str, Any]]]
+#: The most cases a sweep may have: its cases, keys and table are held in
+#: memory (about 1 kB a case), and more would not run in any useful time.
+MAX_CASES = 1_000_000
 
 
 def case_key(case: Mapping[str, Any]) -> str:
@@ -93,22 +97,75 @@ def _check_names(names: Sequence[Any]) -> List[str]:
     return list(names)
 
 
+def too_many_cases(count: int, how: str) -> ValueError:
+    """The error of a sweep of ``count`` cases, above MAX_CASES; ``how``
+    says how they are counted."""
+    shown = f"{count}" if count < 10**15 else f"{count:.3e}"
+    return ValueError(
+        f"the sweep has {shown} cases ({how}), more than the limit of {MAX_CASES} cases "
+        "(granular.study.sweep.MAX_CASES): sweep fewer values, or split the sweep into several"
+    )
+
+
+def grid_size(lengths: Mapping[str, int]) -> int:
+    """The cases of a grid of parameters with these numbers of values (their
+    product); ValueError above MAX_CASES, naming each parameter's count."""
+    count = math.prod(lengths.values())
+    if count > MAX_CASES:
+        raise too_many_cases(count, "the product of " + " x ".join(f"{n} {k}" for k, n in lengths.items()))
+    return count
+
+
+def _length(seq: Any) -> Optional[int]:
+    """len(seq); None for an iterable without a length (a generator)."""
+    if isinstance(seq, range):  # exact, also beyond sys.maxsize (where len() overflows)
+        return max(0, (seq.stop - seq.start + seq.step - (1 if seq.step > 0 else -1)) // seq.step)
+    try:
+        return len(seq)
+    except OverflowError:  # more than any list holds
+        return sys.maxsize + 1
+    except TypeError:
+        return None
+
+
+def _bounded(seq: Any) -> List[Any]:
+    """The items of a sequence or an iterable, refused (before it is listed)
+    when there are more than MAX_CASES of them."""
+    n = _length(seq)
+    if n is None:  # an iterator: read no more than the limit allows
+        items = list(itertools.islice(seq, MAX_CASES + 1))
+        if len(items) > MAX_CASES:
+            raise too_many_cases(MAX_CASES + 1, "at least: an iterable of more values than that")
+        return items
+    if n > MAX_CASES:
+        raise too_many_cases(n, "values of one parameter")
+    return list(seq)
+
+
 def _cases(parameters: Parameters) -> List[Dict[str, Any]]:
-    """The cases of a grid (Cartesian product, last name fastest) or of a list."""
+    """The cases of a grid (Cartesian product, last name fastest) or of a
+    list; ValueError for more than MAX_CASES, counted before any case is
+    built."""
     if isinstance(parameters, Mapping):
         names = _check_names(list(parameters))
-        values = []
         for name in names:
             seq = parameters[name]
             if isinstance(seq, (str, bytes, Mapping)) or not hasattr(seq, "__iter__"):
                 raise ValueError(f"parameter {name!r}: expected a sequence of values, got {seq!r}")
-            seq = [_scalar(name, v) for v in seq]
+        # The product's size from the lengths first, so that a few long
+        # ranges are refused before one case (or one value) is listed.
+        lengths = {name: _length(parameters[name]) for name in names}
+        grid_size({name: n for name, n in lengths.items() if n is not None})
+        values = []
+        for name in names:
+            seq = [_scalar(name, v) for v in _bounded(parameters[name])]
             if not seq:
                 raise ValueError(f"parameter {name!r} has no values")
             values.append(seq)
+        grid_size({name: len(seq) for name, seq in zip(names, values)})
         cases = [dict(zip(names, combo)) for combo in itertools.product(*values)]
     else:  # a list of cases
-        cases = list(parameters)
+        cases = _bounded(parameters)
         if not cases or not all(isinstance(c, Mapping) for c in cases):
             raise ValueError("parameters must be a dict name -> values or a non-empty list of dicts")
         names = _check_names(list(cases[0]))
@@ -721,4 +778,4 @@ class Sweep:
         return self.load_case(case_key({n: _scalar(n, v) for n, v in parameters.items()}))
 
 
-__all__ = ["Sweep", "case_key", "fingerprint", "FORMAT", "FORMAT_VERSION", "LOCK_SUFFIX", "DIED"]
+__all__ = ["Sweep", "MAX_CASES", "case_key", "fingerprint", "FORMAT", "FORMAT_VERSION", "LOCK_SUFFIX", "DIED"]

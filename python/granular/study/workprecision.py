@@ -35,6 +35,7 @@ from __future__ import annotations
 import json
 import math
 import statistics
+import sys
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -45,6 +46,7 @@ import numpy as np
 
 from granular import _cpp
 from granular import materials as _materials
+from granular._progress import progress_bar
 from granular.study import _provenance
 
 #: Relative errors below this are round-off of the measurement itself.
@@ -892,7 +894,7 @@ def plot_case(name: str, case: dict, path: Path) -> None:
 
     from granular.io.plot import save_figure
 
-    fig = Figure(figsize=(11, 4.4))
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2)
     xkey = case["resolution"]
@@ -916,11 +918,10 @@ def plot_case(name: str, case: dict, path: Path) -> None:
         _tidy_log_axes(ax)
     left.set_xlabel("wall time per solve [s]" if xkey == "cells" else "wall time per run [s]")
     right.set_xlabel("cells" if xkey == "cells" else "force intervals per run (all T')")
-    left.set_title("work precision")
-    right.set_title(f"convergence (dashed: fit; expected order {case['expected_order']:g})")
-    left.legend(fontsize=7, loc="best")
+    left.set_title("work precision", fontsize=10)
+    right.set_title(f"convergence (dashed: fit; expected order {case['expected_order']:g})", fontsize=10)
+    left.legend(fontsize=7, loc="best", framealpha=0.8)
     fig.suptitle(f"{case['title']} (reference: {case['reference']['kind']})", fontsize=10)
-    fig.tight_layout()
     save_figure(fig, path, dpi=110)
 
 
@@ -932,7 +933,7 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
 
     from granular.io.plot import save_figure
 
-    fig = Figure(figsize=(12, 4.8))
+    fig = Figure(figsize=(12, 6.0), layout="constrained")
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 2]})
     names = list(cases)
@@ -950,18 +951,21 @@ def plot_summary(cases: Dict[str, dict], path: Path) -> None:
     left.set_ylabel("error against the reference")
     left.grid(True, which="both", alpha=0.3)
     _tidy_log_axes(left)
-    left.legend(fontsize=7)
-    left.set_title("work precision, default method of each case")
+    # The legend below the chart: ten lines would cover the points inside.
+    left.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
+    left.set_title("work precision, default method of each case", fontsize=10)
+    # Horizontal bars: the case names read along the axis, first on top.
     pos = np.arange(len(names))
     observed = [cases[n]["observed_order"] if cases[n]["observed_order"] is not None else 0.0 for n in names]
-    right.bar(pos - 0.2, observed, 0.4, label="observed")
-    right.bar(pos + 0.2, [cases[n]["expected_order"] for n in names], 0.4, label="expected", alpha=0.6)
-    right.set_xticks(pos)
-    right.set_xticklabels([n.replace("_", "\n", 2) for n in names], fontsize=6)
-    right.set_ylabel("order of accuracy")
-    right.legend(fontsize=8)
-    right.set_title("observed against expected order")
-    fig.tight_layout()
+    right.barh(pos - 0.2, observed, 0.4, label="observed")
+    right.barh(pos + 0.2, [cases[n]["expected_order"] for n in names], 0.4, label="expected", alpha=0.6)
+    right.set_yticks(pos)
+    right.set_yticklabels(names, fontsize=7)
+    right.invert_yaxis()
+    right.set_xlabel("order of accuracy")
+    right.grid(True, axis="x", alpha=0.3)
+    right.legend(fontsize=7, loc="lower right")
+    right.set_title("observed against expected order (none: 0)", fontsize=10)
     save_figure(fig, path, dpi=110)
 
 
@@ -1019,7 +1023,9 @@ def run(
     record. ``quick``: fewer resolutions and repeats (for tests; well under
     a minute). ``source_tree``: the git work tree whose commit is recorded
     (default: the current directory). Under MPI every rank measures and
-    rank 0 writes."""
+    rank 0 writes. ``progress``: a bar over the cases (standard error, rank
+    0, on a terminal) and one line per case on standard output as it
+    finishes; False: silent."""
     from mpi4py import MPI
 
     import granular
@@ -1034,24 +1040,33 @@ def run(
     one_d = one_d_cases(quick)
     started = time.perf_counter()
     results = {}
-    for name in names:
-        t0 = time.perf_counter()
-        if name == "stochastic_wall":
-            results[name] = stochastic_case(quick)
-        else:
-            results[name] = measure_case(one_d[name], repeats, min_time, fit_points, check_factor)
-            if name == "vertical_chute_temperature":
-                results[name]["scene_solve_check"] = _check_temperature_line()
-        results[name]["png"] = f"{name}.png"
-        if progress:
-            r = results[name]
-            order = r["observed_order"]
-            print(
-                f"workprecision: {name}: observed order {'-' if order is None else f'{order:.2f}'} "
-                f"(expected {r['expected_order']:g}), {len(r['lines'])} lines, "
-                f"{time.perf_counter() - t0:.1f} s",
-                flush=True,
-            )
+    # One unit per case; the line of each finished case above the bar (or
+    # alone, in a log, where no bar is drawn).
+    bar = progress_bar(len(names), "workprecision", unit="case", enabled=progress)
+    try:
+        for name in names:
+            t0 = time.perf_counter()
+            bar.set_postfix(case=name)
+            if name == "stochastic_wall":
+                results[name] = stochastic_case(quick)
+            else:
+                results[name] = measure_case(one_d[name], repeats, min_time, fit_points, check_factor)
+                if name == "vertical_chute_temperature":
+                    results[name]["scene_solve_check"] = _check_temperature_line()
+            results[name]["png"] = f"{name}.png"
+            if progress:
+                r = results[name]
+                order = r["observed_order"]
+                bar.write(
+                    f"workprecision: {name}: observed order {'-' if order is None else f'{order:.2f}'} "
+                    f"(expected {r['expected_order']:g}), {len(r['lines'])} lines, "
+                    f"{time.perf_counter() - t0:.1f} s",
+                    file=sys.stdout,
+                )
+                sys.stdout.flush()
+            bar.update()
+    finally:
+        bar.close()
     root = Path(source_tree) if source_tree is not None else Path.cwd()
     record = _plain(
         {
