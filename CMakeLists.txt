@@ -30,6 +30,7 @@ option(GRANULAR_BUILD_TESTS "Build the C++ unit tests (tests/cpp)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GranularDependencies)
+include(GranularWarnings)
 
 add_subdirectory(cpp)
 

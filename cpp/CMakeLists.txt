@@ -49,9 +49,7 @@ target_link_libraries(granular_core PUBLIC
 # (a factor of about three on the closure's equation of state).
 set_target_properties(granular_core PROPERTIES
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(granular_core PRIVATE -Wall -Wextra -Wpedantic)
-endif()
+granular_warnings(granular_core)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(granular_core PRIVATE -fno-semantic-interposition)
 endif()

@@ -24,7 +24,7 @@ say() { printf '\n== %s\n' "$*"; }
 # faster; single-threaded, so MPI ranks do not oversubscribe the cores).
 packages=(petsc-dev libsundials-dev libeigen3-dev libopenmpi-dev openmpi-bin
           pkg-config cmake ninja-build g++ catch2 python3-dev python3-venv
-          libopenblas0-serial)
+          libopenblas0-serial clang-format)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
@@ -69,9 +69,11 @@ if [ "$mode" = run ]; then
 fi
 
 # -- tests --------------------------------------------------------------------
-say "lint and format (ruff, configured in pyproject.toml)"
+say "lint and format (ruff: pyproject.toml; clang-format: .clang-format)"
 "$VENV/bin/ruff" check python tests examples benchmarks
 "$VENV/bin/ruff" format --check python tests examples benchmarks
+git ls-files 'cpp/*.cpp' 'cpp/*.h' 'tests/cpp/*.cpp' 'tests/cpp/*.h' \
+    'python/granular/wrappers/*.cpp' 'python/granular/wrappers/*.h' | xargs clang-format --dry-run -Werror
 
 say "C++ unit tests (ctest: serial and mpirun -n 2)"
 cmake -S . -B build/cpp-tests -G Ninja -DGRANULAR_BUILD_PYTHON=OFF -DGRANULAR_BUILD_TESTS=ON

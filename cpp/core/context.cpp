@@ -22,8 +22,7 @@ std::vector<std::pair<MPI_Comm, MPI_Comm>> g_held;
 void ensure_initialized(const char* what)
 {
   if (!is_initialized())
-    throw Error(std::string(what)
-                + ": PETSc is not initialised (import granular first)");
+    throw Error(std::string(what) + ": PETSc is not initialised (import granular first)");
 }
 } // namespace
 
@@ -53,8 +52,8 @@ void initialize(MPI_Comm comm, const std::vector<std::string>& args)
   PETSC_COMM_WORLD = comm;
   PetscErrorCode ierr = PetscInitialize(&g_argc, &g_argv_ptr, nullptr, nullptr);
   if (ierr != 0)
-    throw PETScError(ierr, "PetscInitialize failed with error code "
-                               + std::to_string(static_cast<int>(ierr)));
+    throw PETScError(ierr,
+                     "PetscInitialize failed with error code " + std::to_string(static_cast<int>(ierr)));
   // Errors are reported through exceptions, not printed to stderr by PETSc.
   GRANULAR_PETSC_CHECK(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   g_we_initialized = true;
@@ -100,10 +99,8 @@ void set_option(const std::string& name, const std::string& value)
 {
   ensure_initialized("set_option");
   if (name.empty() || name[0] != '-')
-    throw InvalidArgument("option name '" + name
-                          + "' must start with '-' (e.g. -ksp_type)");
-  GRANULAR_PETSC_CHECK(PetscOptionsSetValue(
-      nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
+    throw InvalidArgument("option name '" + name + "' must start with '-' (e.g. -ksp_type)");
+  GRANULAR_PETSC_CHECK(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
 }
 
 void clear_option(const std::string& name)
@@ -117,8 +114,7 @@ bool get_option(const std::string& name, std::string& value)
   ensure_initialized("get_option");
   char buffer[PETSC_MAX_PATH_LEN] = {0};
   PetscBool set = PETSC_FALSE;
-  GRANULAR_PETSC_CHECK(PetscOptionsGetString(nullptr, nullptr, name.c_str(),
-                                             buffer, sizeof(buffer), &set));
+  GRANULAR_PETSC_CHECK(PetscOptionsGetString(nullptr, nullptr, name.c_str(), buffer, sizeof(buffer), &set));
   value = set ? std::string(buffer) : std::string();
   return set;
 }
@@ -128,8 +124,7 @@ bool get_int_option(const std::string& name, long& value)
   ensure_initialized("get_int_option");
   PetscInt v = 0;
   PetscBool set = PETSC_FALSE;
-  GRANULAR_PETSC_CHECK(
-      PetscOptionsGetInt(nullptr, nullptr, name.c_str(), &v, &set));
+  GRANULAR_PETSC_CHECK(PetscOptionsGetInt(nullptr, nullptr, name.c_str(), &v, &set));
   value = static_cast<long>(v);
   return set;
 }
@@ -139,8 +134,7 @@ bool get_real_option(const std::string& name, double& value)
   ensure_initialized("get_real_option");
   PetscReal v = 0;
   PetscBool set = PETSC_FALSE;
-  GRANULAR_PETSC_CHECK(
-      PetscOptionsGetReal(nullptr, nullptr, name.c_str(), &v, &set));
+  GRANULAR_PETSC_CHECK(PetscOptionsGetReal(nullptr, nullptr, name.c_str(), &v, &set));
   value = static_cast<double>(v);
   return set;
 }

@@ -26,8 +26,7 @@ struct Dual
   Dual(double value) : v(value), d{} {} // NOLINT: constants mix freely with duals
   /// A value whose derivatives the caller fills in (no zeroing first).
   struct Uninitialised
-  {
-  };
+  {};
   Dual(double value, Uninitialised) : v(value) {}
   /// The independent variable number `seed` (derivative 1 there) scaled by w.
   static Dual variable(double value, int seed, double w = 1.0)
@@ -154,12 +153,10 @@ double value(const Dual<K>& x)
 
 template <class T>
 struct is_dual : std::false_type
-{
-};
+{};
 template <int K>
 struct is_dual<Dual<K>> : std::true_type
-{
-};
+{};
 
 // max and min of two scalars of the same type, or of a scalar and a
 // constant, that keep the derivative of the branch taken.

@@ -11,15 +11,13 @@ std::string petsc_error_text(PetscErrorCode code)
   char* specific = nullptr;
   PetscErrorMessage(code, &text, &specific);
   std::ostringstream s;
-  s << "PETSc error " << static_cast<int>(code) << " ("
-    << (text ? text : "unknown error") << ")";
+  s << "PETSc error " << static_cast<int>(code) << " (" << (text ? text : "unknown error") << ")";
   if (specific && *specific)
     s << ": " << specific;
   return s.str();
 }
 
-std::string petsc_error_message(PetscErrorCode code, const char* call,
-                                const char* file, int line)
+std::string petsc_error_message(PetscErrorCode code, const char* call, const char* file, int line)
 {
   return petsc_error_text(code) + " in " + call + " at " + file + ":" + std::to_string(line);
 }
@@ -32,11 +30,9 @@ std::string fmt(double value)
   return s.str();
 }
 
-void throw_out_of_range(const char* name, double value,
-                        const std::string& range)
+void throw_out_of_range(const char* name, double value, const std::string& range)
 {
-  throw InvalidArgument(std::string(name) + " = " + fmt(value)
-                        + " is outside its valid range " + range);
+  throw InvalidArgument(std::string(name) + " = " + fmt(value) + " is outside its valid range " + range);
 }
 
 } // namespace granular::core

@@ -8,9 +8,9 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
-#include <type_traits>
 
 namespace granular::core
 {
@@ -34,10 +34,7 @@ public:
 class PETScError : public Error
 {
 public:
-  PETScError(PetscErrorCode code, const std::string& message)
-      : Error(message), code_(code)
-  {
-  }
+  PETScError(PetscErrorCode code, const std::string& message) : Error(message), code_(code) {}
   PetscErrorCode code() const noexcept { return code_; }
 
 private:
@@ -48,10 +45,7 @@ private:
 class SUNDIALSError : public Error
 {
 public:
-  SUNDIALSError(int flag, const std::string& message)
-      : Error(message), flag_(flag)
-  {
-  }
+  SUNDIALSError(int flag, const std::string& message) : Error(message), flag_(flag) {}
   int flag() const noexcept { return flag_; }
 
 private:
@@ -68,8 +62,7 @@ public:
   using Error::Error;
   SolverError(const std::string& message, Iterate last_iterate)
       : Error(message), last_iterate_(std::move(last_iterate))
-  {
-  }
+  {}
   const Iterate& last_iterate() const { return last_iterate_; }
 
 private:
@@ -82,13 +75,11 @@ std::string petsc_error_text(PetscErrorCode code);
 
 /// Builds the text of a PETScError from the error code, PETSc's message for
 /// it and the call that failed.
-std::string petsc_error_message(PetscErrorCode code, const char* call,
-                                const char* file, int line);
+std::string petsc_error_message(PetscErrorCode code, const char* call, const char* file, int line);
 
 /// Throws InvalidArgument("<name> = <value> is outside its valid range
 /// <range>").
-[[noreturn]] void throw_out_of_range(const char* name, double value,
-                                     const std::string& range);
+[[noreturn]] void throw_out_of_range(const char* name, double value, const std::string& range);
 
 /// Throws unless ok. Inline and allocation-free when ok: laws call it for
 /// every point they evaluate.
@@ -100,8 +91,7 @@ inline void require(bool ok, const char* name, double value, const char* range)
 
 /// As above, with the range text built by `range()` only on failure (for
 /// ranges that quote parameter values).
-template <class RangeText,
-          class = std::enable_if_t<std::is_invocable_v<RangeText>>>
+template <class RangeText, class = std::enable_if_t<std::is_invocable_v<RangeText>>>
 inline void require(bool ok, const char* name, double value, RangeText&& range)
 {
   if (__builtin_expect(!ok, 0))
@@ -114,12 +104,11 @@ std::string fmt(double value);
 } // namespace granular::core
 
 /// Wraps a PETSc call: a non-zero return code becomes a PETScError.
-#define GRANULAR_PETSC_CHECK(call)                                            \
-  do                                                                          \
-  {                                                                           \
-    PetscErrorCode granular_ierr_ = (call);                                   \
-    if (granular_ierr_ != 0)                                                  \
-      throw ::granular::core::PETScError(                                     \
-          granular_ierr_, ::granular::core::petsc_error_message(              \
-                              granular_ierr_, #call, __FILE__, __LINE__));    \
+#define GRANULAR_PETSC_CHECK(call)                                                                           \
+  do                                                                                                         \
+  {                                                                                                          \
+    PetscErrorCode granular_ierr_ = (call);                                                                  \
+    if (granular_ierr_ != 0)                                                                                 \
+      throw ::granular::core::PETScError(                                                                    \
+          granular_ierr_, ::granular::core::petsc_error_message(granular_ierr_, #call, __FILE__, __LINE__)); \
   } while (0)

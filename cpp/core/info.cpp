@@ -4,8 +4,8 @@
 #include <mpi.h>
 #include <petscsys.h>
 #include <sundials/sundials_config.h>
-#include <sundials/sundials_version.h>
 #include <sundials/sundials_types.h>
+#include <sundials/sundials_version.h>
 
 #include <sstream>
 
@@ -33,8 +33,7 @@ BuildInfo build_info()
 
   {
     std::ostringstream s;
-    s << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "."
-      << EIGEN_MINOR_VERSION;
+    s << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "." << EIGEN_MINOR_VERSION;
     b.eigen = s.str();
   }
 

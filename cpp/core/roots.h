@@ -22,8 +22,8 @@ struct RootResult
 /// to |b - a| <= xtol + rtol |x|. Throws SolverError naming `what` if the
 /// bracket is invalid or the iteration limit is reached.
 template <class F>
-RootResult brent(F&& f, double a, double b, const char* what,
-                 double xtol = 1e-14, double rtol = 4e-16, int max_iter = 200)
+RootResult brent(F&& f, double a, double b, const char* what, double xtol = 1e-14, double rtol = 4e-16,
+                 int max_iter = 200)
 {
   double fa = f(a), fb = f(b);
   int n = 2;
@@ -32,8 +32,8 @@ RootResult brent(F&& f, double a, double b, const char* what,
   if (fb == 0.0)
     return {b, n};
   if ((fa > 0.0) == (fb > 0.0))
-    throw SolverError(std::string(what) + ": no sign change in [" + fmt(a) + ", "
-                      + fmt(b) + "] (f = " + fmt(fa) + ", " + fmt(fb) + ")");
+    throw SolverError(std::string(what) + ": no sign change in [" + fmt(a) + ", " + fmt(b) +
+                      "] (f = " + fmt(fa) + ", " + fmt(fb) + ")");
   double c = a, fc = fa, d = b - a, e = d;
   for (int it = 0; it < max_iter; ++it)
   {
@@ -98,9 +98,8 @@ RootResult brent(F&& f, double a, double b, const char* what,
     fb = f(b);
     ++n;
   }
-  throw SolverError(std::string(what) + ": Brent iteration did not converge in "
-                    + std::to_string(max_iter) + " steps (bracket [" + fmt(b)
-                    + ", " + fmt(c) + "], f = " + fmt(fb) + ")");
+  throw SolverError(std::string(what) + ": Brent iteration did not converge in " + std::to_string(max_iter) +
+                    " steps (bracket [" + fmt(b) + ", " + fmt(c) + "], f = " + fmt(fb) + ")");
 }
 
 } // namespace granular::core

@@ -24,8 +24,7 @@ int identity_residual(N_Vector u, N_Vector f, void*)
 void provoke_sundials_error()
 {
   SundialsContext ctx;
-  std::unique_ptr<_generic_N_Vector, void (*)(N_Vector)> u(
-      N_VNew_Serial(3, ctx), N_VDestroy);
+  std::unique_ptr<_generic_N_Vector, void (*)(N_Vector)> u(N_VNew_Serial(3, ctx), N_VDestroy);
   N_VConst(1.0, u.get());
   void* kin = KINCreate(ctx);
   struct Free
@@ -34,8 +33,7 @@ void provoke_sundials_error()
   };
   std::unique_ptr<void, Free> guard(kin);
   KINSetErrHandlerFn(kin, record_sundials_message, nullptr);
-  check_sundials(KINInit(kin, identity_residual, u.get()), "KINInit",
-                 "KIN_SUCCESS");
+  check_sundials(KINInit(kin, identity_residual, u.get()), "KINInit", "KIN_SUCCESS");
   // Illegal: the scaling vectors must not be NULL. KINSOL reports it through
   // the error handler, with its own message.
   const int flag = KINSol(kin, u.get(), KIN_LINESEARCH, nullptr, u.get());

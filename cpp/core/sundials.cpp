@@ -17,8 +17,7 @@ SundialsContext::SundialsContext(MPI_Comm comm) : comm_(comm)
   // the context, hence the member.
   const int flag = SUNContext_Create(static_cast<void*>(&comm_), &ctx_);
   if (flag != 0 || !ctx_)
-    throw SUNDIALSError(flag, "SUNContext_Create failed with flag "
-                                  + std::to_string(flag));
+    throw SUNDIALSError(flag, "SUNContext_Create failed with flag " + std::to_string(flag));
 }
 
 SundialsContext::~SundialsContext()
@@ -27,20 +26,18 @@ SundialsContext::~SundialsContext()
     SUNContext_Free(&ctx_);
 }
 
-void record_sundials_message(int error_code, const char* module,
-                             const char* function, char* msg, void*)
+void record_sundials_message(int error_code, const char* module, const char* function, char* msg, void*)
 {
-  g_last_message = std::string(module ? module : "SUNDIALS") + "::"
-                   + (function ? function : "?") + " (code "
-                   + std::to_string(error_code) + "): " + (msg ? msg : "");
+  g_last_message = std::string(module ? module : "SUNDIALS") + "::" + (function ? function : "?") +
+                   " (code " + std::to_string(error_code) + "): " + (msg ? msg : "");
 }
 
 int check_sundials(int flag, const char* call, const std::string& flag_name)
 {
   if (flag >= 0)
     return flag;
-  std::string text = std::string("SUNDIALS error ") + flag_name + " ("
-                     + std::to_string(flag) + ") in " + call;
+  std::string text =
+      std::string("SUNDIALS error ") + flag_name + " (" + std::to_string(flag) + ") in " + call;
   if (!g_last_message.empty())
     text += ": " + g_last_message;
   g_last_message.clear();

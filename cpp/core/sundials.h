@@ -29,8 +29,7 @@ private:
 
 /// Error handler to install on each solver memory (KINSetErrHandlerFn,
 /// IDASetErrHandlerFn): records SUNDIALS' message instead of printing it.
-void record_sundials_message(int error_code, const char* module,
-                             const char* function, char* msg,
+void record_sundials_message(int error_code, const char* module, const char* function, char* msg,
                              void* user_data);
 
 /// Throws SUNDIALSError if flag < 0: the message names the call, the flag

@@ -42,10 +42,7 @@ void AnalyticDistribution::build_table()
   }
 }
 
-double AnalyticDistribution::pdf(double f) const
-{
-  return f < 0.0 ? 0.0 : mean_ * raw_pdf(mean_ * f);
-}
+double AnalyticDistribution::pdf(double f) const { return f < 0.0 ? 0.0 : mean_ * raw_pdf(mean_ * f); }
 
 double AnalyticDistribution::cdf(double f) const
 {
@@ -63,8 +60,8 @@ double AnalyticDistribution::quantile(double u) const
   // Cubic Hermite on [w_k, w_k+1].
   const double t = pos - static_cast<double>(k);
   const double t2 = t * t, t3 = t2 * t;
-  const double x = (2 * t3 - 3 * t2 + 1) * qx_[k] + (t3 - 2 * t2 + t) * dw_ * qdx_[k]
-                   + (-2 * t3 + 3 * t2) * qx_[k + 1] + (t3 - t2) * dw_ * qdx_[k + 1];
+  const double x = (2 * t3 - 3 * t2 + 1) * qx_[k] + (t3 - 2 * t2 + t) * dw_ * qdx_[k] +
+                   (-2 * t3 + 3 * t2) * qx_[k + 1] + (t3 - t2) * dw_ * qdx_[k + 1];
   return x / mean_;
 }
 
@@ -102,8 +99,7 @@ double AnalyticDistribution::quantile_exact(double u) const
 
 // -- Mueth, Jaeger & Nagel ---------------------------------------------------
 
-MuethDistribution::MuethDistribution(double a, double b, double beta)
-    : a_(a), b_(b), beta_(beta)
+MuethDistribution::MuethDistribution(double a, double b, double beta) : a_(a), b_(b), beta_(beta)
 {
   require(std::isfinite(a) && a > 0.0, "a", a, "(0, inf)");
   require(b >= 0.0 && b < 1.0, "b", b, "[0, 1) (the density must stay positive)");
@@ -118,12 +114,10 @@ double MuethDistribution::gauss_part(double x) const
   {
     // Small x: the erfc difference below cancels; 10-point Gauss-Legendre
     // is exact to round-off for this smooth integrand on a short interval.
-    static const double node[5] = {0.1488743389816312, 0.4333953941292472,
-                                   0.6794095682990244, 0.8650633666889845,
-                                   0.9739065285171717};
-    static const double weight[5] = {0.2955242247147529, 0.2692667193099963,
-                                     0.2190863625159820, 0.1494513491505806,
-                                     0.0666713443086881};
+    static const double node[5] = {0.1488743389816312, 0.4333953941292472, 0.6794095682990244,
+                                   0.8650633666889845, 0.9739065285171717};
+    static const double weight[5] = {0.2955242247147529, 0.2692667193099963, 0.2190863625159820,
+                                     0.1494513491505806, 0.0666713443086881};
     double sum = 0.0;
     for (int i = 0; i < 5; ++i)
       for (double sign : {-1.0, 1.0})
@@ -173,22 +167,13 @@ double HalfGaussianDistribution::raw_cdf(double x) const
   return x <= 0.0 ? 0.0 : std::erf(x / std::sqrt(2.0));
 }
 
-double HalfGaussianDistribution::raw_mean_value() const
-{
-  return std::sqrt(2.0 / M_PI);
-}
+double HalfGaussianDistribution::raw_mean_value() const { return std::sqrt(2.0 / M_PI); }
 
 // -- exponential -------------------------------------------------------------
 
-double ExponentialDistribution::pdf(double f) const
-{
-  return f < 0.0 ? 0.0 : std::exp(-f);
-}
+double ExponentialDistribution::pdf(double f) const { return f < 0.0 ? 0.0 : std::exp(-f); }
 
-double ExponentialDistribution::cdf(double f) const
-{
-  return f <= 0.0 ? 0.0 : -std::expm1(-f);
-}
+double ExponentialDistribution::cdf(double f) const { return f <= 0.0 ? 0.0 : -std::expm1(-f); }
 
 double ExponentialDistribution::quantile(double u) const
 {
@@ -198,17 +183,14 @@ double ExponentialDistribution::quantile(double u) const
 
 // -- tabulated density ---------------------------------------------------------
 
-TabulatedDistribution::TabulatedDistribution(std::vector<double> x,
-                                             std::vector<double> p)
+TabulatedDistribution::TabulatedDistribution(std::vector<double> x, std::vector<double> p)
     : x_(std::move(x)), p_(std::move(p))
 {
   if (x_.size() != p_.size() || x_.size() < 2)
-    throw core::InvalidArgument(
-        "tabulated distribution: x and pdf must have the same length >= 2");
+    throw core::InvalidArgument("tabulated distribution: x and pdf must have the same length >= 2");
   for (std::size_t i = 0; i < x_.size(); ++i)
   {
-    require(std::isfinite(x_[i]) && x_[i] >= 0.0, "x", x_[i],
-            "[0, inf): forces are non-negative");
+    require(std::isfinite(x_[i]) && x_[i] >= 0.0, "x", x_[i], "[0, inf): forces are non-negative");
     require(std::isfinite(p_[i]) && p_[i] >= 0.0, "pdf", p_[i], "[0, inf)");
     if (i > 0)
       require(x_[i] > x_[i - 1], "x", x_[i], "strictly increasing");
@@ -280,8 +262,7 @@ double TabulatedDistribution::quantile(double u) const
 
 // -- empirical -------------------------------------------------------------------
 
-EmpiricalDistribution::EmpiricalDistribution(std::vector<double> samples)
-    : q_(std::move(samples))
+EmpiricalDistribution::EmpiricalDistribution(std::vector<double> samples) : q_(std::move(samples))
 {
   if (q_.size() < 2)
     throw core::InvalidArgument("empirical distribution: need at least 2 samples");

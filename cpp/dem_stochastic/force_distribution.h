@@ -58,9 +58,9 @@ protected:
 
 private:
   double mean_ = 1.0;
-  std::vector<double> x_, u_;        ///< CDF table for the exact inverse
-  double dw_ = 0.0;                  ///< spacing of the w table
-  std::vector<double> qx_, qdx_;     ///< x(w) and dx/dw at w_k = k dw
+  std::vector<double> x_, u_;    ///< CDF table for the exact inverse
+  double dw_ = 0.0;              ///< spacing of the w table
+  std::vector<double> qx_, qdx_; ///< x(w) and dx/dw at w_k = k dw
 };
 
 /// Mueth, Jaeger & Nagel (1998): p(x) = a (1 - b exp(-x^2)) exp(-beta x);

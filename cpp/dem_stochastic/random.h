@@ -33,16 +33,10 @@ public:
   }
 
   /// Uniform in the open interval (0, 1), 53 random bits.
-  double uniform()
-  {
-    return (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53;
-  }
+  double uniform() { return (static_cast<double>(next() >> 11) + 0.5) * 0x1.0p-53; }
 
 private:
-  static std::uint64_t rotl(std::uint64_t x, int k)
-  {
-    return (x << k) | (x >> (64 - k));
-  }
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   static std::uint64_t splitmix64(std::uint64_t& x)
   {
     std::uint64_t z = (x += 0x9E3779B97F4A7C15ULL);

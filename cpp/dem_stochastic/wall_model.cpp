@@ -13,34 +13,31 @@ using core::require;
 namespace
 {
 // Adds the integrals of V(x) = c0 + c1 x + c2 x^2 over [0, h] while sliding.
-void add_sliding(Integrals& acc, double h, double c0, double c1, double c2,
-                 double T, double P_start, double P_end)
+void add_sliding(Integrals& acc, double h, double c0, double c1, double c2, double T, double P_start,
+                 double P_end)
 {
   const double h2 = h * h, h3 = h2 * h, h4 = h3 * h, h5 = h4 * h;
   acc.V += c0 * h + 0.5 * c1 * h2 + c2 * h3 / 3.0;
-  acc.V2 += c0 * c0 * h + c0 * c1 * h2 + (c1 * c1 + 2.0 * c0 * c2) * h3 / 3.0
-            + 0.5 * c1 * c2 * h4 + c2 * c2 * h5 / 5.0;
+  acc.V2 += c0 * c0 * h + c0 * c1 * h2 + (c1 * c1 + 2.0 * c0 * c2) * h3 / 3.0 + 0.5 * c1 * c2 * h4 +
+            c2 * c2 * h5 / 5.0;
   // Net force T - P integrated with the trapezoid rule (exact: P is linear),
   // independently of the velocity update, for the impulse bookkeeping.
   acc.impulse += h * (T - 0.5 * (P_start + P_end));
 }
 } // namespace
 
-StochasticWallModel::StochasticWallModel(
-    std::shared_ptr<const ForceDistribution> distribution, double static_ratio,
-    double node_spacing)
+StochasticWallModel::StochasticWallModel(std::shared_ptr<const ForceDistribution> distribution,
+                                         double static_ratio, double node_spacing)
     : dist_(std::move(distribution)), r_(static_ratio), k_(node_spacing)
 {
   if (!dist_)
     throw core::InvalidArgument("StochasticWallModel: distribution must not be None");
-  require(std::isfinite(static_ratio) && static_ratio >= 1.0, "static_ratio",
-          static_ratio, "[1, inf) (mu_static >= mu_dynamic)");
-  require(std::isfinite(node_spacing) && node_spacing > 0.0, "node_spacing",
-          node_spacing, "(0, inf)");
+  require(std::isfinite(static_ratio) && static_ratio >= 1.0, "static_ratio", static_ratio,
+          "[1, inf) (mu_static >= mu_dynamic)");
+  require(std::isfinite(node_spacing) && node_spacing > 0.0, "node_spacing", node_spacing, "(0, inf)");
 }
 
-void StochasticWallModel::advance_segment(double T, double P0, double P1,
-                                          double& V, bool& stuck,
+void StochasticWallModel::advance_segment(double T, double P0, double P1, double& V, bool& stuck,
                                           Integrals& acc) const
 {
   const double s = (P1 - P0) / k_; // dP/dt on this segment
@@ -119,16 +116,13 @@ void StochasticWallModel::advance_segment(double T, double P0, double P1,
   // At most three transitions fit in one linear segment; more means the
   // event logic failed, which must not pass silently.
   if (t < k_)
-    throw core::SolverError("stochastic wall: segment not completed after "
-                            + std::to_string(guard) + " events (T' = "
-                            + core::fmt(T) + ", P = " + core::fmt(P0) + " -> "
-                            + core::fmt(P1) + ", t = " + core::fmt(t) + ")");
+    throw core::SolverError("stochastic wall: segment not completed after " + std::to_string(guard) +
+                            " events (T' = " + core::fmt(T) + ", P = " + core::fmt(P0) + " -> " +
+                            core::fmt(P1) + ", t = " + core::fmt(t) + ")");
   acc.time += k_;
 }
 
-PathResult StochasticWallModel::integrate_path(double T,
-                                               const std::vector<double>& nodes,
-                                               double V0) const
+PathResult StochasticWallModel::integrate_path(double T, const std::vector<double>& nodes, double V0) const
 {
   require(std::isfinite(T) && T >= 0.0, "T_prime", T, "[0, inf)");
   require(V0 >= 0.0, "V0", V0, "[0, inf)");
@@ -157,36 +151,30 @@ double sample_var(const Eigen::ArrayXd& x)
 }
 double sample_cov(const Eigen::ArrayXd& x, const Eigen::ArrayXd& y)
 {
-  return x.size() > 1 ? ((x - x.mean()) * (y - y.mean())).sum() / double(x.size() - 1)
-                      : 0.0;
+  return x.size() > 1 ? ((x - x.mean()) * (y - y.mean())).sum() / double(x.size() - 1) : 0.0;
 }
 } // namespace
 
-RunStatistics StochasticWallModel::run(double T, double duration, int grains,
-                                       int blocks, double burn_in,
-                                       std::uint64_t seed,
-                                       std::uint64_t stream) const
+RunStatistics StochasticWallModel::run(double T, double duration, int grains, int blocks, double burn_in,
+                                       std::uint64_t seed, std::uint64_t stream) const
 {
   require(std::isfinite(T) && T > 0.0 && T < 1.0, "T_prime", T, "(0, 1)");
-  require(std::isfinite(duration) && duration > 0.0, "duration", duration,
-          "(0, inf) rearrangement times");
+  require(std::isfinite(duration) && duration > 0.0, "duration", duration, "(0, inf) rearrangement times");
   require(grains >= 1, "grains", grains, "[1, inf)");
   require(blocks >= 2, "blocks", blocks, "[2, inf)");
-  require(std::isfinite(burn_in) && burn_in >= 0.0, "burn_in", burn_in,
-          "[0, inf)");
+  require(std::isfinite(burn_in) && burn_in >= 0.0, "burn_in", burn_in, "[0, inf)");
   // Every count below is a product of user inputs: computed in floating
   // point first and refused beyond what can be stored or run, so that no
   // integer overflows and no out-of-range double is cast (both undefined).
   const double samples = double(grains) * double(blocks);
-  require(samples <= double(max_samples), "grains * blocks", samples, [] {
-    return "[2, " + std::to_string(max_samples) + "] block samples (3 doubles each in memory)";
-  });
+  require(samples <= double(max_samples), "grains * blocks", samples,
+          [] { return "[2, " + std::to_string(max_samples) + "] block samples (3 doubles each in memory)"; });
   const double per_block_real = std::max(1.0, std::ceil(duration / (k_ * blocks)));
   const double burn_real = std::ceil(burn_in / k_);
   const double segments_real = (burn_real + per_block_real * blocks) * grains;
   require(segments_real <= max_segments, "duration", duration, [] {
-    return "a run of at most " + core::fmt(max_segments)
-           + " force segments in all: grains x (burn_in + duration) / node_spacing";
+    return "a run of at most " + core::fmt(max_segments) +
+           " force segments in all: grains x (burn_in + duration) / node_spacing";
   });
   const long long per_block = static_cast<long long>(per_block_real);
   const long long n_burn = static_cast<long long>(burn_real);
@@ -247,8 +235,8 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
   // method with the block covariance.
   st.V_var = std::max(0.0, st.V2_mean - st.V_mean * st.V_mean);
   const double m = st.V_mean;
-  const double var_var = sample_var(st.block_V2) + 4.0 * m * m * sample_var(st.block_V)
-                         - 4.0 * m * sample_cov(st.block_V, st.block_V2);
+  const double var_var = sample_var(st.block_V2) + 4.0 * m * m * sample_var(st.block_V) -
+                         4.0 * m * sample_cov(st.block_V, st.block_V2);
   st.V_var_err = std::sqrt(std::max(0.0, var_var) / n);
 
   // Convergence in simulated time: the first and second halves of the
@@ -260,10 +248,8 @@ RunStatistics StochasticWallModel::run(double T, double duration, int grains,
       (b < blocks / 2 ? first[i1++] : second[i2++]) = st.block_V[g * Eigen::Index(blocks) + b];
   st.V_mean_first_half = mean(first);
   st.V_mean_second_half = mean(second);
-  const double se = std::sqrt(sample_var(first) / first.size()
-                              + sample_var(second) / second.size());
-  st.converged = std::abs(st.V_mean_first_half - st.V_mean_second_half) <= 3.0 * se
-                 || se == 0.0;
+  const double se = std::sqrt(sample_var(first) / first.size() + sample_var(second) / second.size());
+  st.converged = std::abs(st.V_mean_first_half - st.V_mean_second_half) <= 3.0 * se || se == 0.0;
   return st;
 }
 

@@ -23,12 +23,12 @@ namespace granular::dem
 /// Time integrals accumulated over an interval of simulated time.
 struct Integrals
 {
-  double time = 0.0;       ///< length of the interval
-  double V = 0.0;          ///< int V dt
-  double V2 = 0.0;         ///< int V^2 dt
-  double stuck = 0.0;      ///< time spent stuck
-  double impulse = 0.0;    ///< int (T - P) dt over the sliding time
-  long long events = 0;    ///< stick and slip transitions
+  double time = 0.0;    ///< length of the interval
+  double V = 0.0;       ///< int V dt
+  double V2 = 0.0;      ///< int V^2 dt
+  double stuck = 0.0;   ///< time spent stuck
+  double impulse = 0.0; ///< int (T - P) dt over the sliding time
+  long long events = 0; ///< stick and slip transitions
   void add(const Integrals& o)
   {
     time += o.time;
@@ -57,10 +57,10 @@ struct RunStatistics
   double V_var = 0.0, V_var_err = 0.0;
   double stick_fraction = 0.0, stick_fraction_err = 0.0;
   double V_mean_first_half = 0.0, V_mean_second_half = 0.0;
-  bool converged = false;   ///< halves agree within 3 standard errors
-  long long segments = 0;   ///< force intervals integrated (all grains)
-  long long events = 0;     ///< stick/slip transitions (all grains)
-  long long samples = 0;    ///< independent block samples (grains x blocks)
+  bool converged = false;                        ///< halves agree within 3 standard errors
+  long long segments = 0;                        ///< force intervals integrated (all grains)
+  long long events = 0;                          ///< stick/slip transitions (all grains)
+  long long samples = 0;                         ///< independent block samples (grains x blocks)
   Eigen::ArrayXd block_V, block_V2, block_stuck; ///< per block sample
 };
 
@@ -68,18 +68,16 @@ class StochasticWallModel
 {
 public:
   /// static_ratio = mu_static/mu_dynamic >= 1; node_spacing k > 0.
-  StochasticWallModel(std::shared_ptr<const ForceDistribution> distribution,
-                      double static_ratio = 1.0, double node_spacing = 1.0);
+  StochasticWallModel(std::shared_ptr<const ForceDistribution> distribution, double static_ratio = 1.0,
+                      double node_spacing = 1.0);
 
   /// Advances one grain through one segment with P going linearly from P0
   /// to P1; V and stuck are updated, integrals accumulated.
-  void advance_segment(double T, double P0, double P1, double& V, bool& stuck,
-                       Integrals& acc) const;
+  void advance_segment(double T, double P0, double P1, double& V, bool& stuck, Integrals& acc) const;
 
   /// One grain through the given node values (node j at t = j k), starting
   /// from V0 (stuck if V0 == 0 and T <= r P(0)).
-  PathResult integrate_path(double T, const std::vector<double>& nodes,
-                            double V0 = 0.0) const;
+  PathResult integrate_path(double T, const std::vector<double>& nodes, double V0 = 0.0) const;
 
   /// An ensemble of `grains` independent grains over `duration` (simulated
   /// time after a burn-in of `burn_in`), statistics from `blocks` blocks per
@@ -87,12 +85,11 @@ public:
   /// Inputs whose counts exceed max_samples block samples or
   /// max_segments force segments in all are refused (std::invalid_argument
   /// naming the parameter) before anything is allocated or run.
-  RunStatistics run(double T, double duration, int grains, int blocks,
-                    double burn_in, std::uint64_t seed,
+  RunStatistics run(double T, double duration, int grains, int blocks, double burn_in, std::uint64_t seed,
                     std::uint64_t stream) const;
 
-  static constexpr long long max_samples = 50'000'000;  ///< 1.2 GB of block statistics
-  static constexpr double max_segments = 1e12;          ///< hours of integration
+  static constexpr long long max_samples = 50'000'000; ///< 1.2 GB of block statistics
+  static constexpr double max_segments = 1e12;         ///< hours of integration
 
   const ForceDistribution& distribution() const { return *dist_; }
   double static_ratio() const { return r_; }

@@ -59,23 +59,15 @@ std::string reason(int flag)
 {
   switch (flag)
   {
-  case IDA_TOO_MUCH_WORK:
-    return "the step limit was reached before the output time";
-  case IDA_ERR_FAIL:
-    return "the error test failed repeatedly (the step size collapsed)";
-  case IDA_CONV_FAIL:
-    return "the Newton iteration failed to converge repeatedly";
-  case IDA_REP_RES_ERR:
-    return "the residual kept failing (the state left the domain)";
+  case IDA_TOO_MUCH_WORK: return "the step limit was reached before the output time";
+  case IDA_ERR_FAIL: return "the error test failed repeatedly (the step size collapsed)";
+  case IDA_CONV_FAIL: return "the Newton iteration failed to converge repeatedly";
+  case IDA_REP_RES_ERR: return "the residual kept failing (the state left the domain)";
   case IDA_LSETUP_FAIL:
-  case IDA_LSOLVE_FAIL:
-    return "the banded linear solve failed";
-  case IDA_NO_RECOVERY:
-    return "a recoverable residual failure could not be recovered";
-  case IDA_FIRST_RES_FAIL:
-    return "the residual failed at the initial state";
-  default:
-    return "IDA stopped";
+  case IDA_LSOLVE_FAIL: return "the banded linear solve failed";
+  case IDA_NO_RECOVERY: return "a recoverable residual failure could not be recovered";
+  case IDA_FIRST_RES_FAIL: return "the residual failed at the initial state";
+  default: return "IDA stopped";
   }
 }
 } // namespace
@@ -88,8 +80,7 @@ BandedIDA::BandedIDA(int n, int mu, int ml, Residual F, TimeIntegrationOptions o
   core::require(ml >= 0 && ml < n, "lower_bandwidth", ml, "[0, n)");
   core::require(opt_.relative_tolerance > 0.0 && opt_.relative_tolerance < 1.0, "relative_tolerance",
                 opt_.relative_tolerance, "(0, 1)");
-  core::require(opt_.absolute_tolerance > 0.0, "absolute_tolerance", opt_.absolute_tolerance,
-                "(0, inf)");
+  core::require(opt_.absolute_tolerance > 0.0, "absolute_tolerance", opt_.absolute_tolerance, "(0, inf)");
   core::require(opt_.max_steps >= 1, "max_steps", opt_.max_steps, "[1, inf)");
 }
 
@@ -97,8 +88,8 @@ double BandedIDA::integrate(double t0, std::vector<double>& y, const std::vector
                             const Monitor& monitor, TimeIntegrationStatistics* statistics) const
 {
   if (static_cast<int>(y.size()) != n_)
-    throw core::InvalidArgument("BandedIDA: the initial state has " + std::to_string(y.size())
-                                + " entries, the system " + std::to_string(n_));
+    throw core::InvalidArgument("BandedIDA: the initial state has " + std::to_string(y.size()) +
+                                " entries, the system " + std::to_string(n_));
   for (std::size_t i = 0; i < times.size(); ++i)
     if (!(times[i] > (i == 0 ? t0 : times[i - 1])))
       throw core::InvalidArgument("BandedIDA: output times must increase from t0 = " + fmt(t0));
@@ -122,13 +113,12 @@ double BandedIDA::integrate(double t0, std::vector<double>& y, const std::vector
     {
       const double a = ab[i] - b[i];
       if (!(a != 0.0) || !std::isfinite(b[i]))
-        throw core::SolverError("time integration: the residual of unknown " + std::to_string(i)
-                                + " does not depend on its rate at the initial state");
+        throw core::SolverError("time integration: the residual of unknown " + std::to_string(i) +
+                                " does not depend on its rate at the initial state");
       ypv[i] = -b[i] / a;
     }
   }
-  std::unique_ptr<_generic_SUNMatrix, void (*)(SUNMatrix)> J(SUNBandMatrix(n_, mu_, ml_, sun),
-                                                             SUNMatDestroy);
+  std::unique_ptr<_generic_SUNMatrix, void (*)(SUNMatrix)> J(SUNBandMatrix(n_, mu_, ml_, sun), SUNMatDestroy);
   std::unique_ptr<_generic_SUNLinearSolver, int (*)(SUNLinearSolver)> LS(
       SUNLinSol_Band(yy.get(), J.get(), sun), SUNLinSolFree);
   void* ida = IDACreate(sun);
@@ -181,9 +171,9 @@ double BandedIDA::integrate(double t0, std::vector<double>& y, const std::vector
       IDAGetCurrentTime(ida, &tret);
       std::copy(state, state + n_, y.begin());
       collect();
-      throw core::SolverError("time integration (IDA) failed at t = " + fmt(tret) + " on the way to "
-                              + fmt(tout) + ": " + reason(flag) + " [" + flag_name(flag) + "]: "
-                              + core::last_sundials_message());
+      throw core::SolverError("time integration (IDA) failed at t = " + fmt(tret) + " on the way to " +
+                              fmt(tout) + ": " + reason(flag) + " [" + flag_name(flag) +
+                              "]: " + core::last_sundials_message());
     }
     t = tret;
     std::copy(state, state + n_, y.begin());

@@ -43,12 +43,11 @@ public:
   /// the integration there (e.g. a flow that has stopped or runs away).
   using Monitor = std::function<bool(double t, const double* y, const double* yp)>;
 
-  BandedIDA(int n, int upper_bandwidth, int lower_bandwidth, Residual F,
-            TimeIntegrationOptions options = {});
+  BandedIDA(int n, int upper_bandwidth, int lower_bandwidth, Residual F, TimeIntegrationOptions options = {});
 
   /// Integrates from (t0, y) to each of the increasing output times, y'
-  /// made consistent at t0 (all unknowns differential: y' from y). On return y holds the state at the last time reached; the return
-  /// value is that time.
+  /// made consistent at t0 (all unknowns differential: y' from y). On return y holds the state at the last
+  /// time reached; the return value is that time.
   double integrate(double t0, std::vector<double>& y, const std::vector<double>& output_times,
                    const Monitor& monitor, TimeIntegrationStatistics* statistics = nullptr) const;
 

@@ -19,7 +19,7 @@ struct NewtonOptions
   /// A line search that stalls at round-off with the residual below this
   /// (default 100 residual_tolerance) is accepted as converged.
   double acceptable_residual = 0.0;
-  double step_tolerance = 1e-13;     ///< scaled step length at stagnation
+  double step_tolerance = 1e-13; ///< scaled step length at stagnation
   int max_iterations = 200;
   bool line_search = true;
   /// Pseudo-transient steps allowed after a failed Newton solve (the
@@ -43,8 +43,7 @@ public:
   /// failure (e.g. x outside the domain: the step is shortened), < 0 to stop.
   using Residual = std::function<int(const double* x, double* f)>;
 
-  BandedNewton(int n, int upper_bandwidth, int lower_bandwidth, Residual F,
-               NewtonOptions options = {});
+  BandedNewton(int n, int upper_bandwidth, int lower_bandwidth, Residual F, NewtonOptions options = {});
 
   /// Solves F(x) = 0 from the initial guess in x; x holds the result (or
   /// the last iterate when it throws).

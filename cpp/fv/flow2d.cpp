@@ -13,7 +13,6 @@ namespace granular::fv
 namespace
 {
 
-
 // A theta from the wall law needs a friction wall under that law, and a law
 // that gives a wall temperature.
 void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
@@ -21,7 +20,8 @@ void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
   if (f.theta_kind != ThetaBoundaryKind::wall_law)
     return;
   if (f.kind != BoundaryKind::friction || f.a != 0.0 || !law)
-    throw core::InvalidArgument("theta boundary: a theta from the wall law needs a friction wall with a wall law");
+    throw core::InvalidArgument(
+        "theta boundary: a theta from the wall law needs a friction wall with a wall law");
   if (!law->has_temperature())
     throw core::InvalidArgument("theta boundary: the wall law " + law->name() + " gives no wall temperature");
 }
@@ -29,8 +29,8 @@ void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
 void check_size(const std::vector<double>& v, std::size_t n, const char* name)
 {
   if (!v.empty() && v.size() != n)
-    throw core::InvalidArgument(std::string(name) + ": " + std::to_string(v.size()) +
-                                " values given, " + std::to_string(n) + " needed");
+    throw core::InvalidArgument(std::string(name) + ": " + std::to_string(v.size()) + " values given, " +
+                                std::to_string(n) + " needed");
 }
 
 } // namespace
@@ -47,8 +47,12 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   const TemperatureModel2D& tm = problem_.temperature;
   if (tm.enabled)
   {
-    for (auto [name, v] : {std::pair{"rho", tm.rho}, {"d", tm.d}, {"eta_0", tm.eta_0}, {"k_0", tm.k_0},
-                           {"theta_star", tm.theta_star}, {"heat_capacity", tm.heat_capacity}})
+    for (auto [name, v] : {std::pair{"rho", tm.rho},
+                           {"d", tm.d},
+                           {"eta_0", tm.eta_0},
+                           {"k_0", tm.k_0},
+                           {"theta_star", tm.theta_star},
+                           {"heat_capacity", tm.heat_capacity}})
       core::require(v > 0.0 && std::isfinite(v), name, v, "(0, inf)");
     core::require(tm.friction >= 0.0 && std::isfinite(tm.friction), "friction", tm.friction, "[0, inf)");
     core::require(tm.shear_rate_min > 0.0 && std::isfinite(tm.shear_rate_min), "shear_rate_min",
@@ -60,16 +64,15 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     problem_.viscosity.validate();
   check_size(problem_.body_force, 2u * nx * ny, "body_force");
   check_size(problem_.viscosity_factor_cells, std::size_t(nx) * ny, "viscosity_factor_cells");
-  check_size(problem_.viscosity_factor_i_faces, std::size_t(nx + 1) * ny,
-             "viscosity_factor_i_faces");
-  check_size(problem_.viscosity_factor_j_faces, std::size_t(nx) * (ny + 1),
-             "viscosity_factor_j_faces");
+  check_size(problem_.viscosity_factor_i_faces, std::size_t(nx + 1) * ny, "viscosity_factor_i_faces");
+  check_size(problem_.viscosity_factor_j_faces, std::size_t(nx) * (ny + 1), "viscosity_factor_j_faces");
   if (!problem_.mask.empty() && problem_.mask.size() != static_cast<std::size_t>(nx) * ny)
     throw core::InvalidArgument("mask: " + std::to_string(problem_.mask.size()) + " values given, " +
                                 std::to_string(nx * ny) + " needed");
-  if (!problem_.mask.empty() &&
-      (problem_.mask_boundary.kind == BoundaryKind::traction || problem_.mask_boundary.kind == BoundaryKind::symmetry))
-    throw core::InvalidArgument("mask_boundary: an obstacle's faces take a velocity, Navier or friction wall");
+  if (!problem_.mask.empty() && (problem_.mask_boundary.kind == BoundaryKind::traction ||
+                                 problem_.mask_boundary.kind == BoundaryKind::symmetry))
+    throw core::InvalidArgument(
+        "mask_boundary: an obstacle's faces take a velocity, Navier or friction wall");
   const char* names[4] = {"boundary west", "boundary east", "boundary south", "boundary north"};
   for (int s = 0; s < 4; ++s)
   {
@@ -78,8 +81,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
       continue;
     const std::size_t n = g.side_faces(side);
     if (problem_.boundary[s].size() != n)
-      throw core::InvalidArgument(std::string(names[s]) + ": " +
-                                  std::to_string(problem_.boundary[s].size()) +
+      throw core::InvalidArgument(std::string(names[s]) + ": " + std::to_string(problem_.boundary[s].size()) +
                                   " faces given, " + std::to_string(n) + " needed");
     for (const BoundaryFace& f : problem_.boundary[s])
     {
@@ -91,7 +93,8 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
         core::require(f.a >= 0.0 && std::isfinite(f.a), "wall_friction", f.a,
                       "[0, inf) (0: the problem's wall law)");
         if (f.a == 0.0 && !problem_.wall_law)
-          throw core::InvalidArgument("wall_law: a friction wall without a constant friction needs a wall law");
+          throw core::InvalidArgument(
+              "wall_law: a friction wall without a constant friction needs a wall law");
         if (f.a == 0.0)
           core::require(f.b > 0.0 && std::isfinite(f.b), "rho_p", f.b, "(0, inf) kg/m^3 for a wall law");
       }
@@ -112,8 +115,8 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
 
   core::hold_communicator(comm_);
   GRANULAR_PETSC_CHECK(DMDACreate2d(comm_, g.periodic_i() ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE,
-                                    DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, nx, ny, PETSC_DECIDE,
-                                    PETSC_DECIDE, dof_, 2, nullptr, nullptr, &da_));
+                                    DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, nx, ny, PETSC_DECIDE, PETSC_DECIDE,
+                                    dof_, 2, nullptr, nullptr, &da_));
   GRANULAR_PETSC_CHECK(DMSetOptionsPrefix(da_, prefix.c_str()));
   GRANULAR_PETSC_CHECK(DMSetUp(da_));
   GRANULAR_PETSC_CHECK(DMDASetFieldName(da_, 0, "u"));
@@ -140,7 +143,8 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     // finite differences.
     char kind[16] = "exact";
     PetscBool set = PETSC_FALSE;
-    GRANULAR_PETSC_CHECK(PetscOptionsGetString(nullptr, prefix.c_str(), "-jacobian", kind, sizeof kind, &set));
+    GRANULAR_PETSC_CHECK(
+        PetscOptionsGetString(nullptr, prefix.c_str(), "-jacobian", kind, sizeof kind, &set));
     const std::string k(kind);
     if (k != "exact" && k != "fd")
       throw core::InvalidArgument("-" + prefix + "jacobian = " + k + ": exact or fd");
@@ -287,10 +291,7 @@ bool FlowSolver2D::masked(int i, int j) const
   return problem_.mask[static_cast<std::size_t>(j) * nx + iw] != 0;
 }
 
-bool FlowSolver2D::fluid(int i, int j) const
-{
-  return problem_.grid->has_cell(i, j) && !masked(i, j);
-}
+bool FlowSolver2D::fluid(int i, int j) const { return problem_.grid->has_cell(i, j) && !masked(i, j); }
 
 void FlowSolver2D::setup_geometry()
 {
@@ -390,7 +391,7 @@ void FlowSolver2D::make_eyring()
   core::require(std::isfinite(tm.viscosity_max) && tm.viscosity_max > 0.0, "viscosity_max", tm.viscosity_max,
                 "(rho d^2 eta_0, inf) Pa s: the Eyring viscosity is always capped");
   eyring_ = std::make_unique<rheology::EyringTemperatureModel>(tm.rho, tm.d, tm.eta_0, tm.k_0, tm.theta_star,
-                                                              tm.friction, reg);
+                                                               tm.friction, reg);
 }
 
 void FlowSolver2D::set_viscosity(const rheology::GeneralizedNewtonian& viscosity)

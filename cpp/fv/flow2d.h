@@ -74,9 +74,9 @@ struct TemperatureModel2D
 {
   bool enabled = false;
   double rho = 1000.0, d = 3e-3, eta_0 = 1.0, k_0 = 1.0, theta_star = 10.0;
-  double friction = 0.3;        ///< mu of the frictional cooling
-  double viscosity_max = 1e6;   ///< cap [Pa s], above rho d^2 eta_0 (the Eyring viscosity is always capped)
-  double heat_capacity = 1.5;   ///< the 3/2 of the balance
+  double friction = 0.3;      ///< mu of the frictional cooling
+  double viscosity_max = 1e6; ///< cap [Pa s], above rho d^2 eta_0 (the Eyring viscosity is always capped)
+  double heat_capacity = 1.5; ///< the 3/2 of the balance
   /// The cooling mu p |gd| has a kink at |gd| = 0, which jammed zones sit
   /// on; it uses sqrt(|gd|^2 + gd_min^2) - gd_min instead (smooth, zero at
   /// rest, |gd| - gd_min beyond gd_min) [1/s].
@@ -97,8 +97,7 @@ struct FlowProblem2D
   /// ((nx + 1) ny, face (i, j) west of cell (i, j)) and at j-faces
   /// (nx (ny + 1)); empty: 1. For spatially varying fluids (inclusions,
   /// manufactured solutions).
-  std::vector<double> viscosity_factor_cells, viscosity_factor_i_faces,
-      viscosity_factor_j_faces;
+  std::vector<double> viscosity_factor_cells, viscosity_factor_i_faces, viscosity_factor_j_faces;
   /// Boundary data per side (west, east, south, north), one entry per face;
   /// ignored on the west and east sides of a grid periodic in i.
   std::array<std::vector<BoundaryFace>, 4> boundary;
@@ -137,9 +136,9 @@ struct FlowSolveReport
   double initial_residual_norm = 0.0;
   double residual_norm = 0.0;
   std::string reason;
-  double time = 0.0;          ///< wall time [s]
-  int time_steps = 0;         ///< advance(): steps taken
-  int rejected_steps = 0;     ///< advance(): steps the adaptor rejected
+  double time = 0.0;           ///< wall time [s]
+  int time_steps = 0;          ///< advance(): steps taken
+  int rejected_steps = 0;      ///< advance(): steps the adaptor rejected
   double simulated_time = 0.0; ///< advance(): the solver's time at the end [s]
   std::string linear_solver;   ///< solve(): "lu", or Krylov method and preconditioner
 };
@@ -297,8 +296,8 @@ private:
   static PetscErrorCode form_function(SNES, Vec X, Vec F, void* ctx);
   /// PETSc's convergence test, and convergence at the residual's floor
   /// (below 1e-6 of the first residual and no longer falling by a tenth a step).
-  static PetscErrorCode converged_at_round_off(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
-                                               SNESConvergedReason* reason, void*);
+  static PetscErrorCode converged_at_round_off(SNES, PetscInt it, PetscReal xnorm, PetscReal snorm,
+                                               PetscReal fnorm, SNESConvergedReason* reason, void*);
   static PetscErrorCode form_jacobian(SNES, Vec X, Mat A, Mat P, void* ctx);
   /// Records a law's refusal of the state while assembling P and flags it
   /// to snes as a Jacobian domain error.
@@ -345,8 +344,8 @@ private:
   Mat J_ = nullptr;
   Mat Jts_ = nullptr; ///< the transient's Jacobian (made with ts_)
   Vec X_ = nullptr, R_ = nullptr, Xprev_ = nullptr;
-  double ptc_dt_ = 0.0; ///< > 0 while a pseudo-transient step is solved
-  Vec xdot_ = nullptr;  ///< the time derivative, while TS evaluates its residual
+  double ptc_dt_ = 0.0;   ///< > 0 while a pseudo-transient step is solved
+  Vec xdot_ = nullptr;    ///< the time derivative, while TS evaluates its residual
   double abstol_ = 1e-50; ///< Newton's absolute tolerance (from the forcing)
   double time_ = 0.0;
   std::string prefix_;

@@ -128,7 +128,8 @@ void FlowSolver2D::compress_colouring()
   seed_.clear();
   directions_ = nd;
   PetscBool merge = PETSC_TRUE;
-  GRANULAR_PETSC_CHECK(PetscOptionsGetBool(nullptr, prefix_.c_str(), "-jacobian_merge_directions", &merge, nullptr));
+  GRANULAR_PETSC_CHECK(
+      PetscOptionsGetBool(nullptr, prefix_.c_str(), "-jacobian_merge_directions", &merge, nullptr));
   if (!pattern_known_ || !merge)
     return; // the box colouring as it is (the whole box, or as asked)
 
@@ -392,8 +393,8 @@ Mat FlowSolver2D::create_newton_matrix(DM da)
             }
           MatStencil row{};
           row.i = i, row.j = j, row.c = c;
-          GRANULAR_PETSC_CHECK(MatSetValuesStencil(J, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(),
-                                                   zeros.data(), ADD_VALUES));
+          GRANULAR_PETSC_CHECK(MatSetValuesStencil(J, 1, &row, static_cast<PetscInt>(cols.size()),
+                                                   cols.data(), zeros.data(), ADD_VALUES));
         }
     GRANULAR_PETSC_CHECK(MatAssemblyBegin(J, MAT_FINAL_ASSEMBLY));
     GRANULAR_PETSC_CHECK(MatAssemblyEnd(J, MAT_FINAL_ASSEMBLY));
@@ -426,9 +427,11 @@ MatFDColoring FlowSolver2D::make_fd_colouring(Mat B) const
     GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, &iscoloring));
   MatFDColoring fdc;
   GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
-  GRANULAR_PETSC_CHECK(MatFDColoringSetFunction(
-      fdc, reinterpret_cast<PetscErrorCode (*)(void)>(reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)),
-      const_cast<FlowSolver2D*>(this)));
+  GRANULAR_PETSC_CHECK(
+      MatFDColoringSetFunction(fdc,
+                               reinterpret_cast<PetscErrorCode (*)(void)>(
+                                   reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)),
+                               const_cast<FlowSolver2D*>(this)));
   GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
   ISColoringDestroy(&iscoloring);
   return fdc;

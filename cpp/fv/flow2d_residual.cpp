@@ -12,15 +12,17 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   const detail::KernelInputs in(da_, X, F ? xdot_ : nullptr, F && !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
   if (!F)
   {
-    residual_kernel<double>(in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, record, record_side);
+    residual_kernel<double>(
+        in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, record, record_side);
     return;
   }
   PetscScalar*** f;
   GRANULAR_PETSC_CHECK(DMDAVecGetArrayDOF(da_, F, &f));
   try
   {
-    residual_kernel<double>(in.x, in.xdot, 0.0, in.xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; },
-                            record, record_side);
+    residual_kernel<double>(
+        in.x, in.xdot, 0.0, in.xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; }, record,
+        record_side);
   }
   catch (...)
   {

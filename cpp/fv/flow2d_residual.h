@@ -76,7 +76,6 @@ inline int precedence(BoundaryKind k)
 
 inline double factor_or_one(const std::vector<double>& f, std::size_t k) { return f.empty() ? 1.0 : f[k]; }
 
-
 /// A root x of f found in the values (by bisection, say) becomes, for dual
 /// scalars, a function of the inputs by the implicit-function theorem:
 /// dx = -df / (df/dx), with df the derivatives of f at fixed x.
@@ -134,13 +133,13 @@ template <class T, class Emit>
 void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double shift, PetscScalar*** xprev,
                                    Emit&& emit, std::vector<double>* record, Side record_side) const
 {
+  using core::max_of;
+  using core::value;
   using detail::V2;
   using std::abs;
   using std::exp;
   using std::log;
   using std::sqrt;
-  using core::max_of;
-  using core::value;
   constexpr bool dual = core::is_dual<T>::value;
 
   const MappedGrid2D& g = *problem_.grid;
@@ -325,8 +324,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       if constexpr (dual)
       {
         using D1 = core::Dual<1>;
-        const double df_dub =
-            -kv - friction_shear(bf, D1(sv), D1::variable(ubv, 0), D1(upv), D1(gv)).d[0];
+        const double df_dub = -kv - friction_shear(bf, D1(sv), D1::variable(ubv, 0), D1(upv), D1(gv)).d[0];
         const T f_at_root = k * (up - ubv) - friction_shear(bf, sigma, T(ubv), up, gd_cell);
         if (df_dub != 0.0)
           ub = detail::implicit_root(ubv, f_at_root, df_dub);
@@ -368,7 +366,8 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
   auto theta_given = [](const BoundaryFace& bf) { return bf.theta_kind != ThetaBoundaryKind::insulated; };
   auto boundary_face = [&](Side side, int i, int j) -> const BoundaryFace& {
     // Cells left or right of the owned range wrap round on a periodic grid.
-    const int k = (side == Side::west || side == Side::east) ? j : (g.periodic_i() ? ((i % nx) + nx) % nx : i);
+    const int k =
+        (side == Side::west || side == Side::east) ? j : (g.periodic_i() ? ((i % nx) + nx) % nx : i);
     return problem_.boundary[static_cast<int>(side)][k];
   };
 
@@ -412,8 +411,10 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
         {
           int di, dj;
           Side a, b;
-        } around[4] = {{-1, -1, Side::east, Side::north}, {0, -1, Side::west, Side::north},
-                       {-1, 0, Side::east, Side::south}, {0, 0, Side::west, Side::south}};
+        } around[4] = {{-1, -1, Side::east, Side::north},
+                       {0, -1, Side::west, Side::north},
+                       {-1, 0, Side::east, Side::south},
+                       {0, 0, Side::west, Side::south}};
         for (const auto& c : around)
         {
           const int ci = vi + c.di, cj = vj + c.dj;
@@ -566,8 +567,8 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
           const double delta = norm(e1);
           const Point2 ehat = (1.0 / delta) * e1;
           const T predicted = 0.5 * (detail::dot(ehat, gP[2]) + detail::dot(ehat, gNc[2]));
-          const T eta_rc = max_of(max_of(max_of(st.eta, cell_stress[pidx(i, j)].eta), cell_stress[pidx(in, jn)].eta),
-                                  eta_floor);
+          const T eta_rc = max_of(
+              max_of(max_of(st.eta, cell_stress[pidx(i, j)].eta), cell_stress[pidx(in, jn)].eta), eta_floor);
           const T df = (beta * delta * delta) / eta_rc;
           const T flux = (uf * fc.normal.x + vf * fc.normal.y -
                           df * ((pN - pP) / delta - predicted) * dot(ehat, fc.normal)) *
@@ -584,7 +585,8 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
             const T thN = exp(X(in, jn, 3));
             const V2<T> gth = detail::gradient_from_two_differences(e1, thN - thP, e2, Vb.theta - Va.theta);
             const T& upwind = value(flux) > 0.0 ? thP : thN;
-            F.e = tm.heat_capacity * tm.rho * upwind * flux - conductivity * detail::dot(fc.normal, gth) * fc.area;
+            F.e = tm.heat_capacity * tm.rho * upwind * flux -
+                  conductivity * detail::dot(fc.normal, gth) * fc.area;
           }
           Ru += F.u, Rv += F.v, Rm += F.m;
           if (thermal)
@@ -639,7 +641,8 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
               const T tn = tx * fc.normal.x + ty * fc.normal.y;
               const T ut = ub.x * tt.x + ub.y * tt.y;
               const T up = uP * tt.x + vP * tt.y;
-              const T tau = -friction_shear(bf, wall_normal_stress(i, j, fc), ut, up, cell_stress[pidx(i, j)].gd);
+              const T tau =
+                  -friction_shear(bf, wall_normal_stress(i, j, fc), ut, up, cell_stress[pidx(i, j)].gd);
               tx = tn * fc.normal.x + tau * tt.x, ty = tn * fc.normal.y + tau * tt.y;
             }
             Ru -= tx * fc.area;

@@ -145,8 +145,8 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
   GRANULAR_PETSC_CHECK(VecCopy(good, X_));
   VecDestroy(&good);
   std::ostringstream msg;
-  msg << "2D flow: Newton did not converge (" << rep.reason << ") after " << its
-      << " iterations and " << lits << " linear iterations";
+  msg << "2D flow: Newton did not converge (" << rep.reason << ") after " << its << " iterations and " << lits
+      << " linear iterations";
   if (rep.pseudo_transient_steps > 0)
     msg << " (with " << rep.pseudo_transient_steps << " pseudo-transient steps)";
   msg << "; residual " << rep.residual_norm << " from " << rep.initial_residual_norm;
@@ -161,8 +161,8 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
     const int ci = cell % nx, cj = cell / nx;
     const Point2 c = problem_.grid->centroid(ci, cj);
     const char* eq[4] = {"x momentum", "y momentum", "continuity", "energy (ln theta)"};
-    msg << "; largest residual in the " << eq[comp] << " of cell (" << ci << ", " << cj
-        << ") at (" << c.x << ", " << c.y << ")";
+    msg << "; largest residual in the " << eq[comp] << " of cell (" << ci << ", " << cj << ") at (" << c.x
+        << ", " << c.y << ")";
   }
   msg << ". The state is left at the last converged one.";
   core::SolverError::Iterate it;

@@ -138,10 +138,10 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &snes));
     reset_preconditioner(snes);
     GRANULAR_PETSC_CHECK(VecCopy(Xprev_, X_));
-    throw core::SolverError("2D flow: the transient (" + method + ", dt " + core::fmt(dt) + " s) failed at t = " +
-                            core::fmt(t_end) + " s, " + core::fmt(t_end - time_) + " s into the " +
-                            core::fmt(duration) + " s asked for (" + rep.reason + ", " + std::to_string(steps) +
-                            " steps, " + std::to_string(its) +
+    throw core::SolverError("2D flow: the transient (" + method + ", dt " + core::fmt(dt) +
+                            " s) failed at t = " + core::fmt(t_end) + " s, " + core::fmt(t_end - time_) +
+                            " s into the " + core::fmt(duration) + " s asked for (" + rep.reason + ", " +
+                            std::to_string(steps) + " steps, " + std::to_string(its) +
                             " Newton iterations); the state is left at the start: try a shorter step");
   }
   time_ += duration;

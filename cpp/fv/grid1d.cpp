@@ -12,8 +12,8 @@ Grid1D graded_grid(double L, int n, Cluster cluster, double strength)
 {
   core::require(std::isfinite(L) && L > 0.0, "length", L, "(0, inf) m");
   core::require(n >= 2, "cells", n, "[2, inf)");
-  core::require(std::isfinite(strength) && strength >= 0.0 && strength <= 10.0,
-                "grading", strength, "[0, 10]");
+  core::require(std::isfinite(strength) && strength >= 0.0 && strength <= 10.0, "grading", strength,
+                "[0, 10]");
   Grid1D g;
   g.faces.resize(n + 1);
   const double b = strength;
@@ -25,17 +25,10 @@ Grid1D graded_grid(double L, int n, Cluster cluster, double strength)
     {
       switch (cluster)
       {
-      case Cluster::none:
-        break;
-      case Cluster::end:
-        x = std::tanh(b * xi) / std::tanh(b);
-        break;
-      case Cluster::start:
-        x = 1.0 - std::tanh(b * (1.0 - xi)) / std::tanh(b);
-        break;
-      case Cluster::both:
-        x = 0.5 * (1.0 + std::tanh(b * (2.0 * xi - 1.0)) / std::tanh(b));
-        break;
+      case Cluster::none: break;
+      case Cluster::end: x = std::tanh(b * xi) / std::tanh(b); break;
+      case Cluster::start: x = 1.0 - std::tanh(b * (1.0 - xi)) / std::tanh(b); break;
+      case Cluster::both: x = 0.5 * (1.0 + std::tanh(b * (2.0 * xi - 1.0)) / std::tanh(b)); break;
       }
     }
     g.faces[i] = L * x;
@@ -87,8 +80,7 @@ Cluster parse_cluster(const std::string& name)
     return Cluster::end;
   if (name == "both")
     return Cluster::both;
-  throw core::InvalidArgument("cluster = '" + name
-                              + "' is not one of none, start, end, both");
+  throw core::InvalidArgument("cluster = '" + name + "' is not one of none, start, end, both");
 }
 
 } // namespace granular::fv

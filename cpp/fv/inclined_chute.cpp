@@ -3,8 +3,8 @@
 #include "core/error.h"
 #include "core/roots.h"
 #include "fv/grid1d.h"
-#include "fv/validation.h"
 #include "fv/quadrature.h"
+#include "fv/validation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -18,24 +18,23 @@ using Problem = InclinedChuteProblem;
 InclinedChuteSolution solve_inclined_chute(const Problem& pr)
 {
   require(std::isfinite(pr.depth) && pr.depth > 0.0, "depth", pr.depth, "(0, inf) m");
-  require(pr.angle > 0.0 && pr.angle < 0.5 * M_PI, "angle", pr.angle * 180.0 / M_PI,
-          "(0, 90) degrees");
+  require(pr.angle > 0.0 && pr.angle < 0.5 * M_PI, "angle", pr.angle * 180.0 / M_PI, "(0, 90) degrees");
   require(std::isfinite(pr.z0) && pr.z0 >= 0.0, "z0", pr.z0, "[0, inf) m");
   if (!pr.law)
     throw core::InvalidArgument("inclined chute: a friction law is required");
   require_grains_and_grid(pr.d, pr.rho_p, pr.cells);
   require_solid_fraction(pr.phi);
   if (pr.base == Problem::Base::navier)
-    require(std::isfinite(pr.slip_length) && pr.slip_length >= 0.0, "slip_length",
-            pr.slip_length, "[0, inf) m");
+    require(std::isfinite(pr.slip_length) && pr.slip_length >= 0.0, "slip_length", pr.slip_length,
+            "[0, inf) m");
   if (pr.base == Problem::Base::law && !pr.wall_law)
     throw core::InvalidArgument("inclined chute: base = law needs a wall law object");
 
   const double t = std::tan(pr.angle);
   if (t >= pr.law->mu_sup())
-    throw core::SolverError("inclined chute: no steady uniform flow at tan(angle) = " + fmt(t)
-                            + " >= the largest friction of mu(I), " + fmt(pr.law->mu_sup())
-                            + ": the flow accelerates");
+    throw core::SolverError("inclined chute: no steady uniform flow at tan(angle) = " + fmt(t) +
+                            " >= the largest friction of mu(I), " + fmt(pr.law->mu_sup()) +
+                            ": the flow accelerates");
   const double H = pr.depth;
   const bool compressible = pr.phi_max > 0.0;
   if (compressible)
@@ -53,8 +52,8 @@ InclinedChuteSolution solve_inclined_chute(const Problem& pr)
     const double ratio = denom > 0.0 ? t * W / denom : t;
     const double I = pr.law->inertial_number(ratio);
     if (I > 1.0)
-      throw core::SolverError("inclined chute (phi closure): I = " + fmt(I)
-                              + " > 1, looser than phi_min: the closure does not hold");
+      throw core::SolverError("inclined chute (phi closure): I = " + fmt(I) +
+                              " > 1, looser than phi_min: the closure does not hold");
     return pr.phi_max - (pr.phi_max - pr.phi_min) * I;
   };
   // The overburden W at the faces, by RK4 downwards (8 steps per cell).
@@ -125,8 +124,8 @@ InclinedChuteSolution solve_inclined_chute(const Problem& pr)
         {
           hi *= 4.0;
           if (hi > 1e12)
-            throw core::SolverError("inclined chute: the base wall law cannot hold tau/p = "
-                                    + fmt(target) + ": the layer slides away");
+            throw core::SolverError("inclined chute: the base wall law cannot hold tau/p = " + fmt(target) +
+                                    ": the layer slides away");
         }
         u_b = core::brent(excess, 0.0, hi, "inclined chute: base slip velocity").x * scale;
       }

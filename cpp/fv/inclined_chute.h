@@ -28,9 +28,9 @@ struct InclinedChuteProblem
     navier,
     law
   };
-  double depth = 0.0;  ///< H [m]
-  double angle = 0.0;  ///< theta [rad], in (0, pi/2)
-  double z0 = 0.0;     ///< surface shift [m]
+  double depth = 0.0; ///< H [m]
+  double angle = 0.0; ///< theta [rad], in (0, pi/2)
+  double z0 = 0.0;    ///< surface shift [m]
   std::shared_ptr<const rheology::FrictionLaw> law;
   double d = 0.0, rho_p = 0.0, phi = 0.6, g = 9.81;
   /// Compressible phi closure (MODELS 2.4, Pouliquen form): with
@@ -48,8 +48,8 @@ struct InclinedChuteSolution
 {
   std::vector<double> z, u, tau, p, mu_star, I, shear_rate, phi;
   double u_base = 0.0, u_surface = 0.0, flow_rate = 0.0; ///< flow rate per unit width [kg/(m s)]
-  double plug_edge = 0.0; ///< lowest z of the surface plug (H without one)
-  bool static_bed = false; ///< mu* <= mu_s everywhere: the bed does not flow
+  double plug_edge = 0.0;                                ///< lowest z of the surface plug (H without one)
+  bool static_bed = false;                               ///< mu* <= mu_s everywhere: the bed does not flow
 };
 
 InclinedChuteSolution solve_inclined_chute(const InclinedChuteProblem& problem);

@@ -10,18 +10,15 @@ namespace granular::fv
 
 double norm(Point2 a) { return std::hypot(a.x, a.y); }
 
-MappedGrid2D::MappedGrid2D(int nx, int ny, std::vector<Point2> vertices, bool axisymmetric,
-                           bool periodic_i)
-    : nx_(nx), ny_(ny), vertices_(std::move(vertices)), axisymmetric_(axisymmetric),
-      periodic_i_(periodic_i)
+MappedGrid2D::MappedGrid2D(int nx, int ny, std::vector<Point2> vertices, bool axisymmetric, bool periodic_i)
+    : nx_(nx), ny_(ny), vertices_(std::move(vertices)), axisymmetric_(axisymmetric), periodic_i_(periodic_i)
 {
   core::require(nx >= 1, "nx", nx, "[1, inf)");
   core::require(ny >= 1, "ny", ny, "[1, inf)");
   const std::size_t expected = static_cast<std::size_t>(nx + 1) * (ny + 1);
   if (vertices_.size() != expected)
     throw core::InvalidArgument("vertices: " + std::to_string(vertices_.size()) +
-                                " given, (nx + 1) (ny + 1) = " + std::to_string(expected) +
-                                " needed");
+                                " given, (nx + 1) (ny + 1) = " + std::to_string(expected) + " needed");
   if (axisymmetric_)
     for (const Point2& p : vertices_)
       core::require(p.x >= -1e-14 * (1.0 + std::abs(p.y)), "vertex r", p.x,
@@ -42,8 +39,7 @@ MappedGrid2D::MappedGrid2D(int nx, int ny, std::vector<Point2> vertices, bool ax
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i)
       if (!(area(i, j) > 0.0))
-        throw core::InvalidArgument("vertices: cell (" + std::to_string(i) + ", " +
-                                    std::to_string(j) +
+        throw core::InvalidArgument("vertices: cell (" + std::to_string(i) + ", " + std::to_string(j) +
                                     ") has no positive area (cells must be counter-clockwise)");
 }
 
@@ -63,8 +59,7 @@ Point2 MappedGrid2D::vertex(int i, int j) const
     return vertices_[static_cast<std::size_t>(j) * (nx_ + 1) + i];
   const int shift = (i >= 0) ? i / nx_ : -((-i + nx_ - 1) / nx_);
   const int base = i - shift * nx_;
-  return vertices_[static_cast<std::size_t>(j) * (nx_ + 1) + base] +
-         static_cast<double>(shift) * period_;
+  return vertices_[static_cast<std::size_t>(j) * (nx_ + 1) + base] + static_cast<double>(shift) * period_;
 }
 
 double MappedGrid2D::area(int i, int j) const

@@ -47,8 +47,7 @@ public:
   /// cells must be convex and counter-clockwise (i to the right, j up).
   /// Periodic in i: vertex (nx, j) is vertex (0, j) shifted by the same
   /// period for every j.
-  MappedGrid2D(int nx, int ny, std::vector<Point2> vertices, bool axisymmetric,
-               bool periodic_i);
+  MappedGrid2D(int nx, int ny, std::vector<Point2> vertices, bool axisymmetric, bool periodic_i);
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }

@@ -8,17 +8,16 @@
 namespace granular::fv
 {
 
-SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F,
-                                   std::vector<double>& x, const NewtonOptions& options,
-                                   double time_scale, const std::string& what)
+SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F, std::vector<double>& x,
+                                   const NewtonOptions& options, double time_scale, const std::string& what)
 {
   const int max_steps = options.max_continuation_steps;
   core::require(max_steps >= 0, "max_continuation_steps", max_steps, "[0, inf)");
   core::require(std::isfinite(time_scale) && time_scale > 0.0, "time_scale", time_scale, "(0, inf)");
   SteadySolveStatistics out;
   auto newton_solve = [&](std::vector<double>& y, const double* old, double dt) {
-    BandedNewton newton(n, mu, ml, [&](const double* a, double* f) { return F(a, f, old, dt); },
-                        options);
+    BandedNewton newton(
+        n, mu, ml, [&](const double* a, double* f) { return F(a, f, old, dt); }, options);
     const NewtonStatistics st = newton.solve(y);
     out.newton_iterations += st.iterations;
     out.residual_evaluations += st.residual_evaluations;
@@ -86,9 +85,9 @@ SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidu
       }
     }
     out.continuation_steps = steps;
-    throw core::SolverError(what + ": no steady state reached. Direct Newton: " + first.what()
-                            + ". Pseudo-transient continuation (" + std::to_string(steps)
-                            + " steps): " + last_error);
+    throw core::SolverError(what + ": no steady state reached. Direct Newton: " + first.what() +
+                            ". Pseudo-transient continuation (" + std::to_string(steps) +
+                            " steps): " + last_error);
   }
 }
 

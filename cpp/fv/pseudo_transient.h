@@ -18,8 +18,7 @@ namespace granular::fv
 /// F(x, f, x_old, dt): the steady residual when x_old is null, otherwise
 /// with the pseudo-time term of a backward-Euler step of length dt from
 /// x_old. Returns 0, or > 0 for a recoverable failure (as BandedNewton).
-using PseudoTimeResidual =
-    std::function<int(const double* x, double* f, const double* x_old, double dt)>;
+using PseudoTimeResidual = std::function<int(const double* x, double* f, const double* x_old, double dt)>;
 
 struct SteadySolveStatistics
 {
@@ -32,8 +31,7 @@ struct SteadySolveStatistics
 /// At most options.max_continuation_steps pseudo-time steps (0: Newton
 /// alone). Throws SolverError naming `what`, with the direct and the
 /// continuation failures; x then holds the last iterate.
-SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F,
-                                   std::vector<double>& x, const NewtonOptions& options,
-                                   double time_scale, const std::string& what);
+SteadySolveStatistics solve_steady(int n, int mu, int ml, const PseudoTimeResidual& F, std::vector<double>& x,
+                                   const NewtonOptions& options, double time_scale, const std::string& what);
 
 } // namespace granular::fv

@@ -36,8 +36,8 @@ struct Integrator
     const double h = pr.height / n;
     const int k = std::clamp(static_cast<int>(z / h), 0, n - 1);
     const double x = (z - k * h) / h, x2 = x * x, x3 = x2 * x;
-    return (2 * x3 - 3 * x2 + 1) * szz[k] + (x3 - 2 * x2 + x) * h * dszz[k] + (-2 * x3 + 3 * x2) * szz[k + 1]
-           + (x3 - x2) * h * dszz[k + 1];
+    return (2 * x3 - 3 * x2 + 1) * szz[k] + (x3 - 2 * x2 + x) * h * dszz[k] +
+           (-2 * x3 + 3 * x2) * szz[k + 1] + (x3 - x2) * h * dszz[k + 1];
   }
   double shear_rate(double z, const State& s) const
   {
@@ -81,8 +81,7 @@ struct Integrator
     // One RK4 step, and the cell done with m of them.
     auto rk4 = [&](double z, const State& a, double dz) {
       const State k1 = rate(z, a), k2 = rate(z + 0.5 * dz, axpy(a, 0.5 * dz, k1)),
-                  k3 = rate(z + 0.5 * dz, axpy(a, 0.5 * dz, k2)),
-                  k4 = rate(z + dz, axpy(a, dz, k3));
+                  k3 = rate(z + 0.5 * dz, axpy(a, 0.5 * dz, k2)), k4 = rate(z + dz, axpy(a, dz, k3));
       State b = a;
       for (int c = 0; c < 2; ++c)
         b[c] += dz * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c]) / 6.0;
@@ -105,8 +104,9 @@ struct Integrator
       for (; m < 1 << 12; m *= 2)
       {
         const State finer = cell(z, s, 2 * m);
-        const bool agree = std::abs(finer[1] - next[1]) <= 1e-10 * (std::abs(pr.velocity) + std::abs(finer[1]))
-                           && std::abs(finer[0] - next[0]) <= 1e-10 * std::abs(finer[0]);
+        const bool agree =
+            std::abs(finer[1] - next[1]) <= 1e-10 * (std::abs(pr.velocity) + std::abs(finer[1])) &&
+            std::abs(finer[0] - next[0]) <= 1e-10 * std::abs(finer[0]);
         next = finer;
         if (agree)
           break;
@@ -127,8 +127,8 @@ ShearCellSolution solve_shear_cell(const Problem& pr)
   require(std::isfinite(pr.gap) && pr.gap > 0.0, "gap", pr.gap, "(0, inf) m");
   require(std::isfinite(pr.velocity) && pr.velocity > 0.0, "velocity", pr.velocity, "(0, inf) m/s");
   require(std::isfinite(pr.pressure) && pr.pressure > 0.0, "pressure", pr.pressure, "(0, inf) Pa");
-  require(std::isfinite(pr.lateral_ratio) && pr.lateral_ratio > 0.0, "lateral_ratio",
-          pr.lateral_ratio, "(0, inf)");
+  require(std::isfinite(pr.lateral_ratio) && pr.lateral_ratio > 0.0, "lateral_ratio", pr.lateral_ratio,
+          "(0, inf)");
   if (!pr.law)
     throw core::InvalidArgument("shear cell: a friction law is required");
   require_grains_and_grid(pr.d, pr.rho_p, pr.cells);
@@ -147,8 +147,8 @@ ShearCellSolution solve_shear_cell(const Problem& pr)
   auto phi_of = [&](double ratio) {
     const double I = pr.law->inertial_number(std::max(ratio, 0.0));
     if (I > 1.0)
-      throw core::SolverError("shear cell (phi closure): I = " + fmt(I)
-                              + " > 1, looser than phi_min: the closure does not hold");
+      throw core::SolverError("shear cell (phi closure): I = " + fmt(I) +
+                              " > 1, looser than phi_min: the closure does not hold");
     return pr.phi_max - (pr.phi_max - pr.phi_min) * I;
   };
   for (int pass = 0;; ++pass)
@@ -182,7 +182,8 @@ ShearCellSolution solve_shear_cell(const Problem& pr)
     {
       if (change >= 1e-12)
         throw core::SolverError("shear cell (phi closure): sigma_zz did not settle in 100 passes (last "
-                                "relative change " + fmt(change) + ")");
+                                "relative change " +
+                                fmt(change) + ")");
       const int evaluations = sol.shooting_evaluations;
       sol = trial;
       sol.shooting_evaluations = evaluations;
@@ -207,8 +208,7 @@ ShearCellSolution shoot(const Problem& pr, const Integrator& it)
   const double szz0 = it.sigma_zz(0.0);
   const double mu_sup = pr.law->mu_sup();
   const double S_lo = 0.0;
-  double S_hi = std::isfinite(mu_sup) ? mu_sup * szz0 * (1.0 - 1e-12)
-                                      : 4.0 * pr.law->mu_static() * szz0;
+  double S_hi = std::isfinite(mu_sup) ? mu_sup * szz0 * (1.0 - 1e-12) : 4.0 * pr.law->mu_static() * szz0;
   auto miss = [&](double S) {
     ++sol.shooting_evaluations;
     try
@@ -246,8 +246,8 @@ ShearCellSolution shoot(const Problem& pr, const Integrator& it)
     bracketed = miss(S_hi) < 0.0;
   }
   if (!(miss(S_lo) > 0.0) || !bracketed)
-    throw core::SolverError("shear cell: no steady profile: the bottom velocity " + fmt(pr.velocity)
-                            + " m/s cannot be matched below the largest friction of mu(I)");
+    throw core::SolverError("shear cell: no steady profile: the bottom velocity " + fmt(pr.velocity) +
+                            " m/s cannot be matched below the largest friction of mu(I)");
   const double S = core::brent(miss, S_lo, S_hi, "shear cell: bottom shear stress", 0.0, 1e-15).x;
 
   const Integrator::Path path = it.integrate(S);

@@ -12,10 +12,9 @@
 // the ratio is below mu_s the layer moves rigidly, so a rigid bottom layer
 // under a sheared top, or a rigid upper layer above a bottom band, come out
 // of the same equations (a sidewall law with no friction at rest lets that
-// upper layer slide slowly and a second thin band form under the top). The unknown bottom shear stress is found by
-// shooting (RK4 upwards with step doubling near singular bands, Brent on
-// u(H) = 0). In a static zone the stress is indeterminate; the integration
-// reports it with the sidewall friction unmobilised (u = 0).
+// upper layer slide slowly and a second thin band form under the top). The unknown bottom shear stress is
+// found by shooting (RK4 upwards with step doubling near singular bands, Brent on u(H) = 0). In a static zone
+// the stress is indeterminate; the integration reports it with the sidewall friction unmobilised (u = 0).
 #pragma once
 
 #include "rheology/friction_laws.h"
@@ -29,10 +28,10 @@ namespace granular::fv
 
 struct ShearCellProblem
 {
-  double height = 0.0;      ///< H [m]
-  double gap = 0.0;         ///< W [m]
-  double velocity = 0.0;    ///< V of the bottom wall [m/s]
-  double pressure = 0.0;    ///< P on the top wall [Pa]
+  double height = 0.0;        ///< H [m]
+  double gap = 0.0;           ///< W [m]
+  double velocity = 0.0;      ///< V of the bottom wall [m/s]
+  double pressure = 0.0;      ///< P on the top wall [Pa]
   double lateral_ratio = 1.0; ///< K = sigma_yy / sigma_zz at the sidewalls
   std::shared_ptr<const rheology::FrictionLaw> law;
   std::shared_ptr<const rheology::WallLaw> sidewall; ///< null: frictionless sidewalls
@@ -52,8 +51,8 @@ struct ShearCellSolution
   double top_shear_stress = 0.0, bottom_shear_stress = 0.0;
   double static_from = 0.0; ///< lowest z of the upper zone at rest (H without one)
   int shooting_evaluations = 0;
-  std::vector<double> phi;         ///< solid fraction at the faces
-  int closure_iterations = 0;      ///< fixed-point passes (0: incompressible)
+  std::vector<double> phi;    ///< solid fraction at the faces
+  int closure_iterations = 0; ///< fixed-point passes (0: incompressible)
 };
 
 ShearCellSolution solve_shear_cell(const ShearCellProblem& problem);

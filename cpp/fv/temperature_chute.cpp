@@ -22,7 +22,7 @@ struct Discretisation
   const Problem& pr;
   const rheology::EyringTemperatureModel& model;
   Grid1D grid;
-  std::vector<double> area;  ///< face areas per unit depth (1 slot, r pipe)
+  std::vector<double> area;   ///< face areas per unit depth (1 slot, r pipe)
   std::vector<double> volume; ///< cell volumes (dy or r dr)
   double rho, c, k, scale;
 
@@ -55,7 +55,8 @@ struct Discretisation
   double theta_at(const double* theta, double y) const
   {
     const int n = grid.cells();
-    const double theta_w = pr.wall_temperature == Problem::WallTemperature::fixed ? pr.theta_wall : theta[n - 1];
+    const double theta_w =
+        pr.wall_temperature == Problem::WallTemperature::fixed ? pr.theta_wall : theta[n - 1];
     if (y <= grid.centres.front())
       return theta[0];
     if (y >= grid.centres.back())
@@ -127,8 +128,7 @@ struct Discretisation
 
 TemperatureChuteSolution solve_temperature_chute(const Problem& pr)
 {
-  require(std::isfinite(pr.half_width) && pr.half_width > 0.0, "half_width", pr.half_width,
-          "(0, inf) m");
+  require(std::isfinite(pr.half_width) && pr.half_width > 0.0, "half_width", pr.half_width, "(0, inf) m");
   if (!pr.model)
     throw core::InvalidArgument("temperature chute: a granular-temperature model is required");
   if (pr.constraint == Problem::Constraint::pressure)
@@ -152,19 +152,18 @@ TemperatureChuteSolution solve_temperature_chute(const Problem& pr)
   const int n = pr.cells;
   double theta0 = pr.theta_initial > 0.0
                       ? pr.theta_initial
-                      : (pr.wall_temperature == Problem::WallTemperature::fixed
-                             ? pr.theta_wall
-                             : 0.1 * target.theta_star());
+                      : (pr.wall_temperature == Problem::WallTemperature::fixed ? pr.theta_wall
+                                                                                : 0.1 * target.theta_star());
   std::vector<double> s(n, std::log(theta0));
   if (!pr.theta_guess.empty())
   {
     if (static_cast<int>(pr.theta_guess.size()) != n)
-      throw core::InvalidArgument("theta_guess has " + std::to_string(pr.theta_guess.size())
-                                  + " values, the grid " + std::to_string(n) + " cells");
+      throw core::InvalidArgument("theta_guess has " + std::to_string(pr.theta_guess.size()) +
+                                  " values, the grid " + std::to_string(n) + " cells");
     for (int i = 0; i < n; ++i)
     {
-      require(std::isfinite(pr.theta_guess[i]) && pr.theta_guess[i] > 0.0, "theta_guess",
-              pr.theta_guess[i], "(0, inf) m^2/s^2");
+      require(std::isfinite(pr.theta_guess[i]) && pr.theta_guess[i] > 0.0, "theta_guess", pr.theta_guess[i],
+              "(0, inf) m^2/s^2");
       s[i] = std::log(pr.theta_guess[i]);
     }
   }
@@ -245,8 +244,8 @@ TemperatureChuteSolution solve_temperature_chute(const Problem& pr)
   // Energy balance: heat entering through the wall plus the source.
   const double wall_area = disc.area.back();
   out.wall_heat_flux = pr.wall_temperature == Problem::WallTemperature::fixed
-                           ? disc.k * wall_area * (pr.theta_wall - out.theta.back())
-                                 / (grid.faces.back() - grid.centres.back())
+                           ? disc.k * wall_area * (pr.theta_wall - out.theta.back()) /
+                                 (grid.faces.back() - grid.centres.back())
                            : 0.0;
   double q_abs = 0.0;
   for (int i = 0; i < n; ++i)

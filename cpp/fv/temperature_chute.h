@@ -50,9 +50,9 @@ struct TemperatureChuteProblem
   };
   Geometry geometry = Geometry::slot;
   Constraint constraint = Constraint::pressure;
-  double flow_rate = 0.0;          ///< [kg/(m s)] slot, [kg/s] pipe
+  double flow_rate = 0.0;        ///< [kg/(m s)] slot, [kg/s] pipe
   double edge_temperature = 0.0; ///< theta of the wall cell [m^2/s^2]
-  double half_width = 0.0; ///< b or R [m]
+  double half_width = 0.0;       ///< b or R [m]
   std::shared_ptr<const rheology::EyringTemperatureModel> model;
   double g = 9.81;
   double pressure = 0.0; ///< p [Pa], imposed (or the initial guess, 0: alpha = 0.8)
@@ -61,17 +61,17 @@ struct TemperatureChuteProblem
   double slip_length = 0.0; ///< Navier slip length [m]; 0 is no slip
   int cells = 200;
   double grading = 2.0;
-  double theta_initial = 0.0; ///< uniform initial guess; 0: theta_wall (or theta_star/10)
+  double theta_initial = 0.0;      ///< uniform initial guess; 0: theta_wall (or theta_star/10)
   std::vector<double> theta_guess; ///< initial guess on the cell centres (overrides theta_initial)
   NewtonOptions newton;
 };
 
 struct TemperatureChuteSolution
 {
-  std::vector<double> y_centres, theta;          ///< cell centres
+  std::vector<double> y_centres, theta;                              ///< cell centres
   std::vector<double> y, u, tau, shear_rate, theta_faces, viscosity; ///< faces
   double u_wall = 0.0, flow_rate = 0.0, wall_heat_flux = 0.0;
-  double pressure = 0.0; ///< imposed or solved for
+  double pressure = 0.0;        ///< imposed or solved for
   double source_integral = 0.0; ///< int Q (quadrature of the interpolated profile)
   double energy_residual = 0.0; ///< (wall flux + int Q) / int |Q|
   long newton_iterations = 0, residual_evaluations = 0;

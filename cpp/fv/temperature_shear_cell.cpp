@@ -117,9 +117,9 @@ struct Layer
     for (int i = 0; i < n; ++i)
     {
       const double gd_c = 0.5 * (gd[i] + gd[i + 1]);
-      f[3 * i + 1] = (x[3 * i + 3] - x[3 * i]
-                      + (2.0 / pr.gap) * sidewall_shear(i, x[3 * i + 1], gd_c) * h[i])
-                     / stress_scale;
+      f[3 * i + 1] =
+          (x[3 * i + 3] - x[3 * i] + (2.0 / pr.gap) * sidewall_shear(i, x[3 * i + 1], gd_c) * h[i]) /
+          stress_scale;
       double r = gradient_flux(i + 1, x) - gradient_flux(i, x) + source(i, x, gd[i], gd[i + 1]) * h[i];
       if (x_old)
         r -= 1.5 * rho * h[i] * (std::exp(x[3 * i + 2]) - std::exp(x_old[3 * i + 2])) / dt;
@@ -185,8 +185,7 @@ std::vector<double> initial_guess(const Problem& pr, const Layer& L)
       return x;
     }
     catch (const core::SolverError&)
-    {
-    }
+    {}
   }
   const double theta0 = pr.bottom == Boundary::fixed ? pr.theta_bottom : pr.theta_top;
   const double tau0 = L.m.viscosity(theta0).value * pr.velocity / pr.height;
@@ -214,13 +213,13 @@ TemperatureShearCellSolution solve_temperature_shear_cell(const Problem& pr)
   {
     st = solve_steady(
         N, 4, 4,
-        [&](const double* a, double* f, const double* old, double dt) { return L.residual(a, f, old, dt); }, x,
-        pr.newton, diffusion_time, "temperature shear cell");
+        [&](const double* a, double* f, const double* old, double dt) { return L.residual(a, f, old, dt); },
+        x, pr.newton, diffusion_time, "temperature shear cell");
   }
   catch (const core::SolverError& e)
   {
-    core::SolverError::Iterate last{{"z", L.grid.faces}, {"sigma_zx", {}}, {"z_centres", L.grid.centres},
-                                    {"u", {}}, {"theta", {}}};
+    core::SolverError::Iterate last{
+        {"z", L.grid.faces}, {"sigma_zx", {}}, {"z_centres", L.grid.centres}, {"u", {}}, {"theta", {}}};
     for (int j = 0; j <= n; ++j)
       last[1].second.push_back(x[3 * j]);
     for (int i = 0; i < n; ++i)

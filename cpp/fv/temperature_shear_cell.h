@@ -37,9 +37,9 @@ struct TemperatureShearCellProblem
     insulated
   };
   double height = 0.0, gap = 0.0, velocity = 0.0, pressure = 0.0; ///< H, W [m]; V [m/s]; P [Pa]
-  double lateral_ratio = 1.0;                                      ///< K
-  std::shared_ptr<const rheology::EyringTemperatureModel> model;   ///< its rho is the bulk density
-  std::shared_ptr<const rheology::WallLaw> sidewall;               ///< null: frictionless
+  double lateral_ratio = 1.0;                                     ///< K
+  std::shared_ptr<const rheology::EyringTemperatureModel> model;  ///< its rho is the bulk density
+  std::shared_ptr<const rheology::WallLaw> sidewall;              ///< null: frictionless
   double d = 0.0, rho_p = 0.0, g = 9.81;
   Boundary bottom = Boundary::fixed, top = Boundary::insulated;
   double theta_bottom = 0.0, theta_top = 0.0; ///< fixed values [m^2/s^2]

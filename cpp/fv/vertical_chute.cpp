@@ -3,8 +3,8 @@
 #include "core/error.h"
 #include "core/roots.h"
 #include "fv/grid1d.h"
-#include "fv/validation.h"
 #include "fv/quadrature.h"
+#include "fv/validation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -21,8 +21,7 @@ namespace
 
 void validate(const Problem& pr)
 {
-  require(std::isfinite(pr.half_width) && pr.half_width > 0.0, "width",
-          pr.half_width, "(0, inf) m");
+  require(std::isfinite(pr.half_width) && pr.half_width > 0.0, "width", pr.half_width, "(0, inf) m");
   if (!pr.law)
     throw core::InvalidArgument("vertical chute: a friction law is required");
   require_grains_and_grid(pr.d, pr.rho_p, pr.cells);
@@ -39,8 +38,8 @@ void validate(const Problem& pr)
   if (pr.wall == Problem::Wall::coulomb)
     require(std::isfinite(pr.mu_w) && pr.mu_w > 0.0, "wall_friction", pr.mu_w, "(0, inf)");
   if (pr.wall == Problem::Wall::navier)
-    require(std::isfinite(pr.slip_length) && pr.slip_length >= 0.0, "slip_length",
-            pr.slip_length, "[0, inf) m");
+    require(std::isfinite(pr.slip_length) && pr.slip_length >= 0.0, "slip_length", pr.slip_length,
+            "[0, inf) m");
   if (pr.wall == Problem::Wall::law && !pr.wall_law)
     throw core::InvalidArgument("vertical chute: wall = law needs a wall law object");
 }
@@ -53,10 +52,7 @@ struct Profile
   bool compressible = false;
   std::vector<double> y, t, dt; ///< closure: tau and dtau/dy on a fine table
 
-  double slope() const
-  {
-    return pr->dilatancy_slope > 0.0 ? pr->dilatancy_slope : pr->phi_max - pr->phi_min;
-  }
+  double slope() const { return pr->dilatancy_slope > 0.0 ? pr->dilatancy_slope : pr->phi_max - pr->phi_min; }
   double phi_of(double mu_star) const
   {
     if (!compressible)
@@ -64,8 +60,8 @@ struct Profile
     const double I = pr->law->inertial_number(mu_star);
     const double I_max = (pr->phi_max - pr->phi_min) / slope();
     if (I > I_max)
-      throw core::SolverError("vertical chute (phi closure): I = " + fmt(I) + " > " + fmt(I_max)
-                              + ", looser than phi_min: the closure does not hold");
+      throw core::SolverError("vertical chute (phi closure): I = " + fmt(I) + " > " + fmt(I_max) +
+                              ", looser than phi_min: the closure does not hold");
     return pr->phi_max - slope() * I;
   }
   // Net downward body force per volume at solid fraction phi.
@@ -79,13 +75,10 @@ struct Profile
     const std::size_t k = std::clamp<std::size_t>(it - y.begin(), 1, y.size() - 1) - 1;
     const double h = y[k + 1] - y[k], s = (yy - y[k]) / h;
     const double s2 = s * s, s3 = s2 * s;
-    return (2 * s3 - 3 * s2 + 1) * t[k] + (s3 - 2 * s2 + s) * h * dt[k]
-           + (-2 * s3 + 3 * s2) * t[k + 1] + (s3 - s2) * h * dt[k + 1];
+    return (2 * s3 - 3 * s2 + 1) * t[k] + (s3 - 2 * s2 + s) * h * dt[k] + (-2 * s3 + 3 * s2) * t[k + 1] +
+           (s3 - s2) * h * dt[k + 1];
   }
-  double shear_rate(double yy) const
-  {
-    return pr->law->inertial_number(tau(yy) / p) * vel_scale / pr->d;
-  }
+  double shear_rate(double yy) const { return pr->law->inertial_number(tau(yy) / p) * vel_scale / pr->d; }
   double phi(double yy) const { return phi_of(tau(yy) / p); }
   /// Mass inside y per unit depth (slot) or per radian (pipe), times g:
   /// (a tau)' = a (rho_p phi g - G), a = 1 (slot) or r (pipe), so the mass
@@ -150,8 +143,9 @@ Profile make_profile(const Problem& pr, double p)
   for (int k = 1; k <= n; ++k)
     if (prof.t[k] / p > mu_s)
     {
-      prof.plug = core::brent([&](double yy) { return prof.tau(yy) / p - mu_s; }, prof.y[k - 1],
-                              prof.y[k], "vertical chute: plug edge").x;
+      prof.plug = core::brent([&](double yy) { return prof.tau(yy) / p - mu_s; }, prof.y[k - 1], prof.y[k],
+                              "vertical chute: plug edge")
+                      .x;
       break;
     }
   return prof;
@@ -194,10 +188,8 @@ double wall_velocity(const Problem& pr, const Profile& prof)
 {
   switch (pr.wall)
   {
-  case Problem::Wall::no_slip:
-    return 0.0;
-  case Problem::Wall::navier:
-    return pr.slip_length * prof.shear_rate(pr.half_width);
+  case Problem::Wall::no_slip: return 0.0;
+  case Problem::Wall::navier: return pr.slip_length * prof.shear_rate(pr.half_width);
   case Problem::Wall::law:
   {
     const double target = prof.tau_w / prof.p;
@@ -214,16 +206,14 @@ double wall_velocity(const Problem& pr, const Profile& prof)
     }
     return core::brent(excess, 0.0, hi, "wall law: slip velocity").x * prof.vel_scale;
   }
-  case Problem::Wall::coulomb:
-    break;
+  case Problem::Wall::coulomb: break;
   }
   return 0.0;
 }
 
 } // namespace
 
-VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint constraint,
-                                           double value)
+VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint constraint, double value)
 {
   validate(pr);
   require(std::isfinite(value) && value > 0.0,
@@ -242,10 +232,11 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
   const double G = pr.gas_pressure_gradient;
   require(std::isfinite(G) && G >= 0.0, "gas_pressure_gradient", G, "[0, inf) Pa/m");
   if (!(pr.rho_p * phi_lo * pr.g - G > 0.0))
-    throw core::SolverError("vertical chute: the gas pressure gradient " + fmt(G)
-                            + " Pa/m reaches the weight of the loosest packing, rho_p phi g = "
-                            + fmt(pr.rho_p * phi_lo * pr.g) + " Pa/m: the bed fluidises (below "
-                            "fluidisation only)");
+    throw core::SolverError(
+        "vertical chute: the gas pressure gradient " + fmt(G) +
+        " Pa/m reaches the weight of the loosest packing, rho_p phi g = " + fmt(pr.rho_p * phi_lo * pr.g) +
+        " Pa/m: the bed fluidises (below "
+        "fluidisation only)");
   const double tau_w_max = (pr.rho_p * phi_hi * pr.g - G) * c * pr.half_width;
   const double tau_w_min = (pr.rho_p * phi_lo * pr.g - G) * c * pr.half_width;
   const double mu_sup = pr.law->mu_sup();
@@ -253,10 +244,10 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
 
   double p = 0.0, u_w = 0.0;
   auto no_steady = [&](double ratio) {
-    return core::SolverError(
-        "vertical chute: no steady fully developed flow: the wall stress ratio "
-        "tau_w/p = " + fmt(ratio) + " reaches the largest friction of mu(I), "
-        + fmt(mu_sup) + " (the material accelerates)");
+    return core::SolverError("vertical chute: no steady fully developed flow: the wall stress ratio "
+                             "tau_w/p = " +
+                             fmt(ratio) + " reaches the largest friction of mu(I), " + fmt(mu_sup) +
+                             " (the material accelerates)");
   };
   auto check_wall_ratio = [&](double pp) {
     if (tau_w_min / pp >= mu_sup)
@@ -266,9 +257,8 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
   if (pr.wall == Problem::Wall::coulomb)
   {
     if (constraint == ChuteConstraint::pressure)
-      throw core::InvalidArgument(
-          "with a Coulomb wall the pressure follows from the wall friction "
-          "(p = tau_w / mu_w); impose flow_rate or plug_velocity instead");
+      throw core::InvalidArgument("with a Coulomb wall the pressure follows from the wall friction "
+                                  "(p = tau_w / mu_w); impose flow_rate or plug_velocity instead");
     if (pr.mu_w >= mu_sup)
       throw no_steady(pr.mu_w);
     if (!compressible)
@@ -296,10 +286,11 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
       {
         const auto no_state = [&] {
           return core::SolverError(
-              "vertical chute (phi closure): no state at the Coulomb wall friction mu_w = "
-              + fmt(pr.mu_w) + ": the wall layer would have to loosen past phi_min = "
-              + fmt(pr.phi_min) + ", where mu(I) reaches only "
-              + fmt(pr.law->mu((pr.phi_max - pr.phi_min) / (pr.dilatancy_slope > 0.0 ? pr.dilatancy_slope : pr.phi_max - pr.phi_min))));
+              "vertical chute (phi closure): no state at the Coulomb wall friction mu_w = " + fmt(pr.mu_w) +
+              ": the wall layer would have to loosen past phi_min = " + fmt(pr.phi_min) +
+              ", where mu(I) reaches only " +
+              fmt(pr.law->mu((pr.phi_max - pr.phi_min) /
+                             (pr.dilatancy_slope > 0.0 ? pr.dilatancy_slope : pr.phi_max - pr.phi_min))));
         };
         if (F(tau_w_min / pr.mu_w) > 0.0 && F_dense > 0.0)
           throw no_state();
@@ -322,18 +313,19 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
       const double wall_factor = flow_rate_of(pr, prof, 1.0, m) - shear_part;
       u_w = (value - shear_part) / wall_factor;
       if (u_w < 0.0)
-        throw core::InvalidArgument(
-            "flow_rate = " + fmt(value) + " would need a negative slip velocity: "
-            "with this wall friction the shear zone alone carries " + fmt(shear_part)
-            + "; the flow rate must be at least that");
+        throw core::InvalidArgument("flow_rate = " + fmt(value) +
+                                    " would need a negative slip velocity: "
+                                    "with this wall friction the shear zone alone carries " +
+                                    fmt(shear_part) + "; the flow rate must be at least that");
     }
     else
     {
       u_w = value - m.A;
       if (u_w < 0.0)
-        throw core::InvalidArgument(
-            "plug_velocity = " + fmt(value) + " would need a negative slip velocity: "
-            "the shear zone alone gives " + fmt(m.A) + " m/s");
+        throw core::InvalidArgument("plug_velocity = " + fmt(value) +
+                                    " would need a negative slip velocity: "
+                                    "the shear zone alone gives " +
+                                    fmt(m.A) + " m/s");
     }
   }
   else
@@ -354,8 +346,7 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
         return std::numeric_limits<double>::infinity();
       const Moments m = moments(prof, grid);
       ++evaluations;
-      return constraint == ChuteConstraint::flow_rate ? flow_rate_of(pr, prof, uw, m)
-                                                      : uw + m.A;
+      return constraint == ChuteConstraint::flow_rate ? flow_rate_of(pr, prof, uw, m) : uw + m.A;
     };
     if (constraint == ChuteConstraint::pressure)
       p = value;
@@ -363,8 +354,7 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
     {
       // Bracket in log p: at p_hi the section is a plug (no shear; only slip).
       const double p_hi_plug = tau_w_max / pr.law->mu_static();
-      double lo = std::isfinite(mu_sup) ? std::log(tau_w_min / mu_sup) + 1e-12
-                                        : std::log(p_hi_plug) - 2.0;
+      double lo = std::isfinite(mu_sup) ? std::log(tau_w_min / mu_sup) + 1e-12 : std::log(p_hi_plug) - 2.0;
       double hi = std::log(p_hi_plug) + 1e-9;
       auto F = [&](double lp) {
         const double t = target_at(std::exp(lp));
@@ -379,29 +369,29 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
         for (int k = 0; k < 200 && F(lo) < 0.0; ++k)
           lo -= 1.0;
       if (F(lo) < 0.0)
-        throw core::SolverError(
-            "vertical chute: the imposed value is out of reach: even at the largest "
-            "admissible stress ratio the section delivers less");
+        throw core::SolverError("vertical chute: the imposed value is out of reach: even at the largest "
+                                "admissible stress ratio the section delivers less");
       if (F(hi) > 0.0)
         throw core::SolverError("vertical chute: could not bracket the pressure");
-      p = std::exp(core::brent(F, lo, hi, "vertical chute: pressure from the constraint",
-                               1e-16, 4e-16).x);
+      p = std::exp(core::brent(F, lo, hi, "vertical chute: pressure from the constraint", 1e-16, 4e-16).x);
       // The bracket may close on the edge where the closure stops (phi
       // reaching phi_min at the wall) rather than on a root: refuse that.
       const double reached = target_at(p);
       if (!(std::abs(reached / value - 1.0) < 1e-6))
         throw core::SolverError(
-            "vertical chute: the imposed " + std::string(constraint == ChuteConstraint::flow_rate ? "flow_rate" : "plug_velocity")
-            + " = " + fmt(value) + " is out of reach: the closest the section comes is about "
-            + fmt(std::isfinite(reached) ? reached : target_at(p * (1.0 + 1e-9))) + " (at p = " + fmt(p) + " Pa)"
-            + (compressible ? "; beyond it the phi closure would loosen the wall layer past phi_min" : ""));
+            "vertical chute: the imposed " +
+            std::string(constraint == ChuteConstraint::flow_rate ? "flow_rate" : "plug_velocity") + " = " +
+            fmt(value) + " is out of reach: the closest the section comes is about " +
+            fmt(std::isfinite(reached) ? reached : target_at(p * (1.0 + 1e-9))) + " (at p = " + fmt(p) +
+            " Pa)" +
+            (compressible ? "; beyond it the phi closure would loosen the wall layer past phi_min" : ""));
     }
     check_wall_ratio(p);
     const Profile prof = make_profile(pr, p);
     u_w = wall_velocity(pr, prof);
     if (!std::isfinite(u_w))
-      throw core::SolverError("vertical chute: the wall law cannot hold tau_w/p = "
-                              + fmt(prof.tau_w / p) + ": no steady state at this pressure");
+      throw core::SolverError("vertical chute: the wall law cannot hold tau_w/p = " + fmt(prof.tau_w / p) +
+                              ": no steady state at this pressure");
   }
 
   // The profile on the faces.

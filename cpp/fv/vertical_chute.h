@@ -54,14 +54,14 @@ struct VerticalChuteProblem
   Model model = Model::incompressible;
   double half_width = 0.0; ///< b or R [m]
   std::shared_ptr<const rheology::FrictionLaw> law;
-  double d = 0.0;     ///< grain diameter [m]
-  double rho_p = 0.0; ///< grain density [kg/m^3]
-  double phi = 0.6;   ///< solid fraction (incompressible: bulk density rho_p phi)
+  double d = 0.0;                      ///< grain diameter [m]
+  double rho_p = 0.0;                  ///< grain density [kg/m^3]
+  double phi = 0.6;                    ///< solid fraction (incompressible: bulk density rho_p phi)
   double phi_max = 0.0, phi_min = 0.0; ///< phi_closure: solid fraction at I = 0 and I = 1
   /// phi_closure: dphi/dI magnitude; 0: phi_max - phi_min (phi_min at I = 1).
   /// The closure holds up to phi_min, at I = (phi_max - phi_min)/slope.
   double dilatancy_slope = 0.0;
-  double g = 9.81;    ///< gravity [m/s^2]
+  double g = 9.81; ///< gravity [m/s^2]
   /// Upward gas pressure gradient DP/L [Pa/m] carried by the bed (MODELS 5):
   /// the body force on the solids is rho_p phi g - DP/L; it must stay
   /// positive (below fluidisation) everywhere.
@@ -83,18 +83,18 @@ enum class ChuteConstraint
 
 struct VerticalChuteSolution
 {
-  std::vector<double> y;          ///< faces, centre (0) to wall (b)
+  std::vector<double> y; ///< faces, centre (0) to wall (b)
   std::vector<double> u, tau, mu_star, I, shear_rate, phi;
   double p = 0.0, u_wall = 0.0, u_plug = 0.0, flow_rate = 0.0;
   /// Flow rate carried by the shear alone (the flow rate at zero slip, i.e.
   /// the smallest a Coulomb wall admits at this pressure).
   double shear_flow_rate = 0.0;
-  double plug_edge = 0.0;   ///< y where mu* = mu_s (b if no shear)
+  double plug_edge = 0.0; ///< y where mu* = mu_s (b if no shear)
   double wall_shear_rate = 0.0;
-  int evaluations = 0;      ///< profile integrals evaluated
+  int evaluations = 0; ///< profile integrals evaluated
 };
 
-VerticalChuteSolution solve_vertical_chute(const VerticalChuteProblem& problem,
-                                           ChuteConstraint constraint, double value);
+VerticalChuteSolution solve_vertical_chute(const VerticalChuteProblem& problem, ChuteConstraint constraint,
+                                           double value);
 
 } // namespace granular::fv

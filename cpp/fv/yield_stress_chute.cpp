@@ -146,12 +146,10 @@ struct Column
   // (IDA). Every term vanishes with T, so a converged cold state is only
   // as accurate as the tolerance allows: results classify such states as
   // jammed rather than report their profiles as flow.
-  double energy_residual(int i, const double* s, const double* gd, const double* tau,
-                         double Tdot_h) const
+  double energy_residual(int i, const double* s, const double* gd, const double* tau, double Tdot_h) const
   {
-    return (gradient_flux(i + 1, s, gd) - gradient_flux(i, s, gd) + source(i, s, gd, tau) * h[i]
-            - Tdot_h)
-           / (rho * U * U * U * h[i] / d);
+    return (gradient_flux(i + 1, s, gd) - gradient_flux(i, s, gd) + source(i, s, gd, tau) * h[i] - Tdot_h) /
+           (rho * U * U * U * h[i] / d);
   }
 
   // Face shear rates of the steady state: the exact momentum balance gives
@@ -180,8 +178,7 @@ void validate(const Problem& pr)
   if (pr.base_energy == Boundary::fixed)
     require(std::isfinite(pr.T_base) && pr.T_base > 0.0, "T_base", pr.T_base, "(0, inf) m^2/s^2");
   if (pr.surface_energy == Boundary::fixed)
-    require(std::isfinite(pr.T_surface) && pr.T_surface > 0.0, "T_surface", pr.T_surface,
-            "(0, inf) m^2/s^2");
+    require(std::isfinite(pr.T_surface) && pr.T_surface > 0.0, "T_surface", pr.T_surface, "(0, inf) m^2/s^2");
 }
 
 // Heights where tau/p crosses a friction coefficient (tau/p falls with z).
@@ -202,9 +199,9 @@ YieldStressChuteSolution yield_stress_chute_fields(const Problem& pr, const Yiel
   const Column c(pr, *pr.model);
   const int n = c.n;
   if (static_cast<int>(st.T.size()) != n || static_cast<int>(st.u.size()) != n)
-    throw core::InvalidArgument("yield-stress chute: the state has " + std::to_string(st.T.size())
-                                + " values of T and " + std::to_string(st.u.size())
-                                + " of u, the grid " + std::to_string(n) + " cells");
+    throw core::InvalidArgument("yield-stress chute: the state has " + std::to_string(st.T.size()) +
+                                " values of T and " + std::to_string(st.u.size()) + " of u, the grid " +
+                                std::to_string(n) + " cells");
   std::vector<double> s(n);
   for (int i = 0; i < n; ++i)
   {
@@ -258,8 +255,8 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
   if (!T_initial.empty())
   {
     if (static_cast<int>(T_initial.size()) != n)
-      throw core::InvalidArgument("T_initial has " + std::to_string(T_initial.size())
-                                  + " values, the grid " + std::to_string(n) + " cells");
+      throw core::InvalidArgument("T_initial has " + std::to_string(T_initial.size()) + " values, the grid " +
+                                  std::to_string(n) + " cells");
     for (int i = 0; i < n; ++i)
     {
       require(std::isfinite(T_initial[i]) && T_initial[i] > 0.0, "T_initial", T_initial[i],
@@ -291,8 +288,7 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
           s[i] = interpolate(c.grid.centres[i], cs.z_centres, log_T);
       }
       catch (const core::SolverError&)
-      {
-      }
+      {}
     }
   }
   auto residual = [&](const double* x, double* f, const double* x_old, double dt) {
@@ -303,8 +299,7 @@ YieldStressChuteSolution solve_yield_stress_chute(const Problem& pr, const std::
     c.steady_shear_rates(x, gd);
     for (int i = 0; i < n; ++i)
     {
-      const double Tdot_h =
-          x_old ? 1.5 * c.rho * c.h[i] * (std::exp(x[i]) - std::exp(x_old[i])) / dt : 0.0;
+      const double Tdot_h = x_old ? 1.5 * c.rho * c.h[i] * (std::exp(x[i]) - std::exp(x_old[i])) / dt : 0.0;
       f[i] = c.energy_residual(i, x, gd.data(), c.tau_f.data(), Tdot_h);
     }
     return 0;
@@ -350,13 +345,12 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
   require(std::isfinite(opt.t_end) && opt.t_end > 0.0, "t_end", opt.t_end, "(0, inf) s");
   require(opt.outputs >= 2, "outputs", opt.outputs, "[2, inf)");
   if (static_cast<int>(T_initial.size()) != n)
-    throw core::InvalidArgument("T_initial needs " + std::to_string(n) + " values (cell centres), got "
-                                + std::to_string(T_initial.size()));
+    throw core::InvalidArgument("T_initial needs " + std::to_string(n) + " values (cell centres), got " +
+                                std::to_string(T_initial.size()));
   std::vector<double> y(n);
   for (int i = 0; i < n; ++i)
   {
-    require(std::isfinite(T_initial[i]) && T_initial[i] > 0.0, "T_initial", T_initial[i],
-            "(0, inf) m^2/s^2");
+    require(std::isfinite(T_initial[i]) && T_initial[i] > 0.0, "T_initial", T_initial[i], "(0, inf) m^2/s^2");
     y[i] = std::log(T_initial[i]);
   }
   const double ts = c.ts;
@@ -439,7 +433,8 @@ YieldStressTransient run_yield_stress_transient(const Problem& pr, const std::ve
     const bool growing = T.size() >= 3 && T.back() > 10.0 * T.front() && T.back() > T[T.size() - 2];
     if (!growing)
     {
-      core::SolverError::Iterate last{{"z_centres", c.grid.centres}, {"T", {}}, {"t", {out.t.empty() ? 0.0 : out.t.back()}}};
+      core::SolverError::Iterate last{
+          {"z_centres", c.grid.centres}, {"T", {}}, {"t", {out.t.empty() ? 0.0 : out.t.back()}}};
       for (double v : y)
         last[1].second.push_back(std::exp(v));
       throw core::SolverError(e.what(), std::move(last));

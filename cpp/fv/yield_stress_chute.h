@@ -53,7 +53,7 @@ struct YieldStressChuteProblem
   EnergyBoundary base_energy = EnergyBoundary::insulated;
   EnergyBoundary surface_energy = EnergyBoundary::insulated;
   double T_base = 0.0, T_surface = 0.0; ///< fixed values [m^2/s^2]
-  double T_floor = 0.0; ///< [m^2/s^2]; 0: 1e-8 g d
+  double T_floor = 0.0;                 ///< [m^2/s^2]; 0: 1e-8 g d
   int cells = 100;
   double grading = 1.5;
   NewtonOptions newton;
@@ -67,13 +67,13 @@ struct YieldStressChuteState
 
 struct YieldStressChuteSolution
 {
-  std::vector<double> z_centres, u_centres, T;            ///< cell centres
+  std::vector<double> z_centres, u_centres, T;           ///< cell centres
   std::vector<double> z, u, tau, p, shear_rate, T_faces; ///< faces, base to surface
   double u_surface = 0.0;
-  double flow_rate = 0.0;       ///< per unit width [kg/(m s)], rho int u dz
-  double yield_height = 0.0;    ///< z where tau = mu_y p (above: plastic plug)
-  double heating_height = 0.0;  ///< z where tau = mu p (below: shear heats)
-  double base_heat_flux = 0.0;  ///< into the layer [W/m^2]
+  double flow_rate = 0.0;      ///< per unit width [kg/(m s)], rho int u dz
+  double yield_height = 0.0;   ///< z where tau = mu_y p (above: plastic plug)
+  double heating_height = 0.0; ///< z where tau = mu p (below: shear heats)
+  double base_heat_flux = 0.0; ///< into the layer [W/m^2]
   double surface_heat_flux = 0.0;
   double source_integral = 0.0; ///< int Q dz [W/m^2]
   double energy_residual = 0.0; ///< (fluxes in + int Q) / int |Q|
@@ -93,8 +93,8 @@ YieldStressChuteSolution yield_stress_chute_fields(const YieldStressChuteProblem
 
 struct YieldStressTransientOptions
 {
-  double t_end = 0.0;   ///< [s]
-  int outputs = 200;    ///< output times, logarithmically spaced
+  double t_end = 0.0;            ///< [s]
+  int outputs = 200;             ///< output times, logarithmically spaced
   double stop_velocity = 0.0;    ///< below it (and not speeding up) the layer has stopped; 0: 10 gd_min H
   double runaway_velocity = 0.0; ///< above which it accelerates without bound; 0: 1e3 sqrt(g H)
   /// "steady" once surface velocity and largest T change by less than this

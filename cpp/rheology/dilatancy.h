@@ -20,12 +20,10 @@ public:
   LinearDilatancy(double phi_max, double phi_min, double slope)
       : phi_max_(phi_max), phi_min_(phi_min), slope_(slope)
   {
-    core::require(phi_max > 0.0 && phi_max <= 1.0, "phi_max", phi_max,
-                  "(0, 1]");
+    core::require(phi_max > 0.0 && phi_max <= 1.0, "phi_max", phi_max, "(0, 1]");
     core::require(phi_min >= 0.0 && phi_min < phi_max, "phi_min", phi_min,
                   [&] { return "[0, phi_max) = [0, " + core::fmt(phi_max) + ")"; });
-    core::require(std::isfinite(slope) && slope > 0.0, "slope", slope,
-                  "(0, inf)");
+    core::require(std::isfinite(slope) && slope > 0.0, "slope", slope, "(0, inf)");
   }
 
   /// The inertial number at which phi_min is reached.
@@ -43,8 +41,9 @@ public:
   /// The inverse I(phi) for phi in [phi_min, phi_max].
   double inertial_number(double phi) const
   {
-    core::require(phi >= phi_min_ && phi <= phi_max_, "phi", phi, [&] { return std::string("[phi_min, phi_max] = [" + core::fmt(phi_min_) + ", "
-                      + core::fmt(phi_max_) + "]"); });
+    core::require(phi >= phi_min_ && phi <= phi_max_, "phi", phi, [&] {
+      return std::string("[phi_min, phi_max] = [" + core::fmt(phi_min_) + ", " + core::fmt(phi_max_) + "]");
+    });
     return (phi_max_ - phi) / slope_;
   }
 

@@ -86,10 +86,7 @@ public:
   double d() const { return d_; }
 
 private:
-  static void check_porosity(double eps)
-  {
-    core::require(eps > 0.0 && eps < 1.0, "eps", eps, "(0, 1)");
-  }
+  static void check_porosity(double eps) { core::require(eps > 0.0 && eps < 1.0, "eps", eps, "(0, 1)"); }
   double eta_g_, rho_g_, d_;
 };
 

@@ -14,10 +14,10 @@ MuI::MuI(double mu_s, double mu_2, double I_0, double mu_inf)
     : mu_s_(mu_s), mu_2_(mu_2), I_0_(I_0), mu_inf_(mu_inf)
 {
   require(std::isfinite(mu_s) && mu_s > 0.0, "mu_s", mu_s, "(0, inf)");
-  require(std::isfinite(mu_2) && mu_2 > mu_s, "mu_2", mu_2, [&] { return std::string("(mu_s, inf) = (" + fmt(mu_s) + ", inf)"); });
+  require(std::isfinite(mu_2) && mu_2 > mu_s, "mu_2", mu_2,
+          [&] { return std::string("(mu_s, inf) = (" + fmt(mu_s) + ", inf)"); });
   require(std::isfinite(I_0) && I_0 > 0.0, "I_0", I_0, "(0, inf)");
-  require(std::isfinite(mu_inf) && mu_inf >= 0.0, "mu_inf", mu_inf,
-          "[0, inf)");
+  require(std::isfinite(mu_inf) && mu_inf >= 0.0, "mu_inf", mu_inf, "[0, inf)");
 }
 
 double MuI::inertial_number(double m) const
@@ -32,10 +32,7 @@ double MuI::inertial_number(double m) const
   if (b > 0.0)
     return 2.0 * (m - mu_s_) * I_0_ / (b + std::sqrt(b * b + c));
   require(mu_inf_ > 0.0, "mu_star", m,
-          [&] {
-            return "[0, mu_2) = [0, " + fmt(mu_2_)
-                   + "): mu(I) never reaches it";
-          });
+          [&] { return "[0, mu_2) = [0, " + fmt(mu_2_) + "): mu(I) never reaches it"; });
   return (std::sqrt(b * b + c) - b) / (2.0 * mu_inf_);
 }
 
@@ -59,18 +56,16 @@ double lower_well_posed_threshold(const MuI& law)
 {
   auto intervals = well_posed_intervals(law);
   if (intervals.empty())
-    throw core::InvalidArgument(
-        "PartiallyRegularizedMuI: mu(I) with mu_s = " + fmt(law.mu_s())
-        + ", mu_2 = " + fmt(law.mu_2()) + ", I_0 = " + fmt(law.I_0())
-        + ", mu_inf = " + fmt(law.mu_inf())
-        + " is ill posed for every I, so there is no threshold to "
-          "regularise below (increase mu_2 - mu_s)");
+    throw core::InvalidArgument("PartiallyRegularizedMuI: mu(I) with mu_s = " + fmt(law.mu_s()) +
+                                ", mu_2 = " + fmt(law.mu_2()) + ", I_0 = " + fmt(law.I_0()) +
+                                ", mu_inf = " + fmt(law.mu_inf()) +
+                                " is ill posed for every I, so there is no threshold to "
+                                "regularise below (increase mu_2 - mu_s)");
   return intervals.front().first;
 }
 } // namespace
 
-PartiallyRegularizedMuI::PartiallyRegularizedMuI(double mu_s, double mu_2,
-                                                 double I_0, double mu_inf,
+PartiallyRegularizedMuI::PartiallyRegularizedMuI(double mu_s, double mu_2, double I_0, double mu_inf,
                                                  double alpha)
     : base_(mu_s, mu_2, I_0, mu_inf), alpha_(alpha)
 {

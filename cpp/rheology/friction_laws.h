@@ -36,10 +36,7 @@ class MuI final : public FrictionLaw
 {
 public:
   MuI(double mu_s, double mu_2, double I_0, double mu_inf = 0.0);
-  double mu(double I) const override
-  {
-    return (mu_s_ * I_0_ + mu_2_ * I + mu_inf_ * I * I) / (I_0_ + I);
-  }
+  double mu(double I) const override { return (mu_s_ * I_0_ + mu_2_ * I + mu_inf_ * I * I) / (I_0_ + I); }
   double dmu_dI(double I) const override
   {
     const double s = I_0_ + I;
@@ -47,10 +44,7 @@ public:
   }
   double inertial_number(double mu_star) const override;
   double mu_static() const override { return mu_s_; }
-  double mu_sup() const override
-  {
-    return mu_inf_ > 0.0 ? std::numeric_limits<double>::infinity() : mu_2_;
-  }
+  double mu_sup() const override { return mu_inf_ > 0.0 ? std::numeric_limits<double>::infinity() : mu_2_; }
   std::string name() const override { return "MuI"; }
 
   double mu_s() const { return mu_s_; }
@@ -71,10 +65,7 @@ public:
   double dmu_dI(double) const override { return b_mu_; }
   double inertial_number(double mu_star) const override;
   double mu_static() const override { return mu_0_; }
-  double mu_sup() const override
-  {
-    return std::numeric_limits<double>::infinity();
-  }
+  double mu_sup() const override { return std::numeric_limits<double>::infinity(); }
   std::string name() const override { return "LinearMuI"; }
 
   double mu_0() const { return mu_0_; }
@@ -93,8 +84,7 @@ private:
 class PartiallyRegularizedMuI final : public FrictionLaw
 {
 public:
-  PartiallyRegularizedMuI(double mu_s, double mu_2, double I_0,
-                          double mu_inf = 0.05, double alpha = 1.9);
+  PartiallyRegularizedMuI(double mu_s, double mu_2, double I_0, double mu_inf = 0.05, double alpha = 1.9);
   double mu(double I) const override;
   double dmu_dI(double I) const override;
   double inertial_number(double mu_star) const override;

@@ -27,10 +27,10 @@ struct GeneralizedNewtonian
     mu_i
   };
   Kind kind = Kind::newtonian;
-  double viscosity = 1.0;    ///< Newtonian eta; Bingham plastic viscosity [Pa s]
-  double yield_stress = 0.0; ///< Bingham and Herschel-Bulkley tau_y [Pa]
-  double consistency = 1.0;  ///< Herschel-Bulkley K [Pa s^n]
-  double exponent = 1.0;     ///< Herschel-Bulkley n
+  double viscosity = 1.0;                 ///< Newtonian eta; Bingham plastic viscosity [Pa s]
+  double yield_stress = 0.0;              ///< Bingham and Herschel-Bulkley tau_y [Pa]
+  double consistency = 1.0;               ///< Herschel-Bulkley K [Pa s^n]
+  double exponent = 1.0;                  ///< Herschel-Bulkley n
   std::shared_ptr<const FrictionLaw> law; ///< mu(I)
   double d = 0.0, rho_p = 0.0;            ///< mu(I): grain size, grain density
   double shear_rate_min = 0.0;            ///< regularisation gd_min [1/s]

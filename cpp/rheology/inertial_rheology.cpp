@@ -17,15 +17,14 @@ void require_state(double p, double gd)
 }
 } // namespace
 
-InertialRheology::InertialRheology(std::shared_ptr<const FrictionLaw> law,
-                                   double d, double rho_p, Regularization reg)
+InertialRheology::InertialRheology(std::shared_ptr<const FrictionLaw> law, double d, double rho_p,
+                                   Regularization reg)
     : law_(std::move(law)), d_(d), rho_p_(rho_p), reg_(reg)
 {
   if (!law_)
     throw core::InvalidArgument("InertialRheology: law must not be None");
   require(std::isfinite(d) && d > 0.0, "d", d, "(0, inf) m");
-  require(std::isfinite(rho_p) && rho_p > 0.0, "rho_p", rho_p,
-          "(0, inf) kg/m^3");
+  require(std::isfinite(rho_p) && rho_p > 0.0, "rho_p", rho_p, "(0, inf) kg/m^3");
   reg_.validate();
 }
 
@@ -42,9 +41,8 @@ Value2 InertialRheology::viscosity(double p, double gd) const
   if (g.value == 0.0)
   {
     if (!reg_.has_cap())
-      throw core::InvalidArgument(
-          "shear_rate = 0 without regularisation: the mu(I) viscosity is "
-          "infinite; set gd_min > 0 or a finite eta_max");
+      throw core::InvalidArgument("shear_rate = 0 without regularisation: the mu(I) viscosity is "
+                                  "infinite; set gd_min > 0 or a finite eta_max");
     return {reg_.eta_max, 0.0, 0.0};
   }
   // Work with the fluidity phi = g/(mu p), finite in plugs.
@@ -55,8 +53,7 @@ Value2 InertialRheology::viscosity(double p, double gd) const
   const double dphi_dg = (1.0 - nu) / (m * p);
   const double dphi_dp = -(phi / p) * (1.0 - 0.5 * nu);
   const Value1 eta = reg_.cap_fluidity(phi);
-  return {eta.value, eta.derivative * dphi_dp,
-          eta.derivative * dphi_dg * g.derivative};
+  return {eta.value, eta.derivative * dphi_dp, eta.derivative * dphi_dg * g.derivative};
 }
 
 Value2 InertialRheology::shear_stress(double p, double gd) const

@@ -17,8 +17,7 @@ class InertialRheology
 {
 public:
   /// d: grain diameter [m] > 0; rho_p: grain density [kg/m^3] > 0.
-  InertialRheology(std::shared_ptr<const FrictionLaw> law, double d,
-                   double rho_p, Regularization reg = {});
+  InertialRheology(std::shared_ptr<const FrictionLaw> law, double d, double rho_p, Regularization reg = {});
 
   /// I from the pressure p > 0 [Pa] and the shear rate gd >= 0 [1/s]
   /// (the raw shear rate, not the regularised one).

@@ -13,12 +13,10 @@ MonotoneCubic::MonotoneCubic(std::vector<double> x, std::vector<double> y)
 {
   const std::size_t n = x_.size();
   if (n < 2 || y_.size() != n)
-    throw core::InvalidArgument(
-        "monotone interpolation: x and y must have the same length >= 2");
+    throw core::InvalidArgument("monotone interpolation: x and y must have the same length >= 2");
   for (std::size_t i = 0; i < n; ++i)
   {
-    core::require(std::isfinite(x_[i]) && std::isfinite(y_[i]), "x", x_[i],
-                  "finite values");
+    core::require(std::isfinite(x_[i]) && std::isfinite(y_[i]), "x", x_[i], "finite values");
     if (i > 0)
       core::require(x_[i] > x_[i - 1], "x", x_[i], "strictly increasing");
   }

@@ -9,11 +9,9 @@ namespace granular::rheology
 using core::fmt;
 using core::require;
 
-PhiClosure::PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max,
-                       double phi_min, double d, double rho_p,
-                       Regularization reg)
-    : law_(std::move(law)), phi_max_(phi_max), phi_min_(phi_min), d_(d),
-      rho_p_(rho_p), reg_(reg)
+PhiClosure::PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max, double phi_min, double d,
+                       double rho_p, Regularization reg)
+    : law_(std::move(law)), phi_max_(phi_max), phi_min_(phi_min), d_(d), rho_p_(rho_p), reg_(reg)
 {
   if (!law_)
     throw core::InvalidArgument("PhiClosure: law must not be None");
@@ -21,8 +19,7 @@ PhiClosure::PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max,
   require(phi_min > 0.0 && phi_min < phi_max, "phi_min", phi_min,
           [&] { return "(0, phi_max) = (0, " + fmt(phi_max) + ")"; });
   require(std::isfinite(d) && d > 0.0, "d", d, "(0, inf) m");
-  require(std::isfinite(rho_p) && rho_p > 0.0, "rho_p", rho_p,
-          "(0, inf) kg/m^3");
+  require(std::isfinite(rho_p) && rho_p > 0.0, "rho_p", rho_p, "(0, inf) kg/m^3");
   reg_.validate();
   width_ = phi_max_ - phi_min_;
 }
@@ -30,10 +27,7 @@ PhiClosure::PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max,
 void PhiClosure::require_phi(double phi) const
 {
   require(phi >= phi_min_ && phi < phi_max_, "phi", phi,
-          [&] {
-            return "[phi_min, phi_max) = [" + fmt(phi_min_) + ", "
-                   + fmt(phi_max_) + ")";
-          });
+          [&] { return "[phi_min, phi_max) = [" + fmt(phi_min_) + ", " + fmt(phi_max_) + ")"; });
 }
 
 Value1 PhiClosure::F(double phi) const
@@ -72,8 +66,7 @@ Value2 PhiClosure::pressure(double phi, double gd) const
   require(std::isfinite(gd) && gd >= 0.0, "shear_rate", gd, "[0, inf) 1/s");
   const Value1 hh = h(phi);
   const double s = rho_p_ * d_ * d_;
-  return {s * hh.value * gd * gd, s * hh.derivative * gd * gd,
-          2.0 * s * hh.value * gd};
+  return {s * hh.value * gd * gd, s * hh.derivative * gd * gd, 2.0 * s * hh.value * gd};
 }
 
 Value2 PhiClosure::viscosity(double phi, double gd) const
@@ -99,8 +92,7 @@ double PhiClosure::solid_fraction(double p, double gd) const
   require(std::isfinite(p) && p > 0.0, "p", p, "(0, inf) Pa");
   require(std::isfinite(gd) && gd >= 0.0, "shear_rate", gd, "[0, inf) 1/s");
   const double I = gd * d_ * std::sqrt(rho_p_ / p);
-  require(I <= 1.0, "I", I,
-          "[0, 1] (the state p, shear_rate is looser than phi_min)");
+  require(I <= 1.0, "I", I, "[0, 1] (the state p, shear_rate is looser than phi_min)");
   return solid_fraction_from_inertial_number(I);
 }
 

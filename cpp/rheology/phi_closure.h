@@ -23,8 +23,8 @@ namespace granular::rheology
 class PhiClosure
 {
 public:
-  PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max,
-             double phi_min, double d, double rho_p, Regularization reg = {});
+  PhiClosure(std::shared_ptr<const FrictionLaw> law, double phi_max, double phi_min, double d, double rho_p,
+             Regularization reg = {});
 
   /// F(phi) = I and dF/dphi.
   Value1 F(double phi) const;

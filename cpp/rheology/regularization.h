@@ -23,14 +23,13 @@ enum class CapForm
 
 struct Regularization
 {
-  double gd_min = 0.0; ///< minimum shear rate [1/s], >= 0
+  double gd_min = 0.0;                                      ///< minimum shear rate [1/s], >= 0
   double eta_max = std::numeric_limits<double>::infinity(); ///< cap [Pa s]
   CapForm cap_form = CapForm::hard;
 
   void validate() const
   {
-    core::require(std::isfinite(gd_min) && gd_min >= 0.0, "gd_min", gd_min,
-                  "[0, inf) 1/s");
+    core::require(std::isfinite(gd_min) && gd_min >= 0.0, "gd_min", gd_min, "[0, inf) 1/s");
     core::require(eta_max > 0.0, "eta_max", eta_max, "(0, inf] Pa s");
   }
 
@@ -88,8 +87,7 @@ struct Regularization
     if (cap_form == CapForm::smooth)
     {
       // eta_c = eta_max * sigmoid(x), evaluated without overflow.
-      const double s = x >= 0.0 ? 1.0 / (1.0 + std::exp(-x))
-                                : std::exp(x) / (1.0 + std::exp(x));
+      const double s = x >= 0.0 ? 1.0 / (1.0 + std::exp(-x)) : std::exp(x) / (1.0 + std::exp(x));
       return {eta_max * s, eta_max * s * (1.0 - s)};
     }
     if (x >= 0.0)

@@ -21,8 +21,8 @@ public:
   /// rho: bulk density [kg/m^3]; d: grain diameter [m]; eta_0, k_0 [1/s];
   /// theta_star [m^2/s^2, units of theta]; mu: friction coefficient of the
   /// cooling term [-]; reg.eta_max [Pa s] must be finite.
-  EyringTemperatureModel(double rho, double d, double eta_0, double k_0,
-                         double theta_star, double mu, Regularization reg);
+  EyringTemperatureModel(double rho, double d, double eta_0, double k_0, double theta_star, double mu,
+                         Regularization reg);
 
   /// eta(theta, rho) [Pa s]; d_a = d eta/d theta, d_b = d eta/d rho.
   Value2 viscosity(double theta, double rho) const;
@@ -32,10 +32,7 @@ public:
   Value1 conductivity() const { return conductivity(rho_); }
   /// Q(gd, p, theta) [W/m^3]; d_a = dQ/dgd, d_b = dQ/dp, d_c = dQ/dtheta.
   Value3 energy_source(double gd, double p, double theta, double rho) const;
-  Value3 energy_source(double gd, double p, double theta) const
-  {
-    return energy_source(gd, p, theta, rho_);
-  }
+  Value3 energy_source(double gd, double p, double theta) const { return energy_source(gd, p, theta, rho_); }
   /// Inverse of the (capped) viscosity: theta such that eta(theta, rho) =
   /// eta. eta must lie strictly between the hot limit and eta_max.
   double temperature(double eta, double rho) const;

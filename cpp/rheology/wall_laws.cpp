@@ -33,10 +33,8 @@ Value2 ConstantWallFriction::friction(double v, double I) const
   return {mu_w_, 0.0, 0.0};
 }
 
-SaturatingWallFriction::SaturatingWallFriction(double mu_inf, double c,
-                                               double zeta,
-                                               std::optional<double> c_2,
-                                               std::optional<double> beta_t)
+SaturatingWallFriction::SaturatingWallFriction(double mu_inf, double c, double zeta,
+                                               std::optional<double> c_2, std::optional<double> beta_t)
     : mu_inf_(mu_inf), c_(c), zeta_(zeta), c_2_(c_2), beta_t_(beta_t)
 {
   require(std::isfinite(mu_inf) && mu_inf > 0.0, "mu_inf", mu_inf, "(0, inf)");
@@ -73,8 +71,7 @@ Value1 SaturatingWallFriction::temperature(double v) const
   return {t, *beta_t_ * t / v};
 }
 
-TabulatedWallLaw::TabulatedWallLaw(std::vector<double> v, std::vector<double> mu,
-                                   std::vector<double> theta)
+TabulatedWallLaw::TabulatedWallLaw(std::vector<double> v, std::vector<double> mu, std::vector<double> theta)
     : mu_(v, mu)
 {
   for (double m : mu)
@@ -104,8 +101,7 @@ Value1 TabulatedWallLaw::temperature(double v) const
   return (*theta_)(v);
 }
 
-GeneralizedWallLaw::GeneralizedWallLaw(double mu_pw, double b1, double c_I,
-                                       double b2, double c_g, double a,
+GeneralizedWallLaw::GeneralizedWallLaw(double mu_pw, double b1, double c_I, double b2, double c_g, double a,
                                        double m)
     : mu_pw_(mu_pw), b1_(b1), c_I_(c_I), b2_(b2), c_g_(c_g), a_(a), m_(m)
 {

@@ -50,8 +50,7 @@ private:
 class SaturatingWallFriction final : public WallLaw
 {
 public:
-  SaturatingWallFriction(double mu_inf, double c, double zeta,
-                         std::optional<double> c_2 = std::nullopt,
+  SaturatingWallFriction(double mu_inf, double c, double zeta, std::optional<double> c_2 = std::nullopt,
                          std::optional<double> beta_t = std::nullopt);
   Value2 friction(double v, double I) const override;
   bool has_temperature() const override { return c_2_.has_value(); }
@@ -73,8 +72,7 @@ private:
 class TabulatedWallLaw final : public WallLaw
 {
 public:
-  TabulatedWallLaw(std::vector<double> v, std::vector<double> mu,
-                   std::vector<double> theta = {});
+  TabulatedWallLaw(std::vector<double> v, std::vector<double> mu, std::vector<double> theta = {});
   Value2 friction(double v, double I) const override;
   bool has_temperature() const override { return theta_.has_value(); }
   Value1 temperature(double v) const override;
@@ -94,9 +92,8 @@ private:
 class GeneralizedWallLaw final : public WallLaw
 {
 public:
-  GeneralizedWallLaw(double mu_pw, double b1 = 0.0, double c_I = 1.0,
-                     double b2 = 1.0, double c_g = 1.0, double a = 1.0,
-                     double m = 1.0);
+  GeneralizedWallLaw(double mu_pw, double b1 = 0.0, double c_I = 1.0, double b2 = 1.0, double c_g = 1.0,
+                     double a = 1.0, double m = 1.0);
   Value2 friction(double v, double I) const override;
   /// The forward law: v(x, I) with d_a = dv/dx, d_b = dv/dI.
   Value2 slip_velocity(double x, double I) const;

@@ -25,9 +25,8 @@ bool is_well_posed(const FrictionLaw& law, double I)
   return ill_posedness_indicator(law, I) < 0.0;
 }
 
-std::vector<std::pair<double, double>>
-well_posed_intervals(const FrictionLaw& law, double I_lo, double I_hi,
-                     int samples)
+std::vector<std::pair<double, double>> well_posed_intervals(const FrictionLaw& law, double I_lo, double I_hi,
+                                                            int samples)
 {
   core::require(I_lo > 0.0, "I_lo", I_lo, "(0, I_hi)");
   core::require(I_hi > I_lo, "I_hi", I_hi, "(I_lo, inf)");

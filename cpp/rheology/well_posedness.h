@@ -25,8 +25,7 @@ bool is_well_posed(const FrictionLaw& law, double I);
 /// bisection to relative precision 1e-13. An interval that is open at I_lo
 /// (well posed at the first sample) starts at 0; one open at I_hi ends at
 /// infinity.
-std::vector<std::pair<double, double>>
-well_posed_intervals(const FrictionLaw& law, double I_lo = 1e-12,
-                     double I_hi = 1e4, int samples = 4000);
+std::vector<std::pair<double, double>> well_posed_intervals(const FrictionLaw& law, double I_lo = 1e-12,
+                                                            double I_hi = 1e4, int samples = 4000);
 
 } // namespace granular::rheology

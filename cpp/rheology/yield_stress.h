@@ -64,9 +64,8 @@ public:
   /// mu_y: yield friction; mu: dissipation friction (> mu_y); rho [kg/m^3];
   /// d [m]; eta_0, k_0 [-] (dimensionless prefactors of the rho d^2 |gd|
   /// scalings); f: the temperature function.
-  YieldStressModel(double mu_y, double mu, double rho, double d, double eta_0,
-                   double k_0, std::shared_ptr<const TemperatureFunction> f,
-                   Regularization reg = {});
+  YieldStressModel(double mu_y, double mu, double rho, double d, double eta_0, double k_0,
+                   std::shared_ptr<const TemperatureFunction> f, Regularization reg = {});
 
   /// Unregularised tau(p, gd, T) [Pa]; d_a = d/dp, d_b = d/dgd, d_c = d/dT.
   Value3 shear_stress(double p, double gd, double T) const;

@@ -23,6 +23,7 @@ add_executable(granular_tests
   test_dual.cpp
 )
 target_link_libraries(granular_tests PRIVATE granular_core Catch2::Catch2)
+granular_warnings(granular_tests)
 
 add_test(NAME cpp_unit_serial COMMAND granular_tests)
 add_test(NAME cpp_unit_mpi2

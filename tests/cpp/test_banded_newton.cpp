@@ -22,9 +22,8 @@ double solve_bratu(int n, double lambda, bool manufactured, std::vector<double>*
     {
       const double x = (i + 1) * h;
       const double left = i > 0 ? u[i - 1] : 0.0, right = i + 1 < n ? u[i + 1] : 0.0;
-      const double src = manufactured
-                             ? M_PI * M_PI * std::sin(M_PI * x) - lambda * std::exp(std::sin(M_PI * x))
-                             : 0.0;
+      const double src =
+          manufactured ? M_PI * M_PI * std::sin(M_PI * x) - lambda * std::exp(std::sin(M_PI * x)) : 0.0;
       f[i] = -(left - 2.0 * u[i] + right) / (h * h) - lambda * std::exp(u[i]) - src;
     }
     return 0;

@@ -33,8 +33,7 @@ TEST_CASE("PETSc error codes become PETScError with PETSc's message", "[core]")
   auto bad_call = [] {
     PetscInt v = 0;
     PetscBool set = PETSC_FALSE;
-    GRANULAR_PETSC_CHECK(PetscOptionsGetInt(nullptr, nullptr,
-                                            "-granular_test_int", &v, &set));
+    GRANULAR_PETSC_CHECK(PetscOptionsGetInt(nullptr, nullptr, "-granular_test_int", &v, &set));
   };
   try
   {
@@ -77,10 +76,8 @@ TEST_CASE("build information", "[core]")
 {
   const BuildInfo b = build_info();
   CHECK(b.version == GRANULAR_VERSION);
-  CHECK(b.petsc.rfind(std::to_string(PETSC_VERSION_MAJOR) + "."
-                          + std::to_string(PETSC_VERSION_MINOR),
-                      0)
-        == 0);
+  CHECK(b.petsc.rfind(std::to_string(PETSC_VERSION_MAJOR) + "." + std::to_string(PETSC_VERSION_MINOR), 0) ==
+        0);
   CHECK_FALSE(b.sundials.empty());
   CHECK_FALSE(b.eigen.empty());
   CHECK_FALSE(b.mpi.empty());
@@ -91,8 +88,7 @@ TEST_CASE("build information", "[core]")
 #include "core/selftest.h"
 #include "core/sundials.h"
 
-TEST_CASE("SUNDIALS failures become SUNDIALSError with SUNDIALS' message",
-          "[core]")
+TEST_CASE("SUNDIALS failures become SUNDIALSError with SUNDIALS' message", "[core]")
 {
   try
   {

@@ -67,8 +67,7 @@ TEST_CASE("Empirical distribution has mean 1 and inverts its CDF", "[dem]")
   CHECK(d.cdf(d.quantile(0.3)) == Approx(0.3));
 }
 
-TEST_CASE("Constant normal force: no slip below T' = 1, uniform acceleration above",
-          "[dem]")
+TEST_CASE("Constant normal force: no slip below T' = 1, uniform acceleration above", "[dem]")
 {
   const StochasticWallModel w(std::make_shared<ExponentialDistribution>());
   const std::vector<double> ones(101, 1.0);

@@ -37,9 +37,10 @@ TEST_CASE("generalised-Newtonian viscosities carry their exact derivatives", "[d
   using D = Dual<2>;
   GeneralizedNewtonian laws[4];
   laws[0].kind = GeneralizedNewtonian::Kind::newtonian;
-  laws[1].kind = GeneralizedNewtonian::Kind::bingham, laws[1].yield_stress = 2.0, laws[1].shear_rate_min = 0.1;
-  laws[2].kind = GeneralizedNewtonian::Kind::herschel_bulkley, laws[2].yield_stress = 1.0, laws[2].exponent = 0.6,
-  laws[2].consistency = 1.5, laws[2].shear_rate_min = 0.1;
+  laws[1].kind = GeneralizedNewtonian::Kind::bingham, laws[1].yield_stress = 2.0,
+  laws[1].shear_rate_min = 0.1;
+  laws[2].kind = GeneralizedNewtonian::Kind::herschel_bulkley, laws[2].yield_stress = 1.0,
+  laws[2].exponent = 0.6, laws[2].consistency = 1.5, laws[2].shear_rate_min = 0.1;
   laws[3].kind = GeneralizedNewtonian::Kind::mu_i, laws[3].d = 1e-3, laws[3].rho_p = 2500.0,
   laws[3].shear_rate_min = 0.1, laws[3].viscosity_max = 50.0;
   laws[3].law = std::make_shared<granular::rheology::MuI>(0.38, 0.64, 0.28);

@@ -89,11 +89,9 @@ TEST_CASE("LinearMuI", "[rheology]")
   CHECK_THROWS_WITH(LinearMuI(0.0, 1.0), Catch::Contains("mu_0"));
 }
 
-TEST_CASE("PartiallyRegularizedMuI: threshold, continuity, branches",
-          "[rheology]")
+TEST_CASE("PartiallyRegularizedMuI: threshold, continuity, branches", "[rheology]")
 {
-  const PartiallyRegularizedMuI law(std::tan(20.9 * deg),
-                                    std::tan(32.76 * deg), 0.279);
+  const PartiallyRegularizedMuI law(std::tan(20.9 * deg), std::tan(32.76 * deg), 0.279);
   CHECK(law.alpha() == 1.9);
   CHECK(law.base().mu_inf() == 0.05);
   const double I1 = law.threshold();
@@ -108,6 +106,5 @@ TEST_CASE("PartiallyRegularizedMuI: threshold, continuity, branches",
   CHECK(law.mu(0.0) == 0.0);
   check_law(law, 1e-10, 1e3);
   CHECK(law.mu(2.0 * I1) == Approx(law.base().mu(2.0 * I1)));
-  CHECK_THROWS_WITH(PartiallyRegularizedMuI(0.38, 0.64, 0.279, 0.05, 0.0),
-                    Catch::Contains("alpha"));
+  CHECK_THROWS_WITH(PartiallyRegularizedMuI(0.38, 0.64, 0.279, 0.05, 0.0), Catch::Contains("alpha"));
 }

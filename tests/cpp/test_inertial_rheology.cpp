@@ -18,17 +18,14 @@ namespace
 const double deg = M_PI / 180.0;
 std::shared_ptr<const FrictionLaw> jop()
 {
-  return std::make_shared<MuI>(std::tan(20.9 * deg), std::tan(32.76 * deg),
-                               0.279);
+  return std::make_shared<MuI>(std::tan(20.9 * deg), std::tan(32.76 * deg), 0.279);
 }
 
 void check_derivatives(const InertialRheology& r, double p, double gd)
 {
   const Value2 e = r.viscosity(p, gd);
-  const double fd_p =
-      central_difference([&](double x) { return r.viscosity(x, gd).value; }, p);
-  const double fd_g =
-      central_difference([&](double x) { return r.viscosity(p, x).value; }, gd);
+  const double fd_p = central_difference([&](double x) { return r.viscosity(x, gd).value; }, p);
+  const double fd_g = central_difference([&](double x) { return r.viscosity(p, x).value; }, gd);
   CHECK(close(e.d_a, fd_p, 1e-5, 1e-12 * std::abs(e.value)));
   CHECK(close(e.d_b, fd_g, 1e-5, 1e-12 * std::abs(e.value)));
 }
@@ -56,8 +53,7 @@ TEST_CASE("InertialRheology: I, stress and viscosity", "[rheology]")
   CHECK_THROWS_WITH(InertialRheology(jop(), d, -1.0), Catch::Contains("rho_p"));
 }
 
-TEST_CASE("Regularisations: derivatives, plug limit, convergence",
-          "[rheology]")
+TEST_CASE("Regularisations: derivatives, plug limit, convergence", "[rheology]")
 {
   const double d = 5e-4, rho_p = 2500.0, p = 1000.0;
   for (CapForm form : {CapForm::hard, CapForm::smooth})
@@ -83,8 +79,7 @@ TEST_CASE("Regularisations: derivatives, plug limit, convergence",
     Regularization reg;
     reg.gd_min = gmin;
     const InertialRheology r(jop(), d, rho_p, reg);
-    const double err = std::abs(r.shear_stress(p, gd).value
-                                - exact.shear_stress(p, gd).value);
+    const double err = std::abs(r.shear_stress(p, gd).value - exact.shear_stress(p, gd).value);
     CHECK(err < prev_err);
     prev_err = err;
   }

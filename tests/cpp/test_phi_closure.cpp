@@ -15,14 +15,12 @@ namespace
 const double deg = M_PI / 180.0;
 PhiClosure closure(Regularization reg = {})
 {
-  auto law = std::make_shared<MuI>(std::tan(20.9 * deg), std::tan(32.76 * deg),
-                                   0.279);
+  auto law = std::make_shared<MuI>(std::tan(20.9 * deg), std::tan(32.76 * deg), 0.279);
   return PhiClosure(law, 0.83, 0.75, 1e-3, 2500.0, reg);
 }
 } // namespace
 
-TEST_CASE("PhiClosure: Pouliquen form is mu(I) plus linear dilatancy",
-          "[rheology]")
+TEST_CASE("PhiClosure: Pouliquen form is mu(I) plus linear dilatancy", "[rheology]")
 {
   const PhiClosure c = closure();
   for (double phi : {0.75, 0.77, 0.80, 0.829})

@@ -47,17 +47,25 @@ TEST_CASE("Eyring viscosity: formula, limits, no overflow", "[rheology]")
     for (double theta : {0.8, 2.0, 10.0, 100.0})
     {
       const Value2 e = m.viscosity(theta, 900.0);
-      CHECK(close(e.d_a, central_difference([&](double x) { return m.viscosity(x, 900.0).value; }, theta), 1e-6));
-      CHECK(close(e.d_b, central_difference([&](double x) { return m.viscosity(theta, x).value; }, 900.0), 1e-6));
+      CHECK(close(e.d_a, central_difference([&](double x) { return m.viscosity(x, 900.0).value; }, theta),
+                  1e-6));
+      CHECK(close(e.d_b, central_difference([&](double x) { return m.viscosity(theta, x).value; }, 900.0),
+                  1e-6));
       CHECK(m.temperature(e.value, 900.0) == Approx(theta).epsilon(1e-9));
       for (double gd : {1e-3, 0.5, 30.0})
       {
         const double p = 200.0;
         const Value3 q = m.energy_source(gd, p, theta);
         CHECK(q.value == Approx(m.viscosity(theta).value * gd * gd - 0.3 * p * gd));
-        CHECK(close(q.d_a, central_difference([&](double x) { return m.energy_source(x, p, theta).value; }, gd), 1e-6, 1e-9));
-        CHECK(close(q.d_b, central_difference([&](double x) { return m.energy_source(gd, x, theta).value; }, p), 1e-6, 1e-12));
-        CHECK(close(q.d_c, central_difference([&](double x) { return m.energy_source(gd, p, x).value; }, theta), 1e-5, 1e-12));
+        CHECK(close(q.d_a,
+                    central_difference([&](double x) { return m.energy_source(x, p, theta).value; }, gd),
+                    1e-6, 1e-9));
+        CHECK(close(q.d_b,
+                    central_difference([&](double x) { return m.energy_source(gd, x, theta).value; }, p),
+                    1e-6, 1e-12));
+        CHECK(close(q.d_c,
+                    central_difference([&](double x) { return m.energy_source(gd, p, x).value; }, theta),
+                    1e-5, 1e-12));
       }
     }
   }
@@ -89,8 +97,7 @@ TEST_CASE("Temperature functions", "[rheology]")
   CHECK_THROWS_WITH(PowerLawTemperatureFunction(10.0, -1.0, 1.0), Catch::Contains("exponent"));
 }
 
-TEST_CASE("Yield-stress model: stress, viscosity, derivatives, inverse",
-          "[rheology]")
+TEST_CASE("Yield-stress model: stress, viscosity, derivatives, inverse", "[rheology]")
 {
   const double g = 9.81, d = 1e-3;
   auto f = std::make_shared<PowerLawTemperatureFunction>(10.0, 1.75, g * d);
@@ -118,11 +125,15 @@ TEST_CASE("Yield-stress model: stress, viscosity, derivatives, inverse",
       CHECK(close(e.d_b, central_difference([&](double x) { return m->viscosity(p, x, T).value; }, s), 1e-6));
       CHECK(close(e.d_c, central_difference([&](double x) { return m->viscosity(p, s, x).value; }, T), 1e-6));
       const Value3 q = m->energy_source(p, s, T);
-      CHECK(close(q.d_a, central_difference([&](double x) { return m->energy_source(x, s, T).value; }, p), 1e-6, 1e-9));
-      CHECK(close(q.d_b, central_difference([&](double x) { return m->energy_source(p, x, T).value; }, s), 1e-6, 1e-9));
-      CHECK(close(q.d_c, central_difference([&](double x) { return m->energy_source(p, s, x).value; }, T), 1e-6, 1e-9));
+      CHECK(close(q.d_a, central_difference([&](double x) { return m->energy_source(x, s, T).value; }, p),
+                  1e-6, 1e-9));
+      CHECK(close(q.d_b, central_difference([&](double x) { return m->energy_source(p, x, T).value; }, s),
+                  1e-6, 1e-9));
+      CHECK(close(q.d_c, central_difference([&](double x) { return m->energy_source(p, s, x).value; }, T),
+                  1e-6, 1e-9));
       const Value1 k = m->conductivity(s);
-      CHECK(close(k.derivative, central_difference([&](double x) { return m->conductivity(x).value; }, s), 1e-6));
+      CHECK(close(k.derivative, central_difference([&](double x) { return m->conductivity(x).value; }, s),
+                  1e-6));
     }
   }
   CHECK(regularised.viscosity(p, 0.0, T).value < reg.eta_max);

@@ -30,12 +30,13 @@ TEST_CASE("BandedIDA integrates decoupled decay to its closed form", "[ida]")
     std::vector<double> y(n, 1.0);
     std::vector<double> seen;
     fv::TimeIntegrationStatistics st;
-    const double t = ida.integrate(0.0, y, {0.5, 1.0, 2.0},
-                                   [&](double tt, const double* yy, const double*) {
-                                     seen.push_back(yy[0] - std::exp(-tt));
-                                     return true;
-                                   },
-                                   &st);
+    const double t = ida.integrate(
+        0.0, y, {0.5, 1.0, 2.0},
+        [&](double tt, const double* yy, const double*) {
+          seen.push_back(yy[0] - std::exp(-tt));
+          return true;
+        },
+        &st);
     REQUIRE(t == Approx(2.0));
     REQUIRE(seen.size() == 3);
     for (double e : seen)
@@ -59,9 +60,8 @@ TEST_CASE("BandedIDA stops where the monitor says and keeps the state", "[ida]")
   std::vector<double> times;
   for (int k = 1; k <= 10; ++k)
     times.push_back(k);
-  const double t = ida.integrate(0.0, y, times, [](double, const double* yy, const double*) {
-    return yy[0] < 100.0;
-  });
+  const double t =
+      ida.integrate(0.0, y, times, [](double, const double* yy, const double*) { return yy[0] < 100.0; });
   REQUIRE(t == Approx(5.0)); // e^5 > 100 first at t = 5
   REQUIRE(y[0] == Approx(std::exp(5.0)).epsilon(1e-4));
 }
@@ -104,8 +104,8 @@ TEST_CASE("solve_steady falls back on pseudo-transient continuation", "[steady]"
   std::vector<double> x(n, 0.0);
   fv::NewtonOptions opt;
   std::vector<double> direct = x;
-  REQUIRE_THROWS_AS(fv::BandedNewton(n, 0, 0, [&](const double* a, double* f) { return F(a, f, nullptr, 0.0); },
-                                     opt)
+  REQUIRE_THROWS_AS(fv::BandedNewton(
+                        n, 0, 0, [&](const double* a, double* f) { return F(a, f, nullptr, 0.0); }, opt)
                         .solve(direct),
                     core::SolverError);
   const fv::SteadySolveStatistics st = fv::solve_steady(n, 0, 0, F, x, opt, 1.0, "cubic");

@@ -44,8 +44,10 @@ TEST_CASE("Wall laws: values, limits, derivatives", "[rheology]")
   CHECK(s.friction(1.0, 0.0).value == Approx(3.0 / 32.0));
   for (double v : {0.01, 0.5, 2.0, 40.0})
   {
-    CHECK(close(s.friction(v, 0.0).d_a, central_difference([&](double x) { return s.friction(x, 0.0).value; }, v), 1e-6));
-    CHECK(close(s.temperature(v).derivative, central_difference([&](double x) { return s.temperature(x).value; }, v), 1e-6));
+    CHECK(close(s.friction(v, 0.0).d_a,
+                central_difference([&](double x) { return s.friction(x, 0.0).value; }, v), 1e-6));
+    CHECK(close(s.temperature(v).derivative,
+                central_difference([&](double x) { return s.temperature(x).value; }, v), 1e-6));
   }
   CHECK(s.temperature(2.0).value == Approx(1.5 * std::pow(2.0, 1.4)));
 

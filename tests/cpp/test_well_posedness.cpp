@@ -36,8 +36,7 @@ TEST_CASE("Well-posed window of Jop's glass-bead mu(I)", "[rheology]")
 
 TEST_CASE("Partial regularisation is well posed down to I -> 0", "[rheology]")
 {
-  const PartiallyRegularizedMuI law(std::tan(20.9 * deg),
-                                    std::tan(32.76 * deg), 0.279);
+  const PartiallyRegularizedMuI law(std::tan(20.9 * deg), std::tan(32.76 * deg), 0.279);
   const auto w = well_posed_intervals(law, 1e-12, 1e4);
   REQUIRE(w.size() == 1);
   CHECK(w[0].first == 0.0);

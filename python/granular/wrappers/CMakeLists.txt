@@ -27,4 +27,5 @@ pybind11_add_module(_cpp MODULE
   fv_flow2d.cpp
 )
 target_link_libraries(_cpp PRIVATE granular_core)
+granular_warnings(_cpp)
 install(TARGETS _cpp LIBRARY DESTINATION granular)

@@ -19,8 +19,7 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 namespace detail
 {
 template <std::size_t NOut, class F, std::size_t... K, class... A>
-py::array_t<double> map_impl(F&& f, std::index_sequence<K...>,
-                             const A&... arrays)
+py::array_t<double> map_impl(F&& f, std::index_sequence<K...>, const A&... arrays)
 {
   const py::ssize_t n = std::get<0>(std::forward_as_tuple(arrays...)).size();
   if (((arrays.size() != n) || ...))
@@ -42,8 +41,7 @@ py::array_t<double> map_impl(F&& f, std::index_sequence<K...>,
 template <std::size_t NOut, class F, class... A>
 py::array_t<double> map_arrays(F&& f, const A&... arrays)
 {
-  return detail::map_impl<NOut>(std::forward<F>(f),
-                                std::index_sequence_for<A...>{}, arrays...);
+  return detail::map_impl<NOut>(std::forward<F>(f), std::index_sequence_for<A...>{}, arrays...);
 }
 
 } // namespace granular::wrappers

@@ -39,8 +39,7 @@ E choose(const char* parameter, const std::string& value,
       return e;
     names += (names.empty() ? "" : ", ") + std::string(name);
   }
-  throw granular::core::InvalidArgument(std::string(parameter) + " = '" + value
-                                        + "' is not one of " + names);
+  throw granular::core::InvalidArgument(std::string(parameter) + " = '" + value + "' is not one of " + names);
 }
 
 } // namespace granular::wrappers

@@ -90,8 +90,10 @@ std::vector<BoundaryFace> boundary_faces(const py::tuple& side)
 
 void declare_fv_flow2d(py::module_& m)
 {
-  py::class_<MappedGrid2D, std::shared_ptr<MappedGrid2D>>(m, "MappedGrid2D",
-      "A structured 2D grid of quadrilateral cells (planar or axisymmetric) with its metric: centroids, face normals, areas, volumes.")
+  py::class_<MappedGrid2D, std::shared_ptr<MappedGrid2D>>(
+      m, "MappedGrid2D",
+      "A structured 2D grid of quadrilateral cells (planar or axisymmetric) with its metric: centroids, face "
+      "normals, areas, volumes.")
       .def(py::init([](Array vertices, bool axisymmetric, bool periodic_i) {
              if (vertices.ndim() != 3 || vertices.shape(2) != 2)
                throw core::InvalidArgument("vertices: an array of shape (ny + 1, nx + 1, 2) is needed");
@@ -139,8 +141,9 @@ void declare_fv_flow2d(py::module_& m)
           [](const MappedGrid2D& g, const std::string& side) {
             // Midpoints (n, 2), outward normals (n, 2), areas (n) of the
             // faces on one side of the logical rectangle.
-            const Side s = choose<Side>("side", side, {{"west", Side::west}, {"east", Side::east},
-                                                       {"south", Side::south}, {"north", Side::north}});
+            const Side s = choose<Side>(
+                "side", side,
+                {{"west", Side::west}, {"east", Side::east}, {"south", Side::south}, {"north", Side::north}});
             std::vector<double> mid, nrm, area;
             const int n = g.side_faces(s);
             for (int k = 0; k < n; ++k)
@@ -188,11 +191,11 @@ void declare_fv_flow2d(py::module_& m)
 
   using GN = rheology::GeneralizedNewtonian;
   py::class_<GN>(m, "GeneralizedNewtonian",
-      "The viscosity of a generalised Newtonian fluid (Newtonian, Bingham, Herschel-Bulkley, mu(I)) with its regularisation.")
-      .def(py::init([](const std::string& kind, double viscosity, double yield_stress,
-                       double consistency, double exponent,
-                       std::shared_ptr<const rheology::FrictionLaw> law, double d, double rho_p,
-                       double shear_rate_min, double viscosity_max) {
+                 "The viscosity of a generalised Newtonian fluid (Newtonian, Bingham, Herschel-Bulkley, "
+                 "mu(I)) with its regularisation.")
+      .def(py::init([](const std::string& kind, double viscosity, double yield_stress, double consistency,
+                       double exponent, std::shared_ptr<const rheology::FrictionLaw> law, double d,
+                       double rho_p, double shear_rate_min, double viscosity_max) {
              GN v;
              v.kind = choose<GN::Kind>("kind", kind,
                                        {{"newtonian", GN::Kind::newtonian},
@@ -209,20 +212,24 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("consistency") = 1.0, py::arg("exponent") = 1.0, py::arg("law") = nullptr,
            py::arg("d") = 0.0, py::arg("rho_p") = 0.0, py::arg("shear_rate_min") = 0.0,
            py::arg("viscosity_max") = 0.0)
-      .def("__call__", [](const GN& v, Array gd, Array p) {
-        std::vector<double> a = as_vector(gd), b = as_vector(p), out(a.size());
-        if (b.size() != a.size())
-          throw core::InvalidArgument("shear_rate and p must have the same size");
-        for (std::size_t k = 0; k < a.size(); ++k)
-          out[k] = v(a[k], b[k]);
-        return as_array(out);
-      }, py::arg("gd"), py::arg("p"))
+      .def(
+          "__call__",
+          [](const GN& v, Array gd, Array p) {
+            std::vector<double> a = as_vector(gd), b = as_vector(p), out(a.size());
+            if (b.size() != a.size())
+              throw core::InvalidArgument("shear_rate and p must have the same size");
+            for (std::size_t k = 0; k < a.size(); ++k)
+              out[k] = v(a[k], b[k]);
+            return as_array(out);
+          },
+          py::arg("gd"), py::arg("p"))
       .def_property_readonly("name", &GN::name);
 
   py::class_<TemperatureModel2D>(m, "TemperatureModel2D",
-      "Parameters of the 2D granular-temperature model (Eyring viscosity in theta, conduction, frictional cooling).")
-      .def(py::init([](double rho, double d, double eta_0, double k_0, double theta_star,
-                       double friction, double viscosity_max, double heat_capacity, double shear_rate_min) {
+                                 "Parameters of the 2D granular-temperature model (Eyring viscosity in "
+                                 "theta, conduction, frictional cooling).")
+      .def(py::init([](double rho, double d, double eta_0, double k_0, double theta_star, double friction,
+                       double viscosity_max, double heat_capacity, double shear_rate_min) {
              TemperatureModel2D t;
              t.enabled = true;
              t.rho = rho, t.d = d, t.eta_0 = eta_0, t.k_0 = k_0, t.theta_star = theta_star;
@@ -235,11 +242,12 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("shear_rate_min") = 1e-3);
 
   py::class_<FlowSolver2D>(m, "FlowSolver2D",
-      "The 2D finite-volume solver (PETSc DMDA, SNES, TS): steady Newton with pseudo-transient continuation, transients, exact Jacobian.")
+                           "The 2D finite-volume solver (PETSc DMDA, SNES, TS): steady Newton with "
+                           "pseudo-transient continuation, transients, exact Jacobian.")
       .def(py::init([](long comm_f, std::shared_ptr<const MappedGrid2D> grid, const GN& viscosity,
                        Array body_force, Array factor_cells, Array factor_i, Array factor_j,
-                       py::tuple boundary, bool pin_pressure, double pressure_reference,
-                       double stabilisation, double reference_viscosity, const std::string& prefix,
+                       py::tuple boundary, bool pin_pressure, double pressure_reference, double stabilisation,
+                       double reference_viscosity, const std::string& prefix,
                        std::optional<TemperatureModel2D> temperature,
                        std::shared_ptr<const rheology::WallLaw> wall_law, py::object mask,
                        py::object mask_boundary, double density, bool inertia) {
@@ -273,59 +281,67 @@ void declare_fv_flow2d(py::module_& m)
              pr.pressure_reference = pressure_reference;
              pr.pressure_stabilisation = stabilisation;
              pr.reference_viscosity = reference_viscosity;
-             return std::make_unique<FlowSolver2D>(MPI_Comm_f2c(static_cast<MPI_Fint>(comm_f)),
-                                                   std::move(pr), prefix);
+             return std::make_unique<FlowSolver2D>(MPI_Comm_f2c(static_cast<MPI_Fint>(comm_f)), std::move(pr),
+                                                   prefix);
            }),
            py::arg("comm"), py::arg("grid"), py::arg("viscosity"), py::arg("body_force"),
            py::arg("viscosity_factor_cells"), py::arg("viscosity_factor_i_faces"),
            py::arg("viscosity_factor_j_faces"), py::arg("boundary"), py::arg("pin_pressure"),
-           py::arg("pressure_reference"), py::arg("pressure_stabilisation"),
-           py::arg("reference_viscosity"), py::arg("prefix"), py::arg("temperature") = std::nullopt,
-           py::arg("wall_law") = nullptr, py::arg("mask") = py::none(),
-           py::arg("mask_boundary") = py::none(), py::arg("density") = 0.0, py::arg("inertia") = false)
-      .def("solve",
-           [](FlowSolver2D& s, int pseudo_transient_steps) {
-             const FlowSolveReport r = s.solve(pseudo_transient_steps);
-             py::dict d;
-             d["converged"] = r.converged;
-             d["newton_iterations"] = r.newton_iterations;
-             d["pseudo_transient_steps"] = r.pseudo_transient_steps;
-             d["linear_iterations"] = r.linear_iterations;
-             d["initial_residual_norm"] = r.initial_residual_norm;
-             d["residual_norm"] = r.residual_norm;
-             d["reason"] = r.reason;
-             d["time"] = r.time;
-             d["linear_solver"] = r.linear_solver;
-             return d;
-           },
-           py::arg("pseudo_transient_steps") = -1)
-      .def("advance",
-           [](FlowSolver2D& s, double duration, double dt, const std::string& method) {
-             return transient_report(s.advance(duration, dt, method));
-           },
-           py::arg("duration"), py::arg("dt"), py::arg("method"))
-      .def("step", [](FlowSolver2D& s, double dt) { return transient_report(s.step(dt)); }, py::arg("dt"))
+           py::arg("pressure_reference"), py::arg("pressure_stabilisation"), py::arg("reference_viscosity"),
+           py::arg("prefix"), py::arg("temperature") = std::nullopt, py::arg("wall_law") = nullptr,
+           py::arg("mask") = py::none(), py::arg("mask_boundary") = py::none(), py::arg("density") = 0.0,
+           py::arg("inertia") = false)
+      .def(
+          "solve",
+          [](FlowSolver2D& s, int pseudo_transient_steps) {
+            const FlowSolveReport r = s.solve(pseudo_transient_steps);
+            py::dict d;
+            d["converged"] = r.converged;
+            d["newton_iterations"] = r.newton_iterations;
+            d["pseudo_transient_steps"] = r.pseudo_transient_steps;
+            d["linear_iterations"] = r.linear_iterations;
+            d["initial_residual_norm"] = r.initial_residual_norm;
+            d["residual_norm"] = r.residual_norm;
+            d["reason"] = r.reason;
+            d["time"] = r.time;
+            d["linear_solver"] = r.linear_solver;
+            return d;
+          },
+          py::arg("pseudo_transient_steps") = -1)
+      .def(
+          "advance",
+          [](FlowSolver2D& s, double duration, double dt, const std::string& method) {
+            return transient_report(s.advance(duration, dt, method));
+          },
+          py::arg("duration"), py::arg("dt"), py::arg("method"))
+      .def(
+          "step", [](FlowSolver2D& s, double dt) { return transient_report(s.step(dt)); }, py::arg("dt"))
       .def_property("time", &FlowSolver2D::time, &FlowSolver2D::set_time)
-      .def("state", [](const FlowSolver2D& s) {
-        const auto& g = *s.problem().grid;
-        return shaped(s.state(), {g.ny(), g.nx(), s.dof()});
-      })
-      .def("set_state", [](FlowSolver2D& s, Array a) { s.set_state(as_vector(a)); }, py::arg("a"))
-      .def("residual", [](const FlowSolver2D& s) {
-        const auto& g = *s.problem().grid;
-        return shaped(s.residual(), {g.ny(), g.nx(), s.dof()});
-      })
-      .def("cell_viscosity", [](const FlowSolver2D& s) {
-        const auto& g = *s.problem().grid;
-        return shaped(s.cell_viscosity(), {g.ny(), g.nx()});
-      })
+      .def("state",
+           [](const FlowSolver2D& s) {
+             const auto& g = *s.problem().grid;
+             return shaped(s.state(), {g.ny(), g.nx(), s.dof()});
+           })
+      .def(
+          "set_state", [](FlowSolver2D& s, Array a) { s.set_state(as_vector(a)); }, py::arg("a"))
+      .def("residual",
+           [](const FlowSolver2D& s) {
+             const auto& g = *s.problem().grid;
+             return shaped(s.residual(), {g.ny(), g.nx(), s.dof()});
+           })
+      .def("cell_viscosity",
+           [](const FlowSolver2D& s) {
+             const auto& g = *s.problem().grid;
+             return shaped(s.cell_viscosity(), {g.ny(), g.nx()});
+           })
       .def_property_readonly("dof", &FlowSolver2D::dof)
       .def(
           "boundary_values",
           [](const FlowSolver2D& s, const std::string& side) {
             // Per face: u, v, p, t_x, t_y (sigma.n, n out of the domain), theta.
-            const Side sd = choose<Side>("side", side, {{"west", Side::west}, {"east", Side::east},
-                                                        {"south", Side::south}, {"north", Side::north}});
+            const Side sd = choose<Side>(
+                "side", side,
+                {{"west", Side::west}, {"east", Side::east}, {"south", Side::south}, {"north", Side::north}});
             const std::vector<double> v = s.boundary_values(sd);
             return shaped(v, {static_cast<py::ssize_t>(v.size() / 6), 6});
           },
@@ -335,8 +351,9 @@ void declare_fv_flow2d(py::module_& m)
       .def(
           "set_boundary",
           [](FlowSolver2D& s, const std::string& side, py::tuple faces) {
-            const Side sd = choose<Side>("side", side, {{"west", Side::west}, {"east", Side::east},
-                                                        {"south", Side::south}, {"north", Side::north}});
+            const Side sd = choose<Side>(
+                "side", side,
+                {{"west", Side::west}, {"east", Side::east}, {"south", Side::south}, {"north", Side::north}});
             s.set_boundary(sd, boundary_faces(faces));
           },
           py::arg("side"), py::arg("faces"))

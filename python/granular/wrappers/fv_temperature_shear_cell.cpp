@@ -62,9 +62,9 @@ void declare_fv_temperature_shear_cell(py::module_& m)
         out["continuation_steps"] = s.continuation_steps;
         return out;
       },
-      py::arg("height"), py::arg("gap"), py::arg("velocity"), py::arg("pressure"),
-      py::arg("lateral_ratio"), py::arg("model"), py::arg("sidewall"), py::arg("d"), py::arg("rho_p"),
-      py::arg("g"), py::arg("bottom_temperature"), py::arg("theta_bottom"), py::arg("top_temperature"),
+      py::arg("height"), py::arg("gap"), py::arg("velocity"), py::arg("pressure"), py::arg("lateral_ratio"),
+      py::arg("model"), py::arg("sidewall"), py::arg("d"), py::arg("rho_p"), py::arg("g"),
+      py::arg("bottom_temperature"), py::arg("theta_bottom"), py::arg("top_temperature"),
       py::arg("theta_top"), py::arg("cells"), py::arg("grading"));
 }
 

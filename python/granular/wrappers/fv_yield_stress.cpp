@@ -50,13 +50,14 @@ py::dict fields(const YieldStressChuteSolution& s)
 
 void declare_fv_yield_stress(py::module_& m)
 {
-  py::class_<Problem>(m, "YieldStressChuteProblem",
+  py::class_<Problem>(
+      m, "YieldStressChuteProblem",
       "The inclined chute with the yield-stress model: parameters of its steady and transient solves.")
       .def(py::init([](double depth, double angle, double z0, double g,
-                       const rheology::YieldStressModel& model, const std::string& base_energy,
-                       double T_base, const std::string& surface_energy, double T_surface,
-                       double T_floor, int cells, double grading, double residual_tolerance,
-                       int max_iterations, int max_continuation_steps) {
+                       const rheology::YieldStressModel& model, const std::string& base_energy, double T_base,
+                       const std::string& surface_energy, double T_surface, double T_floor, int cells,
+                       double grading, double residual_tolerance, int max_iterations,
+                       int max_continuation_steps) {
              Problem pr;
              pr.depth = depth;
              pr.angle = angle;
@@ -76,10 +77,9 @@ void declare_fv_yield_stress(py::module_& m)
              return pr;
            }),
            py::arg("depth"), py::arg("angle"), py::arg("z0"), py::arg("g"), py::arg("model"),
-           py::arg("base_energy"), py::arg("T_base"), py::arg("surface_energy"),
-           py::arg("T_surface"), py::arg("T_floor"), py::arg("cells"), py::arg("grading"),
-           py::arg("residual_tolerance"), py::arg("max_iterations"),
-           py::arg("max_continuation_steps") = 400)
+           py::arg("base_energy"), py::arg("T_base"), py::arg("surface_energy"), py::arg("T_surface"),
+           py::arg("T_floor"), py::arg("cells"), py::arg("grading"), py::arg("residual_tolerance"),
+           py::arg("max_iterations"), py::arg("max_continuation_steps") = 400)
       .def_readwrite("angle", &Problem::angle)
       .def_readonly("cells", &Problem::cells);
 
@@ -101,9 +101,8 @@ void declare_fv_yield_stress(py::module_& m)
   m.def(
       "run_yield_stress_transient",
       [](const Problem& pr, const py::array_t<double, py::array::c_style | py::array::forcecast>& T0,
-         double t_end,
-         int outputs, double relative_tolerance, double absolute_tolerance, double stop_velocity,
-         double runaway_velocity, double steady_rate, long max_steps) {
+         double t_end, int outputs, double relative_tolerance, double absolute_tolerance,
+         double stop_velocity, double runaway_velocity, double steady_rate, long max_steps) {
         YieldStressTransientOptions opt;
         opt.t_end = t_end;
         opt.outputs = outputs;
@@ -130,9 +129,9 @@ void declare_fv_yield_stress(py::module_& m)
         out["convergence_failures"] = st.convergence_failures;
         return out;
       },
-      py::arg("problem"), py::arg("T0"), py::arg("t_end"), py::arg("outputs"),
-      py::arg("relative_tolerance"), py::arg("absolute_tolerance"), py::arg("stop_velocity"),
-      py::arg("runaway_velocity"), py::arg("steady_rate"), py::arg("max_steps"));
+      py::arg("problem"), py::arg("T0"), py::arg("t_end"), py::arg("outputs"), py::arg("relative_tolerance"),
+      py::arg("absolute_tolerance"), py::arg("stop_velocity"), py::arg("runaway_velocity"),
+      py::arg("steady_rate"), py::arg("max_steps"));
 }
 
 } // namespace granular::wrappers
