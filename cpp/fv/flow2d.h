@@ -30,6 +30,8 @@
 #include <petscts.h>
 
 #include <array>
+#include <exception>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -185,7 +187,11 @@ public:
   /// PC too, with the defaults of solve(). Multistep methods restart at
   /// each call (boundaries may have changed). On failure the state goes
   /// back to the start and a SolverError says why (reason, time reached).
-  FlowSolveReport advance(double duration, double dt, const std::string& method);
+  /// on_step(time, steps), if given, is called after each accepted step
+  /// (progress); an exception from it stops the run like a failure (state
+  /// back at the start) and is rethrown.
+  FlowSolveReport advance(double duration, double dt, const std::string& method,
+                          const std::function<void(double, int)>& on_step = {});
   /// One backward-Euler step of length dt [s]: advance(dt, dt, "beuler").
   FlowSolveReport step(double dt);
   /// The time of the transient [s] (advanced by advance() and step()).
@@ -303,6 +309,10 @@ private:
   /// to snes as a Jacobian domain error.
   PetscErrorCode jacobian_domain_error(SNES snes, Mat P, const std::exception& e) const;
   static PetscErrorCode form_ifunction(TS, PetscReal t, Vec X, Vec Xdot, Vec F, void* ctx);
+  /// TS's monitor: calls the running advance()'s on_step.
+  static PetscErrorCode step_monitor(TS, PetscInt step, PetscReal t, Vec X, void* ctx);
+  const std::function<void(double, int)>* on_step_ = nullptr; ///< while advance() runs
+  std::exception_ptr on_step_error_;                          ///< what on_step threw
   static PetscErrorCode form_ijacobian(TS, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P,
                                        void* ctx);
   /// Installs the Jacobian the options choose (-<prefix>jacobian exact|fd)

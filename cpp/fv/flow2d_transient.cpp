@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 namespace granular::fv
 {
@@ -37,9 +38,28 @@ PetscErrorCode FlowSolver2D::form_ifunction(TS ts, PetscReal, Vec X, Vec Xdot, V
   return ierr;
 }
 
+PetscErrorCode FlowSolver2D::step_monitor(TS, PetscInt step, PetscReal t, Vec, void* ctx)
+{
+  auto* self = static_cast<FlowSolver2D*>(ctx);
+  if (!self->on_step_ || !*self->on_step_ || step == 0)
+    return 0;
+  try
+  {
+    (*self->on_step_)(t, static_cast<int>(step));
+  }
+  catch (...)
+  {
+    // Not through PETSc's C frames: kept, the run stopped, rethrown by advance().
+    self->on_step_error_ = std::current_exception();
+    return PETSC_ERR_USER;
+  }
+  return 0;
+}
+
 FlowSolveReport FlowSolver2D::step(double dt) { return advance(dt, dt, "beuler"); }
 
-FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::string& method)
+FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::string& method,
+                                      const std::function<void(double, int)>& on_step)
 {
   core::require(duration > 0.0 && std::isfinite(duration), "duration", duration, "(0, inf) s");
   core::require(dt > 0.0 && std::isfinite(dt), "dt", dt, "(0, inf) s");
@@ -75,6 +95,7 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     // A failed step is reported (and the state restored), not a PETSc error.
     GRANULAR_PETSC_CHECK(TSSetErrorIfStepFails(ts_, PETSC_FALSE));
     GRANULAR_PETSC_CHECK(TSSetExactFinalTime(ts_, TS_EXACTFINALTIME_MATCHSTEP));
+    GRANULAR_PETSC_CHECK(TSMonitorSet(ts_, &FlowSolver2D::step_monitor, this, nullptr));
   }
   const FactorisationGuard release{this};
   GRANULAR_PETSC_CHECK(TSSetType(ts_, method.c_str()));
@@ -109,7 +130,20 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
   const double t0 = MPI_Wtime();
   GRANULAR_PETSC_CHECK(VecCopy(X_, Xprev_));
   domain_error_.clear();
+  on_step_ = &on_step;
+  on_step_error_ = nullptr;
   const PetscErrorCode ierr = TSSolve(ts_, X_);
+  on_step_ = nullptr;
+  if (on_step_error_)
+  {
+    // The caller's monitor stopped the run (e.g. an interrupt): back to
+    // the start, as after a failure, and its exception on.
+    SNES snes;
+    GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &snes));
+    reset_preconditioner(snes);
+    GRANULAR_PETSC_CHECK(VecCopy(Xprev_, X_));
+    std::rethrow_exception(std::exchange(on_step_error_, nullptr));
+  }
   TSConvergedReason reason = TS_DIVERGED_NONLINEAR_SOLVE;
   if (ierr == 0)
     GRANULAR_PETSC_CHECK(TSGetConvergedReason(ts_, &reason));

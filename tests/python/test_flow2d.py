@@ -536,6 +536,34 @@ def test_transient_startup_first_order_in_time():
         StokesFlow2D(channel(8), Newtonian(1.0), {"south": NoSlip(), "north": NoSlip()}).step(0.1)
 
 
+def test_transient_reports_each_step_and_stops_on_the_callers_error():
+    """advance()'s on_step sees every accepted step (times rising to the end,
+    counts 1..n, as on the progress bar); an exception from it stops the
+    run, propagates, and leaves the state and the clock where they were."""
+    f = startup_flow(8, prefix="on_step_")
+    seen = []
+    rep = f.advance(0.01, 0.002, on_step=lambda t, n: seen.append((t, n)))
+    assert [n for _, n in seen] == list(range(1, rep["time_steps"] + 1)) and rep["time_steps"] == 5
+    np.testing.assert_allclose([t for t, _ in seen], 0.002 * np.arange(1, 6), rtol=1e-12)
+    before, clock = f.state(), f.time
+
+    class Stop(Exception):
+        pass
+
+    def stop(t, n):
+        if n == 2:
+            raise Stop(f"stopped at step {n}")
+
+    with pytest.raises(Stop, match="step 2"):
+        f.advance(0.01, 0.002, on_step=stop)
+    np.testing.assert_array_equal(f.state(), before)
+    assert f.time == clock
+    # And the next run goes on normally from there.
+    assert f.advance(0.004, 0.002)["time_steps"] == 2
+    with pytest.raises(ValueError, match="on_step"):
+        f.advance(0.01, 0.002, on_step="every step")
+
+
 @pytest.mark.slow
 def test_transient_bdf2_second_order_in_time():
     """advance(..., "bdf2") (PETSc TSBDF): the time error against a run of 640

@@ -330,7 +330,14 @@ class StokesFlow2D:
         start."""
         return self.advance(dt, dt, "beuler")
 
-    def advance(self, duration: float, dt: float, method: str = "bdf2") -> dict:
+    def advance(
+        self,
+        duration: float,
+        dt: float,
+        method: str = "bdf2",
+        progress: bool = True,
+        on_step: Optional[Callable[[float, int], None]] = None,
+    ) -> dict:
         """Integrates the transient equations over ``duration`` [s] from the
         current state with PETSc TS, in steps of ``dt`` (the last one ends
         on the end time).
@@ -347,13 +354,33 @@ class StokesFlow2D:
         solver's clock, :attr:`time`), residual_norm (the steady residual
         at the end: zero once the flow is steady) and the wall time. A
         failed integration raises SolverError saying where it stopped and
-        leaves the state where it started."""
+        leaves the state where it started.
+
+        ``progress``: a bar over the steps (stderr, rank 0, a terminal only;
+        granular._progress). ``on_step(time, steps)``: called after each
+        accepted step on every rank (e.g. to record a history); an
+        exception from it (or Ctrl-C during the run) stops the run, leaves
+        the state where it started and propagates."""
         for name, v in (("duration", duration), ("dt", dt)):
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name} = {v!r} is outside its valid range (0, inf) s")
         if method not in self.TIME_METHODS:
             raise ValueError(f"method = {method!r}: one of {sorted(self.TIME_METHODS)} is needed")
-        return self._solver.advance(float(duration), float(dt), self.TIME_METHODS[method])
+        if on_step is not None and not callable(on_step):
+            raise ValueError(f"on_step must be a function (time, steps), got {type(on_step).__name__}")
+        steps = max(1, math.ceil(duration / dt - 1e-9))
+        bar = progress_bar(steps, "2D flow: transient", enabled=progress, comm=self.comm)
+
+        def stepped(t: float, n: int) -> None:
+            bar.set_postfix(t=f"{t:.4g} s", refresh=False)
+            bar.update(min(n, steps) - bar.n)
+            if on_step is not None:
+                on_step(t, n)
+
+        try:
+            return self._solver.advance(float(duration), float(dt), self.TIME_METHODS[method], stepped)
+        finally:
+            bar.close()
 
     @property
     def time(self) -> float:

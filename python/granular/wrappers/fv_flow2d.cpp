@@ -7,6 +7,7 @@
 
 #include "conversions.h"
 
+#include <pybind11/functional.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -310,10 +311,12 @@ void declare_fv_flow2d(py::module_& m)
           py::arg("pseudo_transient_steps") = -1)
       .def(
           "advance",
-          [](FlowSolver2D& s, double duration, double dt, const std::string& method) {
-            return transient_report(s.advance(duration, dt, method));
+          [](FlowSolver2D& s, double duration, double dt, const std::string& method,
+             const std::function<void(double, int)>& on_step) {
+            return transient_report(s.advance(duration, dt, method, on_step));
           },
-          py::arg("duration"), py::arg("dt"), py::arg("method"))
+          py::arg("duration"), py::arg("dt"), py::arg("method"), py::arg("on_step") = nullptr,
+          "Integrates over duration in steps of dt; on_step(time, steps) after each accepted step")
       .def(
           "step", [](FlowSolver2D& s, double dt) { return transient_report(s.step(dt)); }, py::arg("dt"))
       .def_property("time", &FlowSolver2D::time, &FlowSolver2D::set_time)
