@@ -7,11 +7,16 @@ mpi4py finalises MPI (atexit runs in reverse order of registration).
 
 Which command-line arguments PETSc gets (:func:`split_arguments`): if the
 command line holds a ``--``, everything after the first one and nothing
-before it (``python study.py --out results -- -snes_monitor -ksp_type
-gmres``); otherwise every PETSc-style option, a single ``-`` then a letter
-(``-silo_snes_monitor``, ``-ksp_type``, not a number such as ``-1``), each with
-the argument after it when that one is not an option itself (its value:
-``-ksp_type gmres``, ``-snes_rtol -1e-8``). Arguments of the program's own
+before it, at start-up (``python study.py --out results -- -snes_monitor
+-log_view``); otherwise the PETSc-style options, a single ``-`` then a letter
+(``-silo_snes_monitor``, not a number such as ``-1``), each with the argument
+after it when that one is not an option itself (its value: ``-silo_ksp_type
+gmres``, ``-silo_snes_rtol -1e-8``), but only those the program recognises:
+an option reaches PETSc when a solver whose options prefix begins its name
+is made (:func:`claim_options`: ``-silo_snes_monitor`` with the Silo's
+``silo_`` solver), or when the program asks for it by name
+(``granular.get_option``). Others (``-log_view :file``, a script's own
+``-o out``) never do without the ``--``. Arguments of the program's own
 (``--out results``, ``input.toml``) never reach PETSc unless they follow a
 ``--``. An option name with white space or a NUL in it, or arguments after
 ``--`` that do not begin with an option name, raise ValueError.
@@ -147,13 +152,48 @@ def option_pairs(petsc: Sequence[str]) -> List[Tuple[str, str]]:
     return out
 
 
+#: The command line's PETSc-style options without a ``--``: (name, value)
+#: pairs waiting for a solver (or a request) that recognises them.
+_PENDING: List[Tuple[str, str]] = []
+
+
 def _petsc_args() -> list[str]:
-    """argv of PetscInitialize: the program's name, then PETSc's arguments."""
+    """argv of PetscInitialize: the program's name, then the arguments after
+    a ``--``; the PETSc-style options of a command line without one wait
+    in _PENDING for :func:`claim_options`."""
     if not argv_to_petsc():
         return ["granular"]
     argv = list(getattr(sys, "argv", []) or [])
     petsc, _ = split_arguments(argv[1:])
-    return [sys.executable or "python"] + petsc
+    if MARKER in argv[1:]:
+        return [sys.executable or "python"] + petsc
+    _PENDING[:] = option_pairs(petsc)
+    return [sys.executable or "python"]
+
+
+def claim_options(prefix: str, name: Optional[str] = None) -> None:
+    """Hands PETSc the command line's waiting options (see the module's
+    docstring) that the program recognises: with ``name``, the one option
+    ``-<prefix><name>``; without, every option beginning ``-<prefix>`` (a
+    solver of that options prefix is being made; an empty prefix claims
+    none). Each is set once, in PETSc's options database."""
+    if not _PENDING:
+        return
+    exact = None if name is None else "-" + prefix + name.lstrip("-")
+    if exact is None and not prefix:
+        return
+    left = []
+    for option, value in _PENDING:
+        if option == exact or (exact is None and option.startswith("-" + prefix)):
+            _cpp.core.set_option(option, value)
+        else:
+            left.append((option, value))
+    _PENDING[:] = left
+
+
+def pending_options() -> List[str]:
+    """The command line's PETSc-style options no solver has claimed yet."""
+    return [name for name, _ in _PENDING]
 
 
 def _abort_on_uncaught_exception(exc_type, exc, tb, _previous=None) -> None:

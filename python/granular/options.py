@@ -55,6 +55,9 @@ def get_option(name: str, prefix: str = "", type: type = str) -> Any:
     :class:`granular.PETScError` with PETSc's message.
     """
     full = _full_name(name, prefix)
+    from granular import _runtime
+
+    _runtime.claim_options("", full)  # asked for by name: the command line's, if given there
     if type is str:
         return _cpp.core.get_option(full)
     if type is int:

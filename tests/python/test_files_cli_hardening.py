@@ -384,6 +384,35 @@ def test_script_arguments_reach_petsc_only_as_petsc_options(tmp_path, argv, env,
     assert r.stdout.strip().splitlines()[-1] == repr(expected)
 
 
+CLAIM_SCRIPT = """
+import granular
+from granular import _runtime
+from granular.flow2d import Newtonian, NoSlip, StokesFlow2D, StructuredGrid2D
+before = _runtime.pending_options()
+StokesFlow2D(StructuredGrid2D.rectangle(1.0, 1.0, 4, 4, periodic_x=True), Newtonian(1.0),
+             {"south": NoSlip(), "north": NoSlip()}, body_force=(1.0, 0.0), pressure_reference=0.0,
+             options_prefix="claimtest_")
+print(before, _runtime.pending_options(), granular.get_option("snes_rtol", prefix="claimtest_"))
+"""
+
+
+def test_command_line_options_reach_petsc_only_when_recognised(tmp_path):
+    # Without '--', an option waits for a solver of its prefix (or a request
+    # by name); one nothing recognises, such as -log_view with a file, never
+    # reaches PETSc, and its file is not written.
+    log = tmp_path / "log.txt"
+    argv = ["-claimtest_snes_rtol", "1e-9", "-log_view", f":{log}", "-o", "out"]
+    r = run_script(CLAIM_SCRIPT, tmp_path, args=argv)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == ("['-claimtest_snes_rtol', '-log_view', '-o'] ['-log_view', '-o'] 1e-9")
+    assert not log.exists()
+    # After '--' PETSc takes all of it at start-up, -log_view included.
+    r = run_script(CLAIM_SCRIPT, tmp_path, args=["--", "-claimtest_snes_rtol", "1e-9", "-log_view", f":{log}"])
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[] [] 1e-9"
+    assert log.exists()
+
+
 def test_bad_petsc_argv_switch_names_the_variable(tmp_path, monkeypatch):
     monkeypatch.setenv("GRANULAR_PETSC_ARGV", "maybe")
     r = run_script("import granular", tmp_path)

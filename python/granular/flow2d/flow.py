@@ -19,7 +19,7 @@ from typing import Callable, Dict, Mapping, Optional, Sequence, Union
 import numpy as np
 from mpi4py import MPI
 
-from granular import _cpp
+from granular import _cpp, _runtime
 from granular import _validate as _v
 from granular._collective import require_all_same
 from granular._progress import progress_bar
@@ -157,6 +157,8 @@ class StokesFlow2D:
         self.grid, self.viscosity = grid, viscosity
         self.comm = MPI.COMM_WORLD if comm is None else comm
         self.options_prefix = options_prefix
+        # The command line's options for this solver (-<prefix>...) reach PETSc now.
+        _runtime.claim_options(options_prefix)
         self.boundary_spec = dict(boundary)
         self.thermal = isinstance(viscosity, GranularTemperatureModel)
         theta_boundary = dict(theta_boundary or {})
