@@ -5,9 +5,16 @@ Importing the package initialises MPI (through mpi4py) and then PETSc on
 ``python`` and ``mpirun -n N python``.
 """
 
-from granular import _runtime
+from granular import _mpi_start
+
+_chosen = _mpi_start.choose_singleton_layer()  # before mpi4py starts MPI
+
+from granular import _runtime  # noqa: E402
 
 _runtime.initialize()
+if _chosen:  # MPI has started: the processes this one launches choose their own
+    _mpi_start.forget_singleton_layer()
+del _chosen
 
 from granular import dem, materials, rheology  # noqa: E402
 from granular.errors import CorruptFileError, GranularError, PETScError, SolverError, SUNDIALSError  # noqa: E402

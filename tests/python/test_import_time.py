@@ -50,3 +50,17 @@ def test_version_without_h5py():
     # __version__ comes from the native module, not from info() (which imports h5py).
     out = run_python("import sys, granular; print(granular.__version__ == granular.info()['version'])")
     assert out == "True"
+
+
+def test_singleton_processes_start_mpi_without_probing_ucx():
+    from granular._mpi_start import choose_singleton_layer
+
+    env = {"HOME": "/root"}
+    assert choose_singleton_layer(env) and env["OMPI_MCA_pml"] == "ob1"
+    for launched in ({"OMPI_COMM_WORLD_SIZE": "2"}, {"PMIX_RANK": "0"}, {"SLURM_PROCID": "1"}):
+        assert not choose_singleton_layer(launched) and "OMPI_MCA_pml" not in launched
+    chosen = {"OMPI_MCA_pml": "ucx"}
+    assert not choose_singleton_layer(chosen) and chosen["OMPI_MCA_pml"] == "ucx"
+    # A plain `import granular` in a fresh serial process takes it, and
+    # leaves no trace for the processes it launches.
+    assert run_python("import os, granular, mpi4py; print(os.environ.get('OMPI_MCA_pml'))") == "None"
