@@ -804,7 +804,8 @@ if how == "fails":
         with contextlib.suppress(KeyError):  # left by the SystemExit, not caught by it
             sys.exit(3)
     comm.barrier()
-    print("rank", comm.rank, "went on", flush=True)
+    sys.stdout.write(f"rank {comm.rank} went on\\n")  # one write: lines of two ranks do not interleave
+    sys.stdout.flush()
 else:  # a SystemExit caught and handled, then exit status 0 (as pytest ends: raise SystemExit(0))
     def attempt():
         try:
@@ -813,7 +814,8 @@ else:  # a SystemExit caught and handled, then exit status 0 (as pytest ends: ra
             return "handled"
     assert attempt() == "handled"
     comm.barrier()
-    print("rank", comm.rank, "went on", flush=True)
+    sys.stdout.write(f"rank {comm.rank} went on\\n")  # one write: lines of two ranks do not interleave
+    sys.stdout.flush()
     if comm.rank == 1:
         sys.exit(0)
     raise SystemExit(0)
