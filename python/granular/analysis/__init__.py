@@ -7,11 +7,15 @@ measured profiles.
 - :func:`fit_walker`: Walker's wall normal stress in a converging conical
   hopper; stress ratio D, wall friction mu_w, exponent n, wall and internal
   friction angles.
+- :func:`fit_beverloo`: Beverloo's law of the discharge rate against the
+  orifice size; discharge coefficient C, annulus coefficient k and the
+  exponent fitted free.
 
-Both return a result with the fitted parameters, their standard errors,
-the residual RMS and the fitted curve (call it on positions).
+All return a result with the fitted parameters, their standard errors,
+the residual RMS and the fitted curve (call it on positions or orifice sizes).
 """
 
+from granular.analysis.beverloo import BeverlooFit, fit_beverloo
 from granular.analysis.silo import (
     JanssenFit,
     WalkerFit,
@@ -27,7 +31,9 @@ from granular.analysis.silo import (
 __all__ = [
     "fit_janssen",
     "fit_walker",
+    "fit_beverloo",
     "JanssenFit",
+    "BeverlooFit",
     "WalkerFit",
     "internal_friction_from_k",
     "k_from_internal_friction",
