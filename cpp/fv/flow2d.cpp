@@ -116,7 +116,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   core::hold_communicator(comm_);
   GRANULAR_PETSC_CHECK(DMDACreate2d(comm_, g.periodic_i() ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE,
                                     DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, nx, ny, PETSC_DECIDE, PETSC_DECIDE,
-                                    dof_, 2, nullptr, nullptr, &da_));
+                                    dof_, 2, nullptr, nullptr, da_.out()));
   GRANULAR_PETSC_CHECK(DMSetOptionsPrefix(da_, prefix.c_str()));
   GRANULAR_PETSC_CHECK(DMSetUp(da_));
   GRANULAR_PETSC_CHECK(DMDASetFieldName(da_, 0, "u"));
@@ -130,11 +130,11 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
   xs_ = xs, ys_ = ys, xm_ = xm, ym_ = ym, gxs_ = gxs, gys_ = gys, gxm_ = gxm, gym_ = gym;
   setup_geometry();
 
-  GRANULAR_PETSC_CHECK(DMCreateGlobalVector(da_, &X_));
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &R_));
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &Xprev_));
+  GRANULAR_PETSC_CHECK(DMCreateGlobalVector(da_, X_.out()));
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, R_.out()));
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, Xprev_.out()));
   GRANULAR_PETSC_CHECK(VecSet(X_, 0.0));
-  GRANULAR_PETSC_CHECK(SNESCreate(comm_, &snes_));
+  GRANULAR_PETSC_CHECK(SNESCreate(comm_, snes_.out()));
   GRANULAR_PETSC_CHECK(SNESSetOptionsPrefix(snes_, prefix.c_str()));
   GRANULAR_PETSC_CHECK(SNESSetDM(snes_, da_));
   GRANULAR_PETSC_CHECK(SNESSetFunction(snes_, R_, &FlowSolver2D::form_function, this));
@@ -150,7 +150,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
       throw core::InvalidArgument("-" + prefix + "jacobian = " + k + ": exact or fd");
     exact_jacobian_ = k == "exact";
   }
-  J_ = create_newton_matrix(da_);
+  J_.reset(create_newton_matrix(da_));
   set_jacobian(snes_, J_);
   // MUMPS's workspace estimate does not foresee the fill that pivoting on
   // the saddle-point rows brings: give it room unless the user chose.
@@ -228,7 +228,7 @@ void FlowSolver2D::release_factorisation()
   SNES ts_snes = nullptr;
   if (ts_)
     GRANULAR_PETSC_CHECK(TSGetSNES(ts_, &ts_snes));
-  for (SNES s : {snes_, ts_snes})
+  for (SNES s : {snes_.get(), ts_snes})
     if (s)
       reset_preconditioner(s);
 }
@@ -254,25 +254,7 @@ FlowSolver2D::FactorisationGuard::~FactorisationGuard()
   }
 }
 
-FlowSolver2D::~FlowSolver2D()
-{
-  // After PetscFinalize (Python's exit handlers may run it before the last
-  // solver is collected) PETSc objects are gone already.
-  PetscBool finalized = PETSC_FALSE;
-  PetscFinalized(&finalized);
-  if (finalized)
-    return;
-  // Destruction order: the solvers hold references to the DM and matrix.
-  TSDestroy(&ts_);
-  SNESDestroy(&snes_);
-  MatDestroy(&Jts_);
-  MatDestroy(&J_);
-  VecDestroy(&X_);
-  VecDestroy(&R_);
-  VecDestroy(&Xprev_);
-  DMDestroy(&da_ts_);
-  DMDestroy(&da_);
-}
+FlowSolver2D::~FlowSolver2D() = default; // the handles destroy their objects (unless PETSc is finalised)
 
 std::array<int, 4> FlowSolver2D::ownership() const { return {xs_, ys_, xm_, ym_}; }
 

@@ -20,6 +20,7 @@
 // phi) can be added as further degrees of freedom per node.
 #pragma once
 
+#include "core/petsc_handle.h"
 #include "fv/mapped_grid2d.h"
 #include "rheology/generalized_newtonian.h"
 #include "rheology/temperature_model.h"
@@ -347,13 +348,15 @@ private:
   MPI_Comm comm_;
   FlowProblem2D problem_;
   int dof_ = 3;
-  DM da_ = nullptr;
-  DM da_ts_ = nullptr; ///< a clone for the transient (made with ts_)
-  SNES snes_ = nullptr;
-  TS ts_ = nullptr; ///< made at the first advance()
-  Mat J_ = nullptr;
-  Mat Jts_ = nullptr; ///< the transient's Jacobian (made with ts_)
-  Vec X_ = nullptr, R_ = nullptr, Xprev_ = nullptr;
+  // Owned PETSc objects (destroyed with the solver, or as soon as a
+  // constructor that made them throws; reference counts order the rest).
+  core::PetscHandle<DM, DMDestroy> da_;
+  core::PetscHandle<DM, DMDestroy> da_ts_; ///< a clone for the transient (made with ts_)
+  core::PetscHandle<SNES, SNESDestroy> snes_;
+  core::PetscHandle<TS, TSDestroy> ts_; ///< made at the first advance()
+  core::PetscHandle<Mat, MatDestroy> J_;
+  core::PetscHandle<Mat, MatDestroy> Jts_; ///< the transient's Jacobian (made with ts_)
+  core::PetscHandle<Vec, VecDestroy> X_, R_, Xprev_;
   double ptc_dt_ = 0.0;   ///< > 0 while a pseudo-transient step is solved
   Vec xdot_ = nullptr;    ///< the time derivative, while TS evaluates its residual
   double abstol_ = 1e-50; ///< Newton's absolute tolerance (from the forcing)

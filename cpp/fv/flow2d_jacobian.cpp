@@ -27,7 +27,7 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift, std::ve
   using T = core::Dual<K>;
   const MappedGrid2D& g = *problem_.grid;
   const int nx = g.nx(), ny = g.ny(), dof = dof_;
-  const detail::KernelInputs in(da_, X, xdot_, !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
+  const detail::KernelInputs in(da_, X, xdot_, !xdot_ && ptc_dt_ > 0.0 ? Xprev_.get() : nullptr);
   if (!pattern)
     GRANULAR_PETSC_CHECK(MatZeroEntries(P));
 

@@ -9,7 +9,8 @@ namespace granular::fv
 void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side record_side) const
 {
   // Without F only the boundary record is wanted: no transient terms.
-  const detail::KernelInputs in(da_, X, F ? xdot_ : nullptr, F && !xdot_ && ptc_dt_ > 0.0 ? Xprev_ : nullptr);
+  const detail::KernelInputs in(da_, X, F ? xdot_ : nullptr,
+                                F && !xdot_ && ptc_dt_ > 0.0 ? Xprev_.get() : nullptr);
   if (!F)
   {
     residual_kernel<double>(

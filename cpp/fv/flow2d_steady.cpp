@@ -72,8 +72,8 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
   const FactorisationGuard release{this};
   FlowSolveReport rep;
   const double t0 = MPI_Wtime();
-  Vec good;
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &good));
+  core::PetscHandle<Vec, VecDestroy> good;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, good.out()));
   GRANULAR_PETSC_CHECK(VecCopy(X_, good));
   rep.initial_residual_norm = residual_norm();
   Attempt a = newton();
@@ -90,8 +90,8 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
   {
     // Pseudo-transient continuation from the last good state.
     GRANULAR_PETSC_CHECK(VecCopy(good, X_));
-    Vec trial;
-    GRANULAR_PETSC_CHECK(VecDuplicate(X_, &trial));
+    core::PetscHandle<Vec, VecDestroy> trial;
+    GRANULAR_PETSC_CHECK(VecDuplicate(X_, trial.out()));
     double dt = dt0, fnorm = rep.initial_residual_norm;
     for (int step = 0; step < max_steps && !ok; ++step)
     {
@@ -125,7 +125,6 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
           GRANULAR_PETSC_CHECK(VecCopy(trial, X_));
       }
     }
-    VecDestroy(&trial);
     if (!ok)
       rep.residual_norm = residual_norm();
   }
@@ -134,7 +133,6 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
   if (ok)
   {
     rep.converged = true;
-    VecDestroy(&good);
     return rep;
   }
   const int its = rep.newton_iterations, lits = rep.linear_iterations;
@@ -143,7 +141,6 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
   const std::vector<double> failed = state();
   std::vector<double> r = gather_natural(R_);
   GRANULAR_PETSC_CHECK(VecCopy(good, X_));
-  VecDestroy(&good);
   std::ostringstream msg;
   msg << "2D flow: Newton did not converge (" << rep.reason << ") after " << its << " iterations and " << lits
       << " linear iterations";

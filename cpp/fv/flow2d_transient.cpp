@@ -68,11 +68,11 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
                   "(0, inf) kg/m^3 for a transient");
   if (!ts_)
   {
-    GRANULAR_PETSC_CHECK(TSCreate(comm_, &ts_));
+    GRANULAR_PETSC_CHECK(TSCreate(comm_, ts_.out()));
     GRANULAR_PETSC_CHECK(TSSetOptionsPrefix(ts_, prefix_.c_str()));
     // A clone of the grid's DM: the DM stores its solver's nonlinear
     // function, and TS's would replace the steady solver's on a shared one.
-    GRANULAR_PETSC_CHECK(DMClone(da_, &da_ts_));
+    GRANULAR_PETSC_CHECK(DMClone(da_, da_ts_.out()));
     GRANULAR_PETSC_CHECK(TSSetDM(ts_, da_ts_));
     GRANULAR_PETSC_CHECK(TSSetProblemType(ts_, TS_NONLINEAR));
     GRANULAR_PETSC_CHECK(TSSetEquationType(ts_, TS_EQ_DAE_IMPLICIT_INDEX2));
@@ -83,7 +83,7 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
     // dF/dXdot), into a matrix of its own: with coloured differences the
     // colouring context is kept on the matrix, and one shared with the
     // steady solver would differentiate the wrong function.
-    Jts_ = create_newton_matrix(da_ts_);
+    Jts_.reset(create_newton_matrix(da_ts_));
     if (exact_jacobian_)
       GRANULAR_PETSC_CHECK(TSSetIJacobian(ts_, Jts_, Jts_, &FlowSolver2D::form_ijacobian, this));
     else

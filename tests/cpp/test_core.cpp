@@ -3,8 +3,10 @@
 #include "core/context.h"
 #include "core/error.h"
 #include "core/info.h"
+#include "core/petsc_handle.h"
 
 #include <petscsys.h>
+#include <petscvec.h>
 
 #include <string>
 
@@ -106,4 +108,28 @@ TEST_CASE("SUNDIALS failures become SUNDIALSError with SUNDIALS' message", "[cor
   }
   CHECK(check_sundials(0, "none", "KIN_SUCCESS") == 0);
   CHECK(check_sundials(1, "none", "KIN_INITIAL_GUESS_OK") == 1);
+}
+
+TEST_CASE("PETSc handles own their object: destroyed with the handle, moved not copied", "[core]")
+{
+  using Handle = granular::core::PetscHandle<Vec, VecDestroy>;
+  Vec raw = nullptr;
+  {
+    Handle v;
+    GRANULAR_PETSC_CHECK(VecCreateSeq(PETSC_COMM_SELF, 4, v.out()));
+    raw = v;
+    // A second owner through PETSc's own count: the handle's destruction
+    // must bring it back to one.
+    GRANULAR_PETSC_CHECK(PetscObjectReference(reinterpret_cast<PetscObject>(raw)));
+    PetscInt refs = 0;
+    GRANULAR_PETSC_CHECK(PetscObjectGetReference(reinterpret_cast<PetscObject>(raw), &refs));
+    CHECK(refs == 2);
+    Handle moved(std::move(v));
+    CHECK(v.get() == nullptr);
+    CHECK(moved.get() == raw);
+  }
+  PetscInt refs = 0;
+  GRANULAR_PETSC_CHECK(PetscObjectGetReference(reinterpret_cast<PetscObject>(raw), &refs));
+  CHECK(refs == 1);
+  GRANULAR_PETSC_CHECK(VecDestroy(&raw));
 }
