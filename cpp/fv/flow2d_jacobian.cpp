@@ -362,13 +362,13 @@ Mat FlowSolver2D::create_newton_matrix(DM da)
     GRANULAR_PETSC_CHECK(DMCreateMatrix(da, &J));
     return J;
   }
-  const std::vector<char>& pattern = pattern_;
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_TRUE));
   const PetscErrorCode ierr = DMCreateMatrix(da, &J);
   GRANULAR_PETSC_CHECK(DMSetMatrixPreallocateOnly(da, PETSC_FALSE));
   GRANULAR_PETSC_CHECK(ierr);
   {
-    // The structure: the pattern's entries (and the diagonal) at every cell.
+    // The structure: each equation's entries (row_entries_: the pattern's,
+    // and the diagonal) at every cell.
     const MappedGrid2D& g = *problem_.grid;
     std::vector<MatStencil> cols;
     std::vector<PetscScalar> zeros(static_cast<std::size_t>(25) * dof_, 0.0);
@@ -377,20 +377,15 @@ Mat FlowSolver2D::create_newton_matrix(DM da)
         for (int c = 0; c < dof_; ++c)
         {
           cols.clear();
-          for (int dj = -2; dj <= 2; ++dj)
-            for (int di = -2; di <= 2; ++di)
-            {
-              const int ci = i + di, cj = j + dj;
-              if (cj < 0 || cj >= g.ny() || (!g.periodic_i() && (ci < 0 || ci >= g.nx())))
-                continue;
-              for (int m = 0; m < dof_; ++m)
-                if (pattern[pattern_index(di, dj, c, m)] || (di == 0 && dj == 0 && m == c))
-                {
-                  MatStencil col{};
-                  col.i = ci, col.j = cj, col.c = m;
-                  cols.push_back(col);
-                }
-            }
+          for (const Entry& e : row_entries_[c])
+          {
+            const int ci = i + e.di, cj = j + e.dj;
+            if (cj < 0 || cj >= g.ny() || (!g.periodic_i() && (ci < 0 || ci >= g.nx())))
+              continue;
+            MatStencil col{};
+            col.i = ci, col.j = cj, col.c = e.m;
+            cols.push_back(col);
+          }
           MatStencil row{};
           row.i = i, row.j = j, row.c = c;
           GRANULAR_PETSC_CHECK(MatSetValuesStencil(J, 1, &row, static_cast<PetscInt>(cols.size()),
