@@ -567,8 +567,14 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
           const double delta = norm(e1);
           const Point2 ehat = (1.0 / delta) * e1;
           const T predicted = 0.5 * (detail::dot(ehat, gP[2]) + detail::dot(ehat, gNc[2]));
-          const T eta_rc = max_of(
+          T eta_rc = max_of(
               max_of(max_of(st.eta, cell_stress[pidx(i, j)].eta), cell_stress[pidx(in, jn)].eta), eta_floor);
+          // With inertia the momentum equation's own coefficient holds the
+          // convective part rho |v| delta too (as 1 / a_P of a SIMPLE
+          // scheme): where the viscosity vanishes (free fall at an orifice)
+          // the stabilisation stays bounded instead of growing as 1 / eta.
+          if (rho_inertia > 0.0)
+            eta_rc = eta_rc + rho_inertia * delta * sqrt(uf * uf + vf * vf + 1e-300);
           const T df = (beta * delta * delta) / eta_rc;
           const T flux = (uf * fc.normal.x + vf * fc.normal.y -
                           df * ((pN - pP) / delta - predicted) * dot(ehat, fc.normal)) *

@@ -11,6 +11,12 @@ void GeneralizedNewtonian::validate() const
                 "[0, inf) 1/s");
   core::require(viscosity_max >= 0.0 && std::isfinite(viscosity_max), "viscosity_max", viscosity_max,
                 "[0, inf) Pa s (0: no cap)");
+  core::require(viscosity_min >= 0.0 && std::isfinite(viscosity_min), "viscosity_min", viscosity_min,
+                "[0, inf) Pa s (0: no floor)");
+  core::require(pressure_smoothing >= 0.0 && std::isfinite(pressure_smoothing), "pressure_smoothing",
+                pressure_smoothing, "[0, inf) Pa (0: none)");
+  core::require(viscosity_max == 0.0 || viscosity_min < viscosity_max, "viscosity_min", viscosity_min,
+                "[0, viscosity_max) Pa s");
   switch (kind)
   {
   case Kind::newtonian:

@@ -35,6 +35,16 @@ struct GeneralizedNewtonian
   double d = 0.0, rho_p = 0.0;            ///< mu(I): grain size, grain density
   double shear_rate_min = 0.0;            ///< regularisation gd_min [1/s]
   double viscosity_max = 0.0;             ///< cap eta_max [Pa s]; 0: none
+  /// floor eta_min added to the law [Pa s]; 0: none. mu(I) vanishes where
+  /// the pressure does (a free outlet, a free-fall arch): the floor keeps
+  /// the momentum equations elliptic there.
+  double viscosity_min = 0.0;
+  /// mu(I): the pressure's positive part smoothed over this scale [Pa],
+  /// p_+ = (p + sqrt(p^2 + s^2)) / 2; 0: p_+ = max(p, 0). The kink of
+  /// max(p, 0) where a free-fall region meets the dense flow stalls Newton;
+  /// a scale of one grain layer's weight, rho g d, is below what a
+  /// continuum resolves.
+  double pressure_smoothing = 0.0;
 
   /// Checks the parameters of the kind chosen (InvalidArgument otherwise).
   void validate() const;
@@ -58,15 +68,18 @@ struct GeneralizedNewtonian
       break;
     case Kind::mu_i:
     {
-      if (!(core::value(p) > 0.0))
-        return T(0.0);
-      const T I = gd * d / sqrt(p / rho_p);
+      T pp = p;
+      if (pressure_smoothing > 0.0)
+        pp = 0.5 * (p + sqrt(p * p + pressure_smoothing * pressure_smoothing));
+      else if (!(core::value(p) > 0.0))
+        return T(viscosity_min);
+      const T I = gd * d / sqrt(pp / rho_p);
       const double Iv = core::value(I);
-      eta = core::apply(I, law->mu(Iv), law->dmu_dI(Iv)) * p / gd;
+      eta = core::apply(I, law->mu(Iv), law->dmu_dI(Iv)) * pp / gd;
       break;
     }
     }
-    return viscosity_max > 0.0 ? eta * viscosity_max / (eta + viscosity_max) : eta;
+    return (viscosity_max > 0.0 ? eta * viscosity_max / (eta + viscosity_max) : eta) + viscosity_min;
   }
 
   std::string name() const;

@@ -27,6 +27,7 @@ from granular.scenes import (
     MovingBed,
     ShearCellProfile,
     Silo,
+    SiloDischarge,
     VerticalChute,
     VerticalChute2D,
 )  # noqa: E402
@@ -65,6 +66,7 @@ __all__ = [
     "MovingBed",
     "Silo",
     "FlatBottomSilo",
+    "SiloDischarge",
     "VerticalChute2D",
     "flow2d",
     "advise",

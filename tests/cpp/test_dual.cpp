@@ -2,6 +2,7 @@
 // against closed forms, and the generalised-Newtonian viscosities' (one
 // templated law for value and derivatives) against central differences.
 #include "core/dual.h"
+#include "core/error.h"
 #include "rheology/friction_laws.h"
 #include "rheology/generalized_newtonian.h"
 
@@ -52,4 +53,35 @@ TEST_CASE("generalised-Newtonian viscosities carry their exact derivatives", "[d
     CHECK(eta.d[0] == Approx((law(gd + h, p) - law(gd - h, p)) / (2 * h)).epsilon(1e-7).margin(1e-12));
     CHECK(eta.d[1] == Approx((law(gd, p + h) - law(gd, p - h)) / (2 * h)).epsilon(1e-7).margin(1e-12));
   }
+}
+
+TEST_CASE("The viscosity floor is added to the law and alone where mu(I) has no pressure", "[dual]")
+{
+  using granular::rheology::GeneralizedNewtonian;
+  GeneralizedNewtonian law;
+  law.kind = GeneralizedNewtonian::Kind::mu_i, law.d = 1e-3, law.rho_p = 1500.0, law.shear_rate_min = 0.1;
+  law.viscosity_max = 50.0;
+  law.law = std::make_shared<granular::rheology::MuI>(0.38, 0.64, 0.28);
+  const double without = law(3.0, 200.0);
+  law.viscosity_min = 0.02;
+  CHECK(law(3.0, 200.0) == Approx(without + 0.02).epsilon(1e-15));
+  CHECK(law(3.0, 0.0) == 0.02);
+  CHECK(law(3.0, -5.0) == 0.02);
+  CHECK_NOTHROW(law.validate());
+  law.viscosity_min = 60.0; // not below the cap
+  CHECK_THROWS_AS(law.validate(), granular::core::InvalidArgument);
+  law.viscosity_min = -1.0;
+  CHECK_THROWS_AS(law.validate(), granular::core::InvalidArgument);
+  // The smoothed positive part of p: mu(I) at p_+ = (p + sqrt(p^2 + s^2)) / 2,
+  // smooth through p = 0 and exact derivatives there too.
+  law.viscosity_min = 0.02, law.pressure_smoothing = 4.0;
+  const double pp = 0.5 * (-3.0 + std::sqrt(9.0 + 16.0));
+  GeneralizedNewtonian plain = law;
+  plain.pressure_smoothing = 0.0;
+  CHECK(law(3.0, -3.0) == Approx(plain(3.0, pp)).epsilon(1e-14));
+  const Dual<2> eta = law(Dual<2>::variable(3.0, 0), Dual<2>::variable(0.0, 1));
+  const double h = 1e-6;
+  CHECK(eta.d[1] == Approx((law(3.0, h) - law(3.0, -h)) / (2 * h)).epsilon(1e-7));
+  law.pressure_smoothing = -1.0;
+  CHECK_THROWS_AS(law.validate(), granular::core::InvalidArgument);
 }

@@ -178,6 +178,29 @@ def test_exact_jacobian_with_inertia(thermal):
     assert flow.check_jacobian() < TOL
 
 
+def test_exact_jacobian_mu_i_floor_inertia_free_outlet():
+    """mu(I) with its viscosity floor and inertia, a free outlet over part
+    of the bottom (SiloDischarge's equations), pressures of both signs (the
+    smoothed positive part of p) and the inertial Rhie-Chow coefficient."""
+    from granular.rheology import MuI
+
+    mu_i = MuIViscosity(
+        MuI(0.38, 0.64, 0.28), 1e-3, 1500.0, 0.1, viscosity_max=50.0, viscosity_min=0.02, pressure_smoothing=2.0
+    )
+    flow = box_flow(
+        mu_i,
+        [StressFree(where=lambda x, y: x < 0.4), NoSlip()],
+        density=1500.0,
+        inertia=True,
+        options_prefix="jac_discharge_",
+    )
+    smooth_state(flow, p0=50.0)
+    s = flow.state()
+    s[:2, :3, 2] = -5.0  # cells at zero-pressure (free-fall) conditions
+    flow.set_state(s)
+    assert flow.check_jacobian() < TOL
+
+
 def test_merged_directions_fewer_than_the_box_colouring():
     # Directions no equation couples together are merged (fewer derivatives
     # per pass); the comparisons above then check the merged assembly. How

@@ -88,6 +88,18 @@ def test_example_scene_files_match_the_python_call(name):
     same_result(io.run(spec), EXAMPLES[name]())
 
 
+def test_free_discharge_scene_file_matches_the_python_call():
+    """A 2D scene file (no plot: the fields go to the HDF5 file)."""
+    spec = io.read_scene(SCENES_DIR / "silo_discharge.toml")
+    assert spec.output.endswith(".h5") and spec.plot is None
+    same_result(
+        io.run(spec),
+        granular.SiloDischarge(
+            "glass_beads", geometry="planar", radius=0.015, height=0.045, orifice_radius=0.0025, cells=(4, 6, 20)
+        ).solve(progress=False),
+    )
+
+
 P_HOT = 0.95 * 1000.0 * 9.81 * 0.05 / 0.3  # silo_hopper slot with a wall band (test_temperature_chute)
 VARIANTS = [
     (

@@ -24,7 +24,7 @@ from granular import _validate as _v
 from granular._collective import require_all_same
 from granular._progress import progress_bar
 from granular.errors import SolverError
-from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, Velocity, side_arrays
+from granular.flow2d.boundary import BoundaryCondition, FrictionWall, SideSpec, Traction, side_arrays
 from granular.flow2d.grid import SIDES, StructuredGrid2D
 from granular.flow2d.viscosity import GranularTemperatureModel, Viscosity
 from granular.result import Result
@@ -551,12 +551,17 @@ class StokesFlow2D:
         return out
 
     def side_flux(self, side: str) -> float:
-        """Volume flux out through the velocity faces of one side [m^3/s per
-        radian when axisymmetric, m^2/s planar] (imposed there exactly)."""
+        """Volume flux out through the faces of one side [m^3/s per radian
+        when axisymmetric, m^2/s planar]: the face velocity the residual
+        uses (imposed on velocity faces, the cell's on traction faces such
+        as a free outlet, zero normal part on walls and symmetry lines)
+        times the face's area, summed. Collective."""
+        if side not in self._side_data:
+            raise ValueError(f"side = {side!r} is not a boundary of this grid ({sorted(self._side_data)})")
+        v = self._solver.boundary_values(side)
         d = self._side_data[side]
-        mask = d["kinds"] == Velocity.kind
-        un = d["a"] * d["normal"][:, 0] + d["b"] * d["normal"][:, 1]
-        return float(np.sum((un * d["area"])[mask]))
+        un = v[:, 0] * d["normal"][:, 0] + v[:, 1] * d["normal"][:, 1]
+        return float(np.sum(un * d["area"]))
 
     def _result(self, steps, elapsed) -> Result:
         g = self.grid

@@ -101,10 +101,24 @@ class HerschelBulkley(Viscosity):
 
 class MuIViscosity(Viscosity):
     """mu(I) as a viscosity, ``eta = mu(I) p / |gd|`` with ``I = |gd| d /
-    sqrt(p / rho_p)``, regularised by gd_min and capped at eta_max."""
+    sqrt(p / rho_p)``, regularised by gd_min and capped at eta_max;
+    ``viscosity_min`` [Pa s] is added to it (default none): mu(I) vanishes
+    where the pressure does (a free outlet, the free-fall arch above an
+    orifice), and the floor keeps the momentum equations well posed there.
+    ``pressure_smoothing`` [Pa] smooths the pressure's positive part that
+    mu(I) takes, p_+ = (p + sqrt(p^2 + s^2)) / 2 (default none: max(p, 0)),
+    whose kink where a free fall meets the dense flow stalls Newton; one
+    grain layer's weight rho g d is a scale a continuum does not resolve."""
 
     def __init__(
-        self, law: FrictionLaw, d: float, rho_p: float, shear_rate_min: float, viscosity_max: Optional[float] = None
+        self,
+        law: FrictionLaw,
+        d: float,
+        rho_p: float,
+        shear_rate_min: float,
+        viscosity_max: Optional[float] = None,
+        viscosity_min: Optional[float] = None,
+        pressure_smoothing: Optional[float] = None,
     ):
         if not isinstance(law, FrictionLaw):
             raise ValueError(f"law must be a granular.rheology.FrictionLaw, got {type(law).__name__}")
@@ -115,8 +129,17 @@ class MuIViscosity(Viscosity):
             "rho_p": _positive("rho_p", rho_p, "kg/m^3"),
             "shear_rate_min": _positive("shear_rate_min", shear_rate_min, "1/s"),
             "viscosity_max": 0.0 if viscosity_max is None else _positive("viscosity_max", viscosity_max, "Pa s"),
+            "viscosity_min": 0.0 if viscosity_min is None else _positive("viscosity_min", viscosity_min, "Pa s"),
+            "pressure_smoothing": 0.0
+            if pressure_smoothing is None
+            else _positive("pressure_smoothing", pressure_smoothing, "Pa"),
         }
         p = self._params
+        if p["viscosity_max"] and not p["viscosity_min"] < p["viscosity_max"]:
+            raise ValueError(
+                f"viscosity_min = {viscosity_min!r} is outside its valid range "
+                f"(0, viscosity_max = {viscosity_max}) Pa s"
+            )
         self._cpp = _cpp.fv.GeneralizedNewtonian(
             "mu_i",
             law=law._cpp,
@@ -124,11 +147,21 @@ class MuIViscosity(Viscosity):
             rho_p=p["rho_p"],
             shear_rate_min=p["shear_rate_min"],
             viscosity_max=p["viscosity_max"],
+            viscosity_min=p["viscosity_min"],
+            pressure_smoothing=p["pressure_smoothing"],
         )
 
     def with_regularisation(self, shear_rate_min):
         p = self._params
-        return MuIViscosity(self.law, p["d"], p["rho_p"], shear_rate_min, p["viscosity_max"] or None)
+        return MuIViscosity(
+            self.law,
+            p["d"],
+            p["rho_p"],
+            shear_rate_min,
+            p["viscosity_max"] or None,
+            p["viscosity_min"] or None,
+            p["pressure_smoothing"] or None,
+        )
 
     @property
     def reference_viscosity(self):

@@ -27,7 +27,8 @@ Written as TOML tables rather than objects:
   ...}`` (an ErgunLaw).
 * the cells of a 2D grid: a table of counts, ``cells = {radial = 8,
   vertical = 40}`` (Silo), ``{orifice = 2, outer_radial = 6, vertical = 40}``
-  (FlatBottomSilo), ``{across = 8, along = 16}`` (VerticalChute2D).
+  (FlatBottomSilo, SiloDischarge), ``{across = 8, along = 16}``
+  (VerticalChute2D).
 
 Left out (no TOML form): ``granular.dem.StochasticWallLaw`` (built from a
 stochastic-wall run), Material objects other than overrides of a named
@@ -52,6 +53,7 @@ from granular.scenes import (
     MovingBed,
     ShearCellProfile,
     Silo,
+    SiloDischarge,
     VerticalChute,
     VerticalChute2D,
 )
@@ -370,6 +372,20 @@ SCENES: Dict[str, SceneSchema] = {
             "min_pressure",
             "tension",
             "newton_iterations",
+            "solve_time",
+        ),
+    ),
+    "SiloDischarge": _schema(
+        SiloDischarge,
+        omitted=_2D,
+        summary=(
+            "discharge_rate",
+            "inflow_rate",
+            "froude_number",
+            "mean_orifice_velocity",
+            "free_fall_arch_height",
+            "time_to_steady",
+            "steps",
             "solve_time",
         ),
     ),

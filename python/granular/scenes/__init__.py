@@ -6,6 +6,7 @@ from granular.scenes.moving_bed import MovingBed
 from granular.scenes.profiles import shear_band_width
 from granular.scenes.shear_cell import ShearCellProfile
 from granular.scenes.silo import Silo
+from granular.scenes.silo_discharge import SiloDischarge
 from granular.scenes.vertical_chute import VerticalChute
 from granular.scenes.vertical_chute_2d import VerticalChute2D
 
@@ -16,6 +17,7 @@ __all__ = [
     "MovingBed",
     "Silo",
     "FlatBottomSilo",
+    "SiloDischarge",
     "VerticalChute2D",
     "shear_band_width",
 ]

@@ -196,7 +196,8 @@ void declare_fv_flow2d(py::module_& m)
                  "mu(I)) with its regularisation.")
       .def(py::init([](const std::string& kind, double viscosity, double yield_stress, double consistency,
                        double exponent, std::shared_ptr<const rheology::FrictionLaw> law, double d,
-                       double rho_p, double shear_rate_min, double viscosity_max) {
+                       double rho_p, double shear_rate_min, double viscosity_max, double viscosity_min,
+                       double pressure_smoothing) {
              GN v;
              v.kind = choose<GN::Kind>("kind", kind,
                                        {{"newtonian", GN::Kind::newtonian},
@@ -206,13 +207,15 @@ void declare_fv_flow2d(py::module_& m)
              v.viscosity = viscosity, v.yield_stress = yield_stress, v.consistency = consistency;
              v.exponent = exponent, v.law = std::move(law), v.d = d, v.rho_p = rho_p;
              v.shear_rate_min = shear_rate_min, v.viscosity_max = viscosity_max;
+             v.viscosity_min = viscosity_min, v.pressure_smoothing = pressure_smoothing;
              v.validate();
              return v;
            }),
            py::arg("kind"), py::arg("viscosity") = 1.0, py::arg("yield_stress") = 0.0,
            py::arg("consistency") = 1.0, py::arg("exponent") = 1.0, py::arg("law") = nullptr,
            py::arg("d") = 0.0, py::arg("rho_p") = 0.0, py::arg("shear_rate_min") = 0.0,
-           py::arg("viscosity_max") = 0.0)
+           py::arg("viscosity_max") = 0.0, py::arg("viscosity_min") = 0.0,
+           py::arg("pressure_smoothing") = 0.0)
       .def(
           "__call__",
           [](const GN& v, Array gd, Array p) {
