@@ -144,7 +144,7 @@ def plot(out: dict, path: Path) -> None:
     ax[1].plot([x["height_over_width"] for x in h], [x["discharge_rate"] for x in h], "o-")
     ax[1].set_xlabel("fill height / silo width")
     ax[1].set_ylabel("Q [kg/(m s)] (planar)")
-    ax[1].set_ylim(bottom=0)
+    ax[1].set_ylim(0, 1.2 * max(x["discharge_rate"] for x in h))
     ax[1].set_title("rate against fill height")
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -1001,6 +1001,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "radius": Maybe(LENGTH),
         "height": Maybe(LENGTH),
         "orifice_radius": Maybe(LENGTH),
+        "hopper_half_angle_deg": Maybe(Real(0.0, 90.0, lo_open=True, unit="deg")),
         "solid_fraction": SOLID_FRACTION,
         "wall_friction": Maybe(WALL_FRICTION),
         "viscosity_min": Maybe(VISCOSITY_CAP),

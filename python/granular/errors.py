@@ -74,6 +74,12 @@ class TensionWarning(GranularWarning):
     pressure and where it is."""
 
 
+class JammedWarning(GranularWarning):
+    """A discharge that the regularisation sets: the material over the
+    orifice sits at the viscosity cap (a creep whose rate falls as the cap
+    is raised), not a flow the rheology predicts."""
+
+
 __all__ = [
     "GranularError",
     "PETScError",
@@ -84,4 +90,5 @@ __all__ = [
     "GranularWarning",
     "CalibrationWarning",
     "TensionWarning",
+    "JammedWarning",
 ]

@@ -110,6 +110,33 @@ def test_axisymmetric_discharge():
     )
 
 
+@pytest.mark.slow
+def test_steep_hopper_flows_shallow_rough_hopper_jams():
+    """A hopper of half-angle 10 deg with rough walls discharges (mass
+    balance, the orifice cells far below the viscosity cap); one of 30 deg
+    jams in this regularised mu(I) (the rate a creep that the cap sets: a
+    ten times higher cap, a rate less than half), which the result says and
+    warns about."""
+    steep = SiloDischarge(cells=CELLS, hopper_half_angle_deg=10.0)
+    r = steep.solve(progress=False)
+    d = r.diagnostics
+    assert steep.hopper_height == pytest.approx((steep.radius - steep.orifice_radius) / math.tan(math.radians(10)))
+    assert d["inflow_rate"] == pytest.approx(d["discharge_rate"], rel=1e-8)
+    assert not d["jammed"] and d["orifice_viscosity_ratio"] < 1e-2
+    assert 0.1 < d["froude_number"] < 3.0
+    # The whole bottom is the orifice.
+    assert len(r["orifice_x"]) == steep.grid.nx
+    rates = []
+    for factor in (1.0, 10.0):
+        wide = SiloDischarge(cells=CELLS, hopper_half_angle_deg=30.0)
+        wide = SiloDischarge(cells=CELLS, hopper_half_angle_deg=30.0, viscosity_max=factor * wide.viscosity_max)
+        with pytest.warns(granular.errors.JammedWarning, match="jammed"):
+            rj = wide.solve(progress=False)
+        assert rj.diagnostics["jammed"] and rj.diagnostics["orifice_viscosity_ratio"] > 0.05
+        rates.append(rj.diagnostics["discharge_rate"])
+    assert rates[1] < 0.5 * rates[0], rates
+
+
 def test_bad_input_named():
     with pytest.raises(ValueError, match="geometry"):
         SiloDischarge(geometry="spherical", cells=CELLS)
@@ -121,6 +148,8 @@ def test_bad_input_named():
         SiloDischarge(viscosity_min=10.0, viscosity_max=1.0, cells=CELLS)
     with pytest.raises(ValueError, match="cells"):
         SiloDischarge(cells=(4, 6))
+    with pytest.raises(ValueError, match="hopper_half_angle_deg"):
+        SiloDischarge(hopper_half_angle_deg=90.0, cells=CELLS)
     with pytest.raises(ValueError, match="mu_s|mu\\(I\\)"):
         SiloDischarge(material="silo_hopper", cells=CELLS)
     silo = SiloDischarge(cells=CELLS)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from typing import Optional, Tuple, Union
 
 import numpy as np
@@ -34,7 +35,8 @@ from granular import _validate as _v
 from granular import materials as _materials
 from granular._collective import require_all_same
 from granular._progress import progress_bar
-from granular.errors import SolverError
+from granular.errors import JammedWarning, SolverError
+from granular.flow2d.grid import hopper_mapping
 from granular.flow2d import (
     FrictionWall,
     MuIViscosity,
@@ -49,6 +51,10 @@ from granular.rheology import MuI
 from granular.scenes.flat_bottom_silo import _radial_vertices
 
 GEOMETRIES = ("planar", "axisymmetric")
+#: The largest viscosity over the orifice, relative to the cap, above which
+#: a discharge is reported jammed (measured: flowing discharges 1e-4 to
+#: 1e-3, cap-limited ones 0.25 to 0.35).
+JAMMED_VISCOSITY_RATIO = 0.05
 
 
 class SiloDischarge:
@@ -65,6 +71,10 @@ class SiloDischarge:
     radius, height: R and H [m] (default 30 d and 90 d).
     orifice_radius: R_o [m] (default 5 d, an orifice of 10 d); at least 2 d
         (a narrower one jams) and below R.
+    hopper_half_angle_deg: None (default) for a flat bottom with the orifice
+        in its middle; an angle (0, 90) deg for a hopper (cone, or wedge when
+        planar) below the height H converging from R to the orifice, which
+        is then the whole bottom.
     solid_fraction: phi of the bulk density rho_b = phi rho_p (default 0.6).
     wall_friction: mu_w of Coulomb-friction walls (wall and bottom); None
         (default): rough, no-slip walls.
@@ -79,7 +89,9 @@ class SiloDischarge:
         weight): its kink where the free fall meets the dense flow stalls
         Newton.
     cells: (orifice, outer radial, vertical) cells: over the orifice, over the
-        solid bottom to the wall, over the height (default (6, 12, 36)).
+        solid bottom to the wall, over the height (default (6, 12, 36)); with a
+        hopper the first two add up to the cells across (all over the orifice
+        at the bottom) and the vertical ones span hopper and bin.
     grading, grading_z: tanh clustering radially towards the orifice edge and
         the wall, vertically towards the bottom (default 1.5 and 1.0).
     g: gravity [m/s^2]; comm, options_prefix: MPI communicator, PETSc
@@ -93,6 +105,7 @@ class SiloDischarge:
         radius: Optional[float] = None,
         height: Optional[float] = None,
         orifice_radius: Optional[float] = None,
+        hopper_half_angle_deg: Optional[float] = None,
         solid_fraction: float = 0.6,
         wall_friction: Optional[float] = None,
         viscosity_min: Optional[float] = None,
@@ -114,6 +127,7 @@ class SiloDischarge:
                 radius=radius,
                 height=height,
                 orifice_radius=orifice_radius,
+                hopper_half_angle_deg=hopper_half_angle_deg,
                 solid_fraction=solid_fraction,
                 wall_friction=wall_friction,
                 viscosity_min=viscosity_min,
@@ -171,16 +185,26 @@ class SiloDischarge:
             viscosity_min=self.viscosity_min,
             pressure_smoothing=self.pressure_smoothing,
         )
-        r_nodes = _radial_vertices(R, Ro, n_o, n_w, self.grading)
-        xi_nodes = np.linspace(0.0, 1.0, len(r_nodes))
-        self.grid = StructuredGrid2D.mapped(
-            n_o + n_w,
-            n_z,
-            lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
-            grading_y=self.grading_z,
-            cluster_y="start",
-            axisymmetric=self.geometry == "axisymmetric",
-        )
+        axi = self.geometry == "axisymmetric"
+        self.hopper_half_angle_deg = a["hopper_half_angle_deg"]
+        if self.hopper_half_angle_deg is None:
+            self.hopper_height = 0.0
+            r_nodes = _radial_vertices(R, Ro, n_o, n_w, self.grading)
+            xi_nodes = np.linspace(0.0, 1.0, len(r_nodes))
+            self.grid = StructuredGrid2D.mapped(
+                n_o + n_w,
+                n_z,
+                lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
+                grading_y=self.grading_z,
+                cluster_y="start",
+                axisymmetric=axi,
+            )
+        else:
+            mapping, self.hopper_height, _ = hopper_mapping(R, H, self.hopper_half_angle_deg, Ro)
+            self.grid = StructuredGrid2D.mapped(
+                n_o + n_w, n_z, mapping, grading_x=self.grading, cluster_x="end", axisymmetric=axi
+            )
+        self.top = self.hopper_height + self.height
         self.comm, self.options_prefix = comm, options_prefix
         self.flow = self._make_flow(open_orifice=True)
 
@@ -192,7 +216,12 @@ class SiloDischarge:
 
     def _make_flow(self, open_orifice: bool) -> StokesFlow2D:
         Ro = self.orifice_radius
-        bottom = [StressFree(where=lambda x, y: x < Ro), self._wall()] if open_orifice else self._wall()
+        if not open_orifice:
+            bottom = self._wall()
+        elif self.hopper_half_angle_deg is None:
+            bottom = [StressFree(where=lambda x, y: x < Ro), self._wall()]
+        else:
+            bottom = StressFree()
         rho = self.bulk_density
         return StokesFlow2D(
             self.grid,
@@ -201,7 +230,7 @@ class SiloDischarge:
             body_force=(0.0, -rho * self.g),
             density=rho,
             inertia=True,
-            initial_pressure=0.5 * rho * self.g * self.height,
+            initial_pressure=0.5 * rho * self.g * self.top,
             comm=self.comm,
             options_prefix=self.options_prefix + ("" if open_orifice else "closed_"),
         )
@@ -212,7 +241,7 @@ class SiloDischarge:
         closed = self._make_flow(open_orifice=False)
         y = self.grid.centroids[..., 1]
         start = np.zeros((self.grid.ny, self.grid.nx, 3))
-        start[..., 2] = self.bulk_density * self.g * (self.height - y)
+        start[..., 2] = self.bulk_density * self.g * (self.top - y)
         closed.set_state(start)
         closed.solve(progress=False)
         return closed.state()
@@ -225,6 +254,8 @@ class SiloDischarge:
             "radius": self.radius,
             "height": self.height,
             "orifice_radius": self.orifice_radius,
+            "hopper_half_angle_deg": self.hopper_half_angle_deg,
+            "hopper_height": self.hopper_height,
             "solid_fraction": self.solid_fraction,
             "bulk_density": self.bulk_density,
             "wall_friction": self.wall_friction,
@@ -270,7 +301,10 @@ class SiloDischarge:
         axis_orifice_velocity and free_fall_arch_height = v_axis^2 / (2 g)
         (the height from which a grain falling freely reaches the axis speed
         at the orifice), froude_number = Q / (rho_b sqrt(g) D_o^{3/2}) planar
-        (D_o^{5/2} axisymmetric), time_to_steady [s], steps."""
+        (D_o^{5/2} axisymmetric), orifice_viscosity_ratio (the largest
+        viscosity over the orifice over the cap) and jammed (above
+        JAMMED_VISCOSITY_RATIO: the rate is a creep the cap sets, warned as
+        a granular.errors.JammedWarning), time_to_steady [s], steps."""
         a = _v.arguments(
             _v.SOLVE["SiloDischarge"],
             dict(first_step=first_step, max_steps=max_steps, tolerance=tolerance, progress=progress),
@@ -331,7 +365,9 @@ class SiloDischarge:
         least 4 sizes). ``progress``: a bar over the sizes.
 
         Returns a Result with the fields orifice_sizes D_o = 2 R_o [m],
-        discharge_rates, froude_numbers, free_fall_arch_heights; diagnostics
+        discharge_rates, froude_numbers, free_fall_arch_heights, jammed (the
+        sizes whose rate the viscosity cap sets: left out of the fit, with a
+        JammedWarning); diagnostics jammed_sizes,
         beverloo_C, beverloo_C_err, beverloo_k, beverloo_k_err,
         beverloo_exponent (the law's), fitted_exponent, fitted_exponent_err,
         relative_residual_rms; meta the scene and each size's solver
@@ -344,12 +380,16 @@ class SiloDischarge:
             raise ValueError(f"orifice_radii = {orifice_radii!r}: at least 3 distinct sizes are needed")
         if not isinstance(progress, bool):
             raise _v.wrong_type("progress", progress, "True or False")
-        rates, froude, arches, stats = [], [], [], []
+        rates, froude, arches, stats, jammed = [], [], [], [], []
         bar = progress_bar(len(radii), "orifice sweep", unit="size", enabled=progress, comm=self.flow.comm)
         try:
             for R_o in radii:
                 scene = SiloDischarge(**{**self._arguments, "orifice_radius": R_o})
-                r = scene.solve(progress=False)
+                with warnings.catch_warnings():
+                    # Reported once for the sweep below, not per size.
+                    warnings.simplefilter("ignore", JammedWarning)
+                    r = scene.solve(progress=False)
+                jammed.append(bool(r.diagnostics["jammed"]))
                 rates.append(r.diagnostics["discharge_rate"])
                 froude.append(r.diagnostics["froude_number"])
                 arches.append(r.diagnostics["free_fall_arch_height"])
@@ -359,9 +399,19 @@ class SiloDischarge:
         finally:
             bar.close()
         sizes = 2.0 * np.array(radii)
-        diag: dict = {}
+        flowing = ~np.array(jammed)
+        diag: dict = {"jammed_sizes": int(np.count_nonzero(~flowing))}
+        if not flowing.all():
+            warnings.warn(
+                f"silo discharge: jammed at D_o = {', '.join(f'{x:.3g}' for x in sizes[~flowing])} m (rates set "
+                "by the viscosity cap): left out of the Beverloo fit",
+                JammedWarning,
+                stacklevel=2,
+            )
         try:
-            fit = fit_beverloo(sizes, rates, self.material.d, self.bulk_density, self.geometry, self.g)
+            fit = fit_beverloo(
+                sizes[flowing], np.array(rates)[flowing], self.material.d, self.bulk_density, self.geometry, self.g
+            )
             diag.update(
                 beverloo_C=fit.C,
                 beverloo_C_err=fit.C_err,
@@ -380,6 +430,7 @@ class SiloDischarge:
                 "discharge_rates": np.array(rates),
                 "froude_numbers": np.array(froude),
                 "free_fall_arch_heights": np.array(arches),
+                "jammed": np.array(jammed),
             },
             diagnostics=diag,
             meta={"scene": self.describe(), "solver_statistics": {"sizes": stats}},
@@ -397,6 +448,18 @@ class SiloDischarge:
         q_in = -self.bulk_density * self.flow.side_flux("north") * (2 * math.pi if axi else 2.0)
         area = math.pi * self.orifice_radius**2 if axi else D
         v_axis = float(v_down[0])
+        # Jammed: the cells on the orifice at the viscosity cap (a flowing
+        # discharge has them below 1e-3 of it, a cap-limited creep near it).
+        eta_ratio = float(np.max(np.asarray(r["viscosity"])[0, : len(x)]) / self.viscosity_max)
+        jammed = eta_ratio > JAMMED_VISCOSITY_RATIO
+        if jammed:
+            warnings.warn(
+                f"silo discharge: jammed: the material over the orifice is at {eta_ratio:.2g} of the viscosity "
+                f"cap {self.viscosity_max:.3g} Pa s, so the rate {q:.3g} is a creep set by the regularisation "
+                "(it falls as viscosity_max is raised), not a flow mu(I) predicts",
+                JammedWarning,
+                stacklevel=3,
+            )
         fields = dict(r.fields)
         fields.update(
             orifice_x=x,
@@ -414,6 +477,8 @@ class SiloDischarge:
             axis_orifice_velocity=v_axis,
             free_fall_arch_height=v_axis**2 / (2 * g),
             froude_number=q / (rho * math.sqrt(g) * D ** (2.5 if axi else 1.5)),
+            orifice_viscosity_ratio=eta_ratio,
+            jammed=jammed,
             time_to_steady=t,
             steps=steps,
             failed_steps=failures,
