@@ -540,43 +540,44 @@ def test_flat_bottom_silo_example_mpi(tmp_path, tmp_path_factory):
     same_report(s, serial, r, out)
 
 
-def check_free_discharge_output(out: Path, stdout: str):
+def check_silo_discharge_rate_output(out: Path, stdout: str):
     import json
 
     import numpy as np
 
     assert sorted(p.name for p in out.iterdir()) == [
-        "free_discharge.h5",
-        "free_discharge.json",
-        "free_discharge.png",
-        "free_discharge.xdmf",
+        "silo_discharge_rate.h5",
+        "silo_discharge_rate.json",
+        "silo_discharge_rate.png",
+        "silo_discharge_rate.xdmf",
     ]
-    assert (out / "free_discharge.png").stat().st_size > 30_000
-    rep = json.loads((out / "free_discharge.json").read_text())
+    assert (out / "silo_discharge_rate.png").stat().st_size > 30_000
+    rep = json.loads((out / "silo_discharge_rate.json").read_text())
     d = rep["diagnostics"]
     assert d["inflow_rate"] == pytest.approx(d["discharge_rate"], rel=1e-8)
     assert (np.array(rep["orifice"]["orifice_velocity"]) > 0).all()
-    q = np.array(rep["sweep"]["discharge_rates"])
-    assert (np.diff(q) > 0).all()
-    assert 1.2 < rep["sweep"]["fit"]["fitted_exponent"] < 2.0
-    r = granular.load(out / "free_discharge.h5")
+    for geometry, (lo, hi) in (("planar", (1.2, 1.8)), ("axisymmetric", (2.1, 2.9))):
+        sweep = rep["sweeps"][geometry]
+        assert (np.diff(sweep["discharge_rates"]) > 0).all() and not any(sweep["jammed"])
+        assert lo < sweep["fit"]["fitted_exponent"] < hi
+    r = granular.load(out / "silo_discharge_rate.h5")
     assert r["speed"].shape == (20, 10) and np.isfinite(r["p"]).all()
     assert "Beverloo over" in stdout and "discharge rate" in stdout
 
 
 @serial_only
-def test_free_discharge_example_serial(tmp_path_factory):
-    r, tmp_path = serial_run("free_discharge.py", tmp_path_factory)
+def test_silo_discharge_rate_example_serial(tmp_path_factory):
+    r, tmp_path = serial_run("silo_discharge_rate.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
-    check_free_discharge_output(tmp_path, r.stdout)
+    check_silo_discharge_rate_output(tmp_path, r.stdout)
 
 
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
-def test_free_discharge_example_mpi(tmp_path, tmp_path_factory):
+def test_silo_discharge_rate_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge rate, orifice profile
-    and Beverloo fit, to the digits printed."""
-    s, serial, r, out = serial_then_mpi("free_discharge.py", tmp_path, tmp_path_factory)
-    check_free_discharge_output(out, r.stdout)
+    and Beverloo fits, to the digits printed."""
+    s, serial, r, out = serial_then_mpi("silo_discharge_rate.py", tmp_path, tmp_path_factory)
+    check_silo_discharge_rate_output(out, r.stdout)
     same_report(s, serial, r, out)
