@@ -223,7 +223,7 @@ ERRORS = {
         [
             "scene = 'Hopper'",
             "'VerticalChute', 'InclinedChute', 'ShearCellProfile', "
-            "'MovingBed', 'Silo', 'FlatBottomSilo', 'VerticalChute2D'",
+            "'MovingBed', 'Silo', 'FlatBottomSilo', 'SiloDischarge', 'VerticalChute2D'",
         ],
     ),
     "bad wall law": (
