@@ -19,7 +19,7 @@ void check_theta_wall_law(const BoundaryFace& f, const rheology::WallLaw* law)
 {
   if (f.theta_kind != ThetaBoundaryKind::wall_law)
     return;
-  if (f.kind != BoundaryKind::friction || f.a != 0.0 || !law)
+  if (f.kind != BoundaryKind::friction || f.wall_friction != 0.0 || !law)
     throw core::InvalidArgument(
         "theta boundary: a theta from the wall law needs a friction wall with a wall law");
   if (!law->has_temperature())
@@ -86,17 +86,20 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     for (const BoundaryFace& f : problem_.boundary[s])
     {
       if (f.kind == BoundaryKind::navier_slip)
-        core::require(f.a > 0.0 && std::isfinite(f.a), "slip_length", f.a,
+        core::require(f.slip_length > 0.0 && std::isfinite(f.slip_length), "slip_length", f.slip_length,
                       "(0, inf) m (use a velocity boundary for no slip)");
       if (f.kind == BoundaryKind::friction)
       {
-        core::require(f.a >= 0.0 && std::isfinite(f.a), "wall_friction", f.a,
-                      "[0, inf) (0: the problem's wall law)");
-        if (f.a == 0.0 && !problem_.wall_law)
+        core::require(f.wall_friction >= 0.0 && std::isfinite(f.wall_friction), "wall_friction",
+                      f.wall_friction, "[0, inf) (0: the problem's wall law)");
+        if (f.wall_friction == 0.0 && !problem_.wall_law)
           throw core::InvalidArgument(
               "wall_law: a friction wall without a constant friction needs a wall law");
-        if (f.a == 0.0)
-          core::require(f.b > 0.0 && std::isfinite(f.b), "rho_p", f.b, "(0, inf) kg/m^3 for a wall law");
+        if (f.wall_friction == 0.0)
+          core::require(f.grain_density > 0.0 && std::isfinite(f.grain_density), "rho_p", f.grain_density,
+                        "(0, inf) kg/m^3 for a wall law");
+        core::require(f.grain_size >= 0.0 && std::isfinite(f.grain_size), "d", f.grain_size,
+                      "[0, inf) m (0: I = 0)");
       }
       if (tm.enabled && f.theta_kind == ThetaBoundaryKind::fixed)
         core::require(f.theta > 0.0 && std::isfinite(f.theta), "theta", f.theta,
@@ -329,7 +332,8 @@ void FlowSolver2D::set_boundary(Side side, std::vector<BoundaryFace> faces)
   for (const BoundaryFace& f : faces)
   {
     if (f.kind == BoundaryKind::navier_slip)
-      core::require(f.a > 0.0 && std::isfinite(f.a), "slip_length", f.a, "(0, inf) m");
+      core::require(f.slip_length > 0.0 && std::isfinite(f.slip_length), "slip_length", f.slip_length,
+                    "(0, inf) m");
     if (problem_.temperature.enabled && f.theta_kind == ThetaBoundaryKind::fixed)
       core::require(f.theta > 0.0 && std::isfinite(f.theta), "theta", f.theta, "(0, inf) m^2/s^2");
     if (problem_.temperature.enabled)

@@ -42,13 +42,13 @@ namespace granular::fv
 
 enum class BoundaryKind
 {
-  velocity = 0,    ///< (a, b) = imposed velocity (walls, inlets, outlets)
-  navier_slip = 1, ///< a = slip length, (b, c) = wall velocity (its tangential part)
-  traction = 2,    ///< (a, b) = imposed traction sigma.n (0: stress-free surface)
+  velocity = 0,    ///< the imposed velocity (walls, inlets, outlets)
+  navier_slip = 1, ///< u_t - u_w,t = slip_length du_t/dn against the wall's velocity, no normal flow
+  traction = 2,    ///< the imposed traction sigma.n (0: a stress-free surface)
   symmetry = 3,    ///< no normal velocity, no shear traction (also the axis r = 0)
-  friction = 4     ///< impermeable, tau_w = mu_w sigma_n against the slip: a = mu_w
-                   ///< (Coulomb), or a = 0 for the problem's wall law mu_w(v', I) with
-                   ///< v' = v_s / sqrt(sigma_n / rho_p), b = rho_p, c = d (0: I = 0)
+  friction = 4     ///< impermeable, tau_w = mu_w sigma_n against the slip: the constant
+                   ///< wall_friction, or (wall_friction 0) the problem's wall law
+                   ///< mu_w(v', I), v' = v_s / sqrt(sigma_n / grain_density)
 };
 
 /// Conditions on the granular temperature theta at a boundary face.
@@ -59,12 +59,22 @@ enum class ThetaBoundaryKind
   wall_law = 2   ///< theta = (sigma_n / rho_p) theta_w'(v') of the problem's wall law (friction walls)
 };
 
+/// The condition on one boundary face: its kind and the data that kind
+/// reads, each member with one meaning (the others stay zero).
 struct BoundaryFace
 {
   BoundaryKind kind = BoundaryKind::velocity;
-  double a = 0.0, b = 0.0, c = 0.0;
+  /// velocity: the imposed velocity; navier_slip: the wall's velocity (its
+  /// tangential part counts) [m/s].
+  Point2 velocity{};
+  double slip_length = 0.0;   ///< navier_slip: lambda [m], > 0
+  Point2 traction{};          ///< traction: the imposed sigma.n [Pa]
+  double wall_friction = 0.0; ///< friction: the constant mu_w; 0: the problem's wall law
+  double grain_density = 0.0; ///< friction with the wall law: rho_p of v' [kg/m^3]
+  double grain_size =
+      0.0; ///< friction with the wall law: d of I = |gd| d / sqrt(sigma_n / rho_p) (0: I = 0) [m]
   ThetaBoundaryKind theta_kind = ThetaBoundaryKind::insulated;
-  double theta = 0.0;
+  double theta = 0.0; ///< fixed theta [m^2/s^2]
 };
 
 /// The fluctuating-energy model of MODELS 2.5 (incompressible form): the
@@ -91,7 +101,7 @@ struct FlowProblem2D
   std::shared_ptr<const MappedGrid2D> grid;
   rheology::GeneralizedNewtonian viscosity; ///< unless the temperature model is on
   TemperatureModel2D temperature;
-  /// The wall law of friction faces with a = 0 (the 1D solvers' interface).
+  /// The wall law of friction faces with wall_friction 0 (the 1D solvers' interface).
   std::shared_ptr<const rheology::WallLaw> wall_law;
   /// Body force per unit volume (f_x, f_y) per cell, natural order
   /// (j nx + i); empty: none [N/m^3].

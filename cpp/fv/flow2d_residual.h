@@ -261,11 +261,11 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
     using S = decltype(sigma);
     if (value(sigma) == 0.0 || value(ub) == 0.0)
       return S(0.0);
-    S mu(bf.a);
-    if (bf.a == 0.0)
+    S mu(bf.wall_friction);
+    if (bf.wall_friction == 0.0)
     {
-      const S scale = sqrt(sigma / bf.b);
-      const S I = bf.c > 0.0 ? gd_cell * bf.c / scale : S(0.0);
+      const S scale = sqrt(sigma / bf.grain_density);
+      const S I = bf.grain_size > 0.0 ? gd_cell * bf.grain_size / scale : S(0.0);
       const S v = abs(ub) / scale;
       const rheology::Value2 law = problem_.wall_law->friction(value(v), value(I));
       mu = core::apply2(v, I, law.value, law.d_a, law.d_b);
@@ -279,15 +279,15 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
     const Point2 t{-fc.normal.y, fc.normal.x};
     switch (bf.kind)
     {
-    case BoundaryKind::velocity: return {T(bf.a), T(bf.b)};
+    case BoundaryKind::velocity: return {T(bf.velocity.x), T(bf.velocity.y)};
     case BoundaryKind::navier_slip:
     {
       // u_t at the wall = lambda du_t/dn (one-sided, inward): eliminated
       // exactly with the centre value.
       const double delta = dot(fc.mid - geom(i, j).c, fc.normal);
-      const double uw = bf.b * t.x + bf.c * t.y;
+      const double uw = dot(bf.velocity, t);
       const T up = detail::dot(t, uP);
-      const T ub = uw + (up - uw) * (bf.a / (bf.a + delta));
+      const T ub = uw + (up - uw) * (bf.slip_length / (bf.slip_length + delta));
       return {ub * t.x, ub * t.y};
     }
     case BoundaryKind::symmetry:
@@ -352,7 +352,7 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       // floored (a wall without load has no fluctuations to speak of, but
       // ln theta must stay finite).
       const V2<T> ub = boundary_velocity(i, j, bf, fc);
-      const T scale = wall_normal_stress(i, j, fc) / bf.b;
+      const T scale = wall_normal_stress(i, j, fc) / bf.grain_density;
       const T v = value(scale) > 0.0 ? sqrt(ub.x * ub.x + ub.y * ub.y) / sqrt(scale) : T(0.0);
       const rheology::Value1 th = problem_.wall_law->temperature(value(v));
       return max_of(scale * core::apply(v, th.value, th.derivative), theta_floor);
@@ -615,9 +615,9 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
           T tx(0.0), ty(0.0), flux(0.0);
           if (bf.kind == BoundaryKind::traction)
           {
-            tx = T(bf.a), ty = T(bf.b);
-            Ru -= bf.a * fc.area;
-            Rv -= bf.b * fc.area;
+            tx = T(bf.traction.x), ty = T(bf.traction.y);
+            Ru -= bf.traction.x * fc.area;
+            Rv -= bf.traction.y * fc.area;
             flux = (ub.x * fc.normal.x + ub.y * fc.normal.y) * fc.area;
           }
           else

@@ -9,7 +9,7 @@ applies to it), e.g. an orifice in a flat silo bottom.
 from __future__ import annotations
 
 import math
-from typing import Callable, Optional, Sequence, Tuple, Union
+from typing import Callable, Dict, Optional, Sequence, Union
 
 import numpy as np
 
@@ -27,6 +27,11 @@ _VELOCITY, _NAVIER, _TRACTION, _SYMMETRY, _FRICTION = (
 )
 
 
+#: The named data of a face (cpp/fv/flow2d.h BoundaryFace), each with one
+#: meaning: the number of values per face.
+FIELDS = {"velocity": 2, "slip_length": 1, "traction": 2, "wall_friction": 1, "grain_density": 1, "grain_size": 1}
+
+
 def _values(value, x: np.ndarray, y: np.ndarray, name: str) -> np.ndarray:
     v = value(x, y) if callable(value) else value
     v = np.broadcast_to(np.asarray(v, dtype=float), x.shape).astype(float)
@@ -41,7 +46,10 @@ class BoundaryCondition:
     def __init__(self, where: Where = None):
         self.where = where
 
-    def arrays(self, mid: np.ndarray, normal: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def arrays(self, mid: np.ndarray, normal: np.ndarray) -> Dict[str, np.ndarray]:
+        """The data of this condition on faces with midpoints ``mid``: a
+        dict from names of FIELDS to arrays (n,) or (n, 2); fields left out
+        are zero."""
         raise NotImplementedError
 
     def describe(self) -> dict:
@@ -61,7 +69,7 @@ class Velocity(BoundaryCondition):
 
     def arrays(self, mid, normal):
         x, y = mid[:, 0], mid[:, 1]
-        return _values(self.u, x, y, "u"), _values(self.v, x, y, "v"), np.zeros_like(x)
+        return {"velocity": np.stack([_values(self.u, x, y, "u"), _values(self.v, x, y, "v")], axis=1)}
 
     def describe(self):
         return {
@@ -99,7 +107,7 @@ class NavierSlip(BoundaryCondition):
 
     def arrays(self, mid, normal):
         n = len(mid)
-        return np.full(n, self.slip_length), np.full(n, self.u), np.full(n, self.v)
+        return {"slip_length": np.full(n, self.slip_length), "velocity": np.tile([self.u, self.v], (n, 1))}
 
     def describe(self):
         return {"condition": "NavierSlip", "slip_length": self.slip_length}
@@ -117,7 +125,7 @@ class Traction(BoundaryCondition):
 
     def arrays(self, mid, normal):
         x, y = mid[:, 0], mid[:, 1]
-        return _values(self.tx, x, y, "tx"), _values(self.ty, x, y, "ty"), np.zeros_like(x)
+        return {"traction": np.stack([_values(self.tx, x, y, "tx"), _values(self.ty, x, y, "ty")], axis=1)}
 
     def describe(self):
         return {"condition": "Traction"}
@@ -135,8 +143,7 @@ class Symmetry(BoundaryCondition):
     kind = _SYMMETRY
 
     def arrays(self, mid, normal):
-        z = np.zeros(len(mid))
-        return z, z, z
+        return {}
 
 
 class FrictionWall(BoundaryCondition):
@@ -183,8 +190,11 @@ class FrictionWall(BoundaryCondition):
     def arrays(self, mid, normal):
         n = len(mid)
         if self.law is None:
-            return np.full(n, float(self.friction)), np.zeros(n), np.zeros(n)
-        return np.zeros(n), np.full(n, float(self.rho_p)), np.full(n, 0.0 if self.d is None else float(self.d))
+            return {"wall_friction": np.full(n, float(self.friction))}
+        return {
+            "grain_density": np.full(n, float(self.rho_p)),
+            "grain_size": np.full(n, 0.0 if self.d is None else float(self.d)),
+        }
 
     def describe(self):
         return {
@@ -198,22 +208,24 @@ SideSpec = Union[BoundaryCondition, Sequence[BoundaryCondition]]
 
 
 def side_arrays(spec: SideSpec, mid: np.ndarray, normal: np.ndarray, side: str):
-    """(kinds, a, b, c) arrays for one side."""
+    """(kinds, fields, conditions) for one side: the kind code of each face
+    and the named FIELDS arrays, each face taking the first condition whose
+    ``where`` covers it."""
     conds = [spec] if isinstance(spec, BoundaryCondition) else list(spec)
     if not conds or not all(isinstance(c, BoundaryCondition) for c in conds):
         raise ValueError(f"boundary {side!r}: a boundary condition or a list of them is needed, got {spec!r}")
     n = len(mid)
     kinds = np.full(n, -1, dtype=np.int32)
-    a, b, c = np.zeros(n), np.zeros(n), np.zeros(n)
+    fields = {name: np.zeros((n, width) if width > 1 else n) for name, width in FIELDS.items()}
     for cond in conds:
         mask = np.ones(n, bool) if cond.where is None else np.asarray(cond.where(mid[:, 0], mid[:, 1]), bool)
         mask &= kinds < 0
         if not mask.any():
             continue
-        va, vb, vc = cond.arrays(mid, normal)
         kinds[mask] = cond.kind
-        a[mask], b[mask], c[mask] = va[mask], vb[mask], vc[mask]
+        for name, values in cond.arrays(mid, normal).items():
+            fields[name][mask] = values[mask]
     if (kinds < 0).any():
         k = int(np.argmax(kinds < 0))
         raise ValueError(f"boundary {side!r}: no condition applies to the face at ({mid[k, 0]:.4g}, {mid[k, 1]:.4g})")
-    return kinds, a, b, c, conds
+    return kinds, fields, conds

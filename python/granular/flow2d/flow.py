@@ -175,10 +175,10 @@ class StokesFlow2D:
                 sides.append(None)
                 continue
             mid, normal, area = grid.side_geometry(s)
-            kinds, a, b, c, conds = side_arrays(boundary[s], mid, normal, s)
+            kinds, fields, conds = side_arrays(boundary[s], mid, normal, s)
             has_traction |= bool((kinds == Traction.kind).any())
-            self._side_data[s] = {"kinds": kinds, "a": a, "b": b, "normal": normal, "area": area, "mid": mid}
-            sides.append(self._side_entry(s, kinds, a, b, c))
+            self._side_data[s] = {"kinds": kinds, "normal": normal, "area": area, "mid": mid}
+            sides.append(self._side_entry(s, kinds, fields))
         if pressure_reference is not None and has_traction:
             raise ValueError("pressure_reference: a traction boundary fixes the pressure already")
         self.pin_pressure = not has_traction
@@ -203,8 +203,10 @@ class StokesFlow2D:
             cond = NoSlip() if mask_boundary is None else mask_boundary
             if not isinstance(cond, BoundaryCondition) or cond.where is not None:
                 raise ValueError("mask_boundary must be one boundary condition (without where)")
-            kinds, a, b, c, _ = side_arrays(cond, np.zeros((1, 2)), np.array([[1.0, 0.0]]), "mask")
-            mask_entry = (kinds, a, b, c) + ((np.zeros(1, np.int32), np.zeros(1)) if self.thermal else ())
+            kinds, fields, _ = side_arrays(cond, np.zeros((1, 2)), np.array([[1.0, 0.0]]), "mask")
+            mask_entry = {"kind": kinds, **fields}
+            if self.thermal:
+                mask_entry.update(theta_kind=np.zeros(1, np.int32), theta=np.zeros(1))
         elif mask_boundary is not None:
             raise ValueError("mask_boundary: only with a mask")
         # Every rank must build the same solver: differing grids hang in
@@ -230,23 +232,26 @@ class StokesFlow2D:
             },
         )
         newtonian = _cpp.fv.GeneralizedNewtonian("newtonian", viscosity=1.0)
+        factor_cells, factor_i, factor_j = factors
         self._solver = _cpp.fv.FlowSolver2D(
-            self.comm.py2f(),
-            grid._cpp,
-            newtonian if self.thermal else viscosity._cpp,
-            self.body_force.ravel(),
-            *factors,
-            tuple(sides),
-            self.pin_pressure,
-            self.pressure_reference,
-            self.pressure_stabilisation,
-            float(viscosity.reference_viscosity),
-            options_prefix,
-            viscosity._cpp if self.thermal else None,
-            None if self.wall_law is None else self.wall_law._cpp,
-            None if self.mask is None else self.mask.astype(np.int32).ravel(),
-            mask_entry,
-            self._density(density, viscosity),
+            comm=self.comm.py2f(),
+            grid=grid._cpp,
+            viscosity=newtonian if self.thermal else viscosity._cpp,
+            body_force=self.body_force.ravel(),
+            viscosity_factor_cells=factor_cells,
+            viscosity_factor_i_faces=factor_i,
+            viscosity_factor_j_faces=factor_j,
+            boundary=tuple(None if e is None else _cpp.fv.BoundarySide(**e) for e in sides),
+            pin_pressure=self.pin_pressure,
+            pressure_reference=self.pressure_reference,
+            pressure_stabilisation=self.pressure_stabilisation,
+            reference_viscosity=float(viscosity.reference_viscosity),
+            prefix=options_prefix,
+            temperature=viscosity._cpp if self.thermal else None,
+            wall_law=None if self.wall_law is None else self.wall_law._cpp,
+            mask=None if self.mask is None else self.mask.astype(np.int32).ravel(),
+            mask_boundary=None if mask_entry is None else _cpp.fv.BoundarySide(**mask_entry),
+            density=self._density(density, viscosity),
             inertia=inertia,
         )
         start = np.zeros((grid.ny, grid.nx, self._solver.dof))
@@ -259,13 +264,17 @@ class StokesFlow2D:
         self._solver.set_state(start)
         self._has_solution = False
 
-    def _side_entry(self, side, kinds, a, b, c):
-        entry = (kinds, a, b, c)
+    def _side_entry(self, side, kinds, fields) -> dict:
+        """The named arrays of one side for the native BoundarySide: kinds,
+        the FIELDS and, with the temperature model, the theta conditions."""
+        entry = {"kind": kinds, **fields}
         if self.thermal:
             th = self.theta_boundary.get(side)
             n = len(kinds)
             if th == "wall_law":
-                entry += (np.full(n, int(_cpp.fv.ThetaBoundaryKind.wall_law), dtype=np.int32), np.zeros(n))
+                entry.update(
+                    theta_kind=np.full(n, int(_cpp.fv.ThetaBoundaryKind.wall_law), dtype=np.int32), theta=np.zeros(n)
+                )
                 return entry
             if th is not None and (isinstance(th, str) or not (th > 0 and math.isfinite(th))):
                 raise ValueError(
@@ -273,7 +282,7 @@ class StokesFlow2D:
                     'in (0, inf) m^2/s^2 or "wall_law"'
                 )
             kind = _cpp.fv.ThetaBoundaryKind.insulated if th is None else _cpp.fv.ThetaBoundaryKind.fixed
-            entry += (np.full(n, int(kind), dtype=np.int32), np.full(n, 0.0 if th is None else th))
+            entry.update(theta_kind=np.full(n, int(kind), dtype=np.int32), theta=np.full(n, 0.0 if th is None else th))
         return entry
 
     def set_boundary(self, side: str, spec: SideSpec) -> None:
@@ -282,11 +291,11 @@ class StokesFlow2D:
         if side not in self._side_data:
             raise ValueError(f"side = {side!r} is not a boundary of this grid ({sorted(self._side_data)})")
         mid, normal, area = self.grid.side_geometry(side)
-        kinds, a, b, c, _ = side_arrays(spec, mid, normal, side)
-        entry = self._side_entry(side, kinds, a, b, c)
+        kinds, fields, _ = side_arrays(spec, mid, normal, side)
+        entry = self._side_entry(side, kinds, fields)
         require_all_same(self.comm, {"side": side, "boundary": entry})  # e.g. one outlet velocity on all ranks
-        self._solver.set_boundary(side, entry)
-        self._side_data[side].update(kinds=kinds, a=a, b=b)
+        self._solver.set_boundary(side, _cpp.fv.BoundarySide(**entry))
+        self._side_data[side].update(kinds=kinds)
         self.boundary_spec[side] = spec
 
     # -- inputs ---------------------------------------------------------------------

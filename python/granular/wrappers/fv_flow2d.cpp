@@ -47,44 +47,68 @@ py::dict transient_report(const FlowSolveReport& r)
   return d;
 }
 
-std::vector<BoundaryFace> boundary_faces(const py::tuple& side)
+/// The conditions of one side's faces, built from named arrays (one value,
+/// or one (x, y) pair, per face): what the solver takes for a side.
+struct BoundarySide
 {
-  // (kinds: int array, a, b, c: float arrays[, theta kinds, theta values]),
-  // one entry per face.
-  if (side.size() != 4 && side.size() != 6)
-    throw core::InvalidArgument("boundary: each side is (kinds, a, b, c[, theta_kinds, theta])");
-  const auto kinds = side[0].cast<py::array_t<int, py::array::c_style | py::array::forcecast>>();
-  const std::vector<double> a = as_vector(side[1].cast<Array>()), b = as_vector(side[2].cast<Array>()),
-                            c = as_vector(side[3].cast<Array>());
-  const std::size_t n = kinds.size();
-  if (a.size() != n || b.size() != n || c.size() != n)
-    throw core::InvalidArgument("boundary: kinds, a, b, c must have one value per face");
-  std::vector<BoundaryFace> out(n);
+  std::vector<BoundaryFace> faces;
+};
+
+using IntArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
+
+BoundarySide boundary_side(IntArray kind, Array velocity, Array slip_length, Array traction,
+                           Array wall_friction, Array grain_density, Array grain_size,
+                           std::optional<IntArray> theta_kind, std::optional<Array> theta)
+{
+  const std::size_t n = static_cast<std::size_t>(kind.size());
+  const auto need = [n](const char* name, const py::array& a, std::size_t per_face) {
+    if (static_cast<std::size_t>(a.size()) != per_face * n)
+      throw core::InvalidArgument(std::string("boundary: ") + name + " has " + std::to_string(a.size()) +
+                                  " values, " + std::to_string(per_face * n) + " needed (" +
+                                  std::to_string(per_face) + " per face)");
+  };
+  need("velocity", velocity, 2), need("slip_length", slip_length, 1), need("traction", traction, 2);
+  need("wall_friction", wall_friction, 1), need("grain_density", grain_density, 1);
+  need("grain_size", grain_size, 1);
+  if (theta_kind.has_value() != theta.has_value())
+    throw core::InvalidArgument("boundary: theta_kind and theta go together");
+  if (theta_kind)
+    need("theta_kind", *theta_kind, 1), need("theta", *theta, 1);
+  BoundarySide side;
+  side.faces.resize(n);
   for (std::size_t k = 0; k < n; ++k)
   {
-    const int kind = kinds.data()[k];
-    if (kind < 0 || kind > 4)
-      throw core::InvalidArgument("boundary kind = " + std::to_string(kind) +
+    const int code = kind.data()[k];
+    if (code < 0 || code > 4)
+      throw core::InvalidArgument("boundary kind = " + std::to_string(code) +
                                   " is outside its valid range 0..4");
-    out[k] = {static_cast<BoundaryKind>(kind), a[k], b[k], c[k]};
-  }
-  if (side.size() == 6)
-  {
-    const auto tk = side[4].cast<py::array_t<int, py::array::c_style | py::array::forcecast>>();
-    const std::vector<double> tv = as_vector(side[5].cast<Array>());
-    if (tk.size() != static_cast<py::ssize_t>(n) || tv.size() != n)
-      throw core::InvalidArgument("boundary: theta kinds and values must have one value per face");
-    for (std::size_t k = 0; k < n; ++k)
+    BoundaryFace& f = side.faces[k];
+    f.kind = static_cast<BoundaryKind>(code);
+    f.velocity = {velocity.data()[2 * k], velocity.data()[2 * k + 1]};
+    f.slip_length = slip_length.data()[k];
+    f.traction = {traction.data()[2 * k], traction.data()[2 * k + 1]};
+    f.wall_friction = wall_friction.data()[k];
+    f.grain_density = grain_density.data()[k];
+    f.grain_size = grain_size.data()[k];
+    if (theta_kind)
     {
-      const int kind = tk.data()[k];
-      if (kind < 0 || kind > 2)
-        throw core::InvalidArgument("theta boundary kind = " + std::to_string(kind) +
+      const int tk = theta_kind->data()[k];
+      if (tk < 0 || tk > 2)
+        throw core::InvalidArgument("theta boundary kind = " + std::to_string(tk) +
                                     " is outside its valid range 0..2");
-      out[k].theta_kind = static_cast<ThetaBoundaryKind>(kind);
-      out[k].theta = tv[k];
+      f.theta_kind = static_cast<ThetaBoundaryKind>(tk);
+      f.theta = theta->data()[k];
     }
   }
-  return out;
+  return side;
+}
+
+py::tuple pair(Point2 p) { return py::make_tuple(p.x, p.y); }
+Point2 point(const py::sequence& s)
+{
+  if (s.size() != 2)
+    throw core::InvalidArgument("an (x, y) pair is needed");
+  return {s[0].cast<double>(), s[1].cast<double>()};
 }
 
 } // namespace
@@ -190,6 +214,60 @@ void declare_fv_flow2d(py::module_& m)
       .value("fixed", ThetaBoundaryKind::fixed)
       .value("wall_law", ThetaBoundaryKind::wall_law);
 
+  py::class_<BoundaryFace>(m, "BoundaryFace",
+                           "The condition on one boundary face: its kind and the data that kind reads (each "
+                           "member one meaning; the others zero).")
+      .def(py::init([](BoundaryKind kind, const py::sequence& velocity, double slip_length,
+                       const py::sequence& traction, double wall_friction, double grain_density,
+                       double grain_size, ThetaBoundaryKind theta_kind, double theta) {
+             BoundaryFace f;
+             f.kind = kind, f.velocity = point(velocity), f.slip_length = slip_length;
+             f.traction = point(traction), f.wall_friction = wall_friction, f.grain_density = grain_density;
+             f.grain_size = grain_size, f.theta_kind = theta_kind, f.theta = theta;
+             return f;
+           }),
+           py::arg("kind"), py::arg("velocity") = py::make_tuple(0.0, 0.0), py::arg("slip_length") = 0.0,
+           py::arg("traction") = py::make_tuple(0.0, 0.0), py::arg("wall_friction") = 0.0,
+           py::arg("grain_density") = 0.0, py::arg("grain_size") = 0.0,
+           py::arg("theta_kind") = ThetaBoundaryKind::insulated, py::arg("theta") = 0.0)
+      .def_readwrite("kind", &BoundaryFace::kind)
+      .def_property(
+          "velocity", [](const BoundaryFace& f) { return pair(f.velocity); },
+          [](BoundaryFace& f, const py::sequence& v) { f.velocity = point(v); },
+          "velocity: the imposed velocity; navier_slip: the wall's [m/s]")
+      .def_readwrite("slip_length", &BoundaryFace::slip_length, "navier_slip: lambda [m]")
+      .def_property(
+          "traction", [](const BoundaryFace& f) { return pair(f.traction); },
+          [](BoundaryFace& f, const py::sequence& v) { f.traction = point(v); },
+          "traction: the imposed sigma.n [Pa]")
+      .def_readwrite("wall_friction", &BoundaryFace::wall_friction,
+                     "friction: the constant mu_w; 0: the problem's wall law")
+      .def_readwrite("grain_density", &BoundaryFace::grain_density,
+                     "friction with a wall law: rho_p [kg/m^3]")
+      .def_readwrite("grain_size", &BoundaryFace::grain_size,
+                     "friction with a wall law: d of I (0: I = 0) [m]")
+      .def_readwrite("theta_kind", &BoundaryFace::theta_kind)
+      .def_readwrite("theta", &BoundaryFace::theta, "fixed theta [m^2/s^2]");
+
+  py::class_<BoundarySide>(m, "BoundarySide",
+                           "The conditions of one side's faces, from named arrays with one value (velocity, "
+                           "traction: one (x, y) pair) per face.")
+      .def(py::init(&boundary_side), py::arg("kind"), py::arg("velocity"), py::arg("slip_length"),
+           py::arg("traction"), py::arg("wall_friction"), py::arg("grain_density"), py::arg("grain_size"),
+           py::arg("theta_kind") = std::nullopt, py::arg("theta") = std::nullopt)
+      .def("__len__", [](const BoundarySide& b) { return b.faces.size(); })
+      .def(
+          "__getitem__",
+          [](const BoundarySide& b, py::ssize_t k) {
+            const auto n = static_cast<py::ssize_t>(b.faces.size());
+            if (k < 0)
+              k += n;
+            if (k < 0 || k >= n)
+              throw py::index_error("face " + std::to_string(k) + " of " + std::to_string(n));
+            return b.faces[static_cast<std::size_t>(k)];
+          },
+          py::arg("face"));
+
   using GN = rheology::GeneralizedNewtonian;
   py::class_<GN>(m, "GeneralizedNewtonian",
                  "The viscosity of a generalised Newtonian fluid (Newtonian, Bingham, Herschel-Bulkley, "
@@ -267,10 +345,10 @@ void declare_fv_flow2d(py::module_& m)
              {
                const auto m = mask.cast<py::array_t<int, py::array::c_style | py::array::forcecast>>();
                pr.mask.assign(m.data(), m.data() + m.size());
-               const std::vector<BoundaryFace> mb = boundary_faces(mask_boundary.cast<py::tuple>());
-               if (mb.size() != 1)
+               const BoundarySide& mb = mask_boundary.cast<const BoundarySide&>();
+               if (mb.faces.size() != 1)
                  throw core::InvalidArgument("mask_boundary: one condition for all obstacle faces");
-               pr.mask_boundary = mb[0];
+               pr.mask_boundary = mb.faces[0];
              }
              pr.body_force = as_vector(body_force);
              pr.viscosity_factor_cells = as_vector(factor_cells);
@@ -280,7 +358,7 @@ void declare_fv_flow2d(py::module_& m)
                throw core::InvalidArgument("boundary: four sides (west, east, south, north) needed");
              for (int s = 0; s < 4; ++s)
                pr.boundary[s] = boundary[s].is_none() ? std::vector<BoundaryFace>{}
-                                                      : boundary_faces(boundary[s].cast<py::tuple>());
+                                                      : boundary[s].cast<const BoundarySide&>().faces;
              pr.pin_pressure = pin_pressure;
              pr.pressure_reference = pressure_reference;
              pr.pressure_stabilisation = stabilisation;
@@ -356,11 +434,11 @@ void declare_fv_flow2d(py::module_& m)
       .def("set_temperature", &FlowSolver2D::set_temperature, py::arg("model"))
       .def(
           "set_boundary",
-          [](FlowSolver2D& s, const std::string& side, py::tuple faces) {
+          [](FlowSolver2D& s, const std::string& side, const BoundarySide& faces) {
             const Side sd = choose<Side>(
                 "side", side,
                 {{"west", Side::west}, {"east", Side::east}, {"south", Side::south}, {"north", Side::north}});
-            s.set_boundary(sd, boundary_faces(faces));
+            s.set_boundary(sd, faces.faces);
           },
           py::arg("side"), py::arg("faces"))
       .def("time_residual", &FlowSolver2D::time_residual, py::arg("repeats"))
