@@ -1,14 +1,16 @@
 """Open MPI's start-up for a process that no launcher started (a serial
 ``python study.py``: an MPI "singleton").
 
-Open MPI probes its UCX point-to-point layer at MPI_Init, which takes about
-0.2 s of the 0.37 s that ``import granular`` spends initialising MPI on one
-process, and is of no use to a job of one process. There, and only there
-(no launcher's variables, no user choice of ``OMPI_MCA_pml``), the ob1 layer
-is chosen instead: MPI starts in half the time. Jobs started by mpirun,
-mpiexec or srun keep Open MPI's own choice. MPI implementations other than
-Open MPI ignore the variable. Must run before mpi4py's MPI module is
-imported.
+A singleton's MPI_Init in Open MPI probes its UCX point-to-point layer
+(about 0.2 s, of no use to a job of one process) and starts a supporting
+daemon so that the process could spawn others later (0.1-0.2 s more on a
+busy machine). There, and only there (no launcher's variables), each of
+SINGLETON that the environment does not choose itself is set: the ob1
+layer, the shared-nothing "self" transport, and no daemon (an isolated
+singleton cannot MPI_Comm_spawn; set OMPI_MCA_ess_singleton_isolated=0 to
+have one that can). Jobs started by mpirun, mpiexec or srun keep Open MPI's
+own choices. MPI implementations other than Open MPI ignore the variables.
+Must run before mpi4py's MPI module is imported.
 """
 
 from __future__ import annotations
@@ -20,22 +22,27 @@ from typing import MutableMapping, Optional
 LAUNCHER_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE", "SLURM_PROCID")
 
 
+#: What a singleton is started with: Open MPI's variable -> value.
+SINGLETON = {"OMPI_MCA_pml": "ob1", "OMPI_MCA_btl": "self", "OMPI_MCA_ess_singleton_isolated": "1"}
+
+
 def choose_singleton_layer(environ: Optional[MutableMapping[str, str]] = None) -> bool:
-    """Sets OMPI_MCA_pml=ob1 in ``environ`` (default os.environ) for a
-    process no launcher started and whose environment chooses no pml;
-    returns whether it did."""
+    """Sets, in ``environ`` (default os.environ) of a process no launcher
+    started, each variable of SINGLETON the environment does not set
+    (whatever its case); returns whether it set any."""
     env = os.environ if environ is None else environ
     if any(name in env for name in LAUNCHER_VARIABLES):
         return False
-    if any(name.upper() == "OMPI_MCA_PML" for name in env):
-        return False
-    env["OMPI_MCA_pml"] = "ob1"
-    return True
+    chosen = {name.upper() for name in env}
+    missing = {name: value for name, value in SINGLETON.items() if name.upper() not in chosen}
+    env.update(missing)
+    return bool(missing)
 
 
 def forget_singleton_layer(environ: Optional[MutableMapping[str, str]] = None) -> None:
-    """Removes the choice again once MPI has started, so that the programs
+    """Removes the choices again once MPI has started, so that the programs
     this process launches (an mpirun of its own) make theirs."""
     env = os.environ if environ is None else environ
-    if env.get("OMPI_MCA_pml") == "ob1":
-        del env["OMPI_MCA_pml"]
+    for name, value in SINGLETON.items():
+        if env.get(name) == value:
+            del env[name]

@@ -53,14 +53,25 @@ def test_version_without_h5py():
 
 
 def test_singleton_processes_start_mpi_without_probing_ucx():
-    from granular._mpi_start import choose_singleton_layer
+    from granular._mpi_start import SINGLETON, choose_singleton_layer, forget_singleton_layer
 
     env = {"HOME": "/root"}
     assert choose_singleton_layer(env) and env["OMPI_MCA_pml"] == "ob1"
+    assert env["OMPI_MCA_ess_singleton_isolated"] == "1" and env["OMPI_MCA_btl"] == "self"
+    forget_singleton_layer(env)
+    assert env == {"HOME": "/root"}
     for launched in ({"OMPI_COMM_WORLD_SIZE": "2"}, {"PMIX_RANK": "0"}, {"SLURM_PROCID": "1"}):
-        assert not choose_singleton_layer(launched) and "OMPI_MCA_pml" not in launched
-    chosen = {"OMPI_MCA_pml": "ucx"}
-    assert not choose_singleton_layer(chosen) and chosen["OMPI_MCA_pml"] == "ucx"
-    # A plain `import granular` in a fresh serial process takes it, and
+        assert not choose_singleton_layer(launched) and not set(SINGLETON) & set(launched)
+    # The user's own choices stay, whatever their case, and are not removed after.
+    chosen = {"OMPI_MCA_pml": "ucx", "ompi_mca_btl": "self,vader"}
+    assert choose_singleton_layer(chosen) and chosen["OMPI_MCA_pml"] == "ucx" and "OMPI_MCA_btl" not in chosen
+    assert chosen["OMPI_MCA_ess_singleton_isolated"] == "1"
+    forget_singleton_layer(chosen)
+    assert chosen == {"OMPI_MCA_pml": "ucx", "ompi_mca_btl": "self,vader"}
+    # A plain `import granular` in a fresh serial process takes them, and
     # leaves no trace for the processes it launches.
-    assert run_python("import os, granular, mpi4py; print(os.environ.get('OMPI_MCA_pml'))") == "None"
+    out = run_python(
+        "import os, granular, mpi4py; "
+        "print([os.environ.get(k) for k in ('OMPI_MCA_pml', 'OMPI_MCA_btl', 'OMPI_MCA_ess_singleton_isolated')])"
+    )
+    assert out == "[None, None, None]"
