@@ -8,7 +8,8 @@ the prolongated state), measured in one run.
 Each size runs in its own process on one rank (OMP_NUM_THREADS=1) and is
 stopped after LIMIT s; the --mpi-sizes again under mpirun -n 2 (speedup
 against the 1-rank run of the same size, and the relative difference of
-the peak wall normal stress). Per size: wall time, per level (coarsest first) the
+the peak wall normal stress), beside what two independent CPU-bound
+processes get from the machine at that moment. Per size: wall time, per level (coarsest first) the
 cells, Newton and linear iterations and time, the linear solver, and the
 cost per unknown of the finest level. The exponent of the total cost per
 unknown against the number of unknowns is fitted between consecutive
@@ -86,6 +87,22 @@ def run(nr: int, nz: int, ranks: int = 1) -> dict:
     return rec
 
 
+def parallel_capacity(n: int = 2 * 10**8) -> dict:
+    """What two processes get from this machine at the moment: a CPU-bound
+    loop alone and in two processes at once (shared or hyperthreaded cores
+    give less than 2); the speedup two ranks could reach at best."""
+    code = f"sum(range({n}))"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    alone = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, "-c", code]) for _ in range(2)]
+    for p in procs:
+        p.wait()
+    both = time.perf_counter() - t0
+    return {"alone_s": alone, "two_at_once_s": both, "two_process_speedup": 2 * alone / both}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -114,6 +131,8 @@ def main() -> None:
     for a, b in zip(done, done[1:]):
         b["cost_exponent_vs_previous"] = math.log(b["time_s"] / a["time_s"]) / math.log(b["unknowns"] / a["unknowns"])
     mpi = []
+    capacity = parallel_capacity()
+    print(f"two independent processes here run at {capacity['two_process_speedup']:.2f}x one", flush=True)
     for s in (args.mpi_sizes or ("16x80" if args.quick else "64x320")).split(","):
         nr, nz = (int(v) for v in s.split("x"))
         one = next((r for r in done if r["cells"] == [nr, nz]), None)
@@ -133,7 +152,15 @@ def main() -> None:
     print(
         "wrote",
         common.write(
-            args.name, {"load_average_1min": load, "limit_s": LIMIT, "sizes": records, "two_ranks": mpi}, args.out
+            args.name,
+            {
+                "load_average_1min": load,
+                "limit_s": LIMIT,
+                "sizes": records,
+                "two_ranks": mpi,
+                "parallel_capacity": capacity,
+            },
+            args.out,
         ),
     )
 
