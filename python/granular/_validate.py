@@ -974,6 +974,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "cells": Counts(("radial", "vertical"), (Integer(4, GRID_CELLS), Integer(8, GRID_CELLS))),
         "grading": GRADING,
         "g": GRAVITY,
+        "geometry": Choice(("axisymmetric", "planar")),
         "options_prefix": Text(empty=True),
     },
     "FlatBottomSilo": {
@@ -993,6 +994,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "grading_z": GRADING,
         "stagnant_fraction": Real(0.0, 1.0),
         "g": GRAVITY,
+        "geometry": Choice(("axisymmetric", "planar")),
         "options_prefix": Text(empty=True),
     },
     "SiloDischarge": {

@@ -68,6 +68,23 @@ def walker_profile(x, alpha_deg, x_t, D, mu_w, sigma_t):
     return np.interp(x, sol.t[::-1], (D * sv)[::-1])
 
 
+def wedge_walker_profile(x, alpha_deg, x_t, D, mu_w, sigma_t):
+    """The same balance for a slice of a wedge (a planar hopper, per unit
+    depth): area A = 2 x tan alpha, two wall bands of length dx / cos alpha,
+    d(sigma_v A)/dx = -rho g A + 2 (sigma_w tan alpha + tau_w)."""
+    t = math.tan(math.radians(alpha_deg))
+
+    def rhs(xx, F):
+        area = 2 * xx * t
+        sw = D * F[0] / area
+        return [-RHO * G * area + 2 * (sw * t + mu_w * sw)]
+
+    xs = np.sort(np.asarray(x, float))[::-1]
+    sol = integrate.solve_ivp(rhs, (x_t, float(xs[-1])), [sigma_t * 2 * x_t * t], t_eval=xs, rtol=1e-12, atol=1e-12)
+    sv = sol.y[0] / (2 * sol.t * t)
+    return np.interp(x, sol.t[::-1], (D * sv)[::-1])
+
+
 def mohr_passive_wall_ratio(phi_deg, alpha_deg, phiw_deg):
     """sigma_w / sigma_zz at a hopper wall of half-angle alpha for a Coulomb
     material at yield, from the stress tensor itself: find the orientation of
@@ -275,6 +292,28 @@ def test_walker_recovers_integrated_profile(alpha, D, mu_w):
     assert free.transition_stress == pytest.approx(sigma_t, rel=1e-6)
     assert free.stress_ratio == pytest.approx(D, rel=1e-6)
     assert free.wall_friction == pytest.approx(mu_w, rel=1e-6)
+
+
+@pytest.mark.parametrize("alpha, D, mu_w", [(20.0, 1.3, 0.35), (35.0, 1.6, 0.2)])
+def test_walker_wedge_recovers_integrated_profile(alpha, D, mu_w):
+    """A planar (wedge) hopper: the exponent n = D (1 + mu_w cot alpha) - 1,
+    half the cone's plus a half, recovered from the slice balance."""
+    x_t, sigma_t = 1.2, 9000.0
+    x = np.linspace(0.08, x_t, 60)
+    sigma = wedge_walker_profile(x, alpha, x_t, D, mu_w, sigma_t)
+    fit = fit_walker(x, sigma, alpha, x_t, sigma_t, RHO, hopper="wedge")
+    assert fit.hopper == "wedge"
+    assert fit.stress_ratio == pytest.approx(D, rel=1e-7)
+    assert fit.wall_friction == pytest.approx(mu_w, rel=1e-7)
+    assert fit.exponent == pytest.approx(D * (1 + mu_w / math.tan(math.radians(alpha))) - 1, rel=1e-7)
+    np.testing.assert_allclose(fit(x), sigma, rtol=1e-7)
+    free = fit_walker(x, sigma, alpha, x_t, None, RHO, hopper="wedge")
+    assert free.wall_friction == pytest.approx(mu_w, rel=1e-6)
+    # The cone's law does not fit a wedge's profile with the wedge's constants.
+    cone = fit_walker(x, sigma, alpha, x_t, sigma_t, RHO)
+    assert abs(cone.wall_friction - mu_w) > 0.05
+    with pytest.raises(ValueError, match="hopper"):
+        fit_walker(x, sigma, alpha, x_t, sigma_t, RHO, hopper="pyramid")
 
 
 def test_walker_through_n_equal_one():

@@ -164,3 +164,20 @@ def test_grid_sequencing():
     assert 0 < d["stagnant_height_off_wall"] < d["stagnant_corner_height"]
     with pytest.raises(ValueError, match="levels"):
         silo.solve(levels=0)
+
+
+@pytest.mark.slow
+def test_planar_flat_bottomed_bin():
+    """geometry="planar": per unit depth, the discharge rho V 2 R_o, the mean
+    descent V R_o / R, the weight carried by wall and bottom together, the
+    slot's Janssen asymptote."""
+    silo = FlatBottomSilo(cells=(2, 6, 40), geometry="planar")
+    with pytest.warns(Warning):
+        r = silo.solve(progress=False)
+    d = r.diagnostics
+    assert not silo.grid.axisymmetric and r.meta["scene"]["geometry"] == "planar"
+    assert d["discharge_rate"] == pytest.approx(RHO * 0.05 * 2 * silo.orifice_radius, rel=1e-12)
+    assert d["mean_descent_velocity"] == pytest.approx(0.05 * silo.orifice_radius / silo.radius, rel=1e-12)
+    assert d["wall_load_fraction"] + d["bottom_load_fraction"] == pytest.approx(1.0, abs=1e-6)
+    assert d["weight"] == pytest.approx(RHO * G * 2 * silo.radius * silo.height, rel=1e-9)
+    assert d["janssen_asymptote"] == pytest.approx(RHO * G * silo.radius / d["janssen_wall_friction"], rel=1e-9)

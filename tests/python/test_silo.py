@@ -124,3 +124,24 @@ def test_discharge_onset_transient():
     assert abs(d["peak_height_end"] - silo.hopper_height) < 2 * (z[1] - z[0]) + 0.05 * silo.hopper_height
     assert d["least_wall_normal_stress"] < 0
     assert r["onset_outlet_velocity"][-1] == pytest.approx(silo.outlet_velocity)
+
+
+@pytest.mark.slow
+def test_planar_bin_over_a_wedge():
+    """geometry="planar": a bin of half-width R over a wedge hopper, per unit
+    depth: the discharge is rho V 2 R_o (both halves), the Janssen fit is the
+    slot's (asymptote rho g b / mu_w), Walker's the wedge's."""
+    silo = Silo(cells=(8, 40), geometry="planar")
+    r = silo.solve(progress=False)
+    d = r.diagnostics
+    assert not silo.grid.axisymmetric and "planar" in r.meta["model_level"]
+    assert r.meta["scene"]["geometry"] == "planar"
+    assert d["discharge_rate"] == pytest.approx(1000.0 * silo.outlet_velocity * 2 * silo.outlet_radius, rel=1e-12)
+    top = silo.flow.wall_profile("north")
+    _, normal, area = silo.grid.side_geometry("north")
+    inflow = -np.sum((top["u"] * normal[:, 0] + top["v"] * normal[:, 1]) * area)
+    assert inflow == pytest.approx(silo.flow.side_flux("south"), rel=1e-6)
+    assert d["janssen_asymptote"] == pytest.approx(1000.0 * silo.g * silo.radius / d["janssen_wall_friction"], rel=1e-9)
+    assert np.isfinite(d["walker_wall_friction"]) and d["walker_wall_friction"] > 0
+    with pytest.raises(ValueError, match="geometry"):
+        Silo(cells=(8, 40), geometry="spherical")

@@ -466,10 +466,23 @@ def _walker_vertical(y: np.ndarray, rho_g_xt: float, n: float, sigma_t: float) -
     return rho_g_xt * y * _one_minus_pow_over(y, n) + sigma_t * y**n
 
 
-def walker_exponent(stress_ratio: float, wall_friction: float, half_angle_deg: float) -> float:
-    """Walker's exponent ``n = 2 (D (1 + mu_w cot alpha) - 1)`` of a conical
-    hopper (see :func:`fit_walker`)."""
-    return 2.0 * (stress_ratio * (1.0 + wall_friction / math.tan(math.radians(half_angle_deg))) - 1.0)
+#: Hopper shapes of Walker's fit: a cone, or a wedge (a planar hopper, per
+#: unit depth); the number of walls a slice meets per unit of its width
+#: (m = 2 for the cone, whose area grows as x^2; 1 for the wedge).
+HOPPERS = {"cone": 2.0, "wedge": 1.0}
+
+
+def _hopper(hopper: str) -> float:
+    if hopper not in HOPPERS:
+        raise ValueError(f"hopper = {hopper!r} is not one of {tuple(HOPPERS)}")
+    return HOPPERS[hopper]
+
+
+def walker_exponent(stress_ratio: float, wall_friction: float, half_angle_deg: float, hopper: str = "cone") -> float:
+    """Walker's exponent ``n = m (D (1 + mu_w cot alpha) - 1)``, m = 2 in a
+    conical hopper and 1 in a wedge (see :func:`fit_walker`)."""
+    m = _hopper(hopper)
+    return m * (stress_ratio * (1.0 + wall_friction / math.tan(math.radians(half_angle_deg))) - 1.0)
 
 
 @dataclass(frozen=True)
@@ -498,11 +511,12 @@ class WalkerFit:
     n_points: int
     iterations: int
     covariance: np.ndarray = field(repr=False)
+    hopper: str = "cone"
 
     @property
     def exponent(self) -> float:
-        """Walker's n = 2 (D (1 + mu_w cot alpha) - 1)."""
-        return walker_exponent(self.stress_ratio, self.wall_friction, self.half_angle_deg)
+        """Walker's n = m (D (1 + mu_w cot alpha) - 1) (m = 2 cone, 1 wedge)."""
+        return walker_exponent(self.stress_ratio, self.wall_friction, self.half_angle_deg, self.hopper)
 
     @property
     def wall_friction_angle_deg(self) -> float:
@@ -548,6 +562,7 @@ def fit_walker(
     rho: float,
     g: float = 9.81,
     wall_vertical_ratio: float = 1.0,
+    hopper: str = "cone",
 ) -> WalkerFit:
     """Fit Walker's wall normal stress in a converging conical hopper to a
     profile sigma_n(x), x the height above the (virtual) apex.
@@ -569,6 +584,11 @@ def fit_walker(
 
         d sigma_v/dx - n sigma_v / x = -rho g,
         n = 2 (D (1 + mu_w cot alpha) - 1).
+
+    In a wedge (a planar hopper, per unit depth: ``A = 2 x tan(alpha)``, two
+    wall bands of area ``dx / cos(alpha)``) the same balance gives
+    ``n = D (1 + mu_w cot alpha) - 1``: in general ``n = m (D (1 + mu_w cot
+    alpha) - 1)`` with m = 2 for the cone and 1 for the wedge.
 
     Its solution through ``sigma_v(x_t) = sigma_t`` at the transition is
 
@@ -601,10 +621,12 @@ def fit_walker(
         (e.g. ``JanssenFit.vertical_stress(z_transition)``), or None to fit it.
     rho: bulk density [kg/m^3]; g: gravity [m/s^2] (default 9.81).
     wall_vertical_ratio: see above; used for the internal friction angle only.
+    hopper: "cone" (default) or "wedge".
 
     Returns a :class:`WalkerFit`; raises ValueError on invalid input and
     granular.SolverError if the least squares do not converge.
     """
+    m = _hopper(hopper)
     alpha = _finite("half_angle_deg", half_angle_deg, "deg")
     if not (0 < alpha < 90):
         raise ValueError(f"half_angle_deg = {half_angle_deg!r} is outside its valid range (0, 90) deg")
@@ -630,9 +652,9 @@ def fit_walker(
     scale = float(np.max(np.abs(s)))
 
     # Starting point: for a fixed exponent n the model is linear in D (and in
-    # D sigma_t), so scan n, whose physical range is n > -2 (D > 0, mu_w >= 0).
+    # D sigma_t), so scan n, whose physical range is n > -m (D > 0, mu_w >= 0).
     best = None
-    for n in np.concatenate([np.linspace(-1.95, 10.0, 240), np.geomspace(10.0, 400.0, 80)[1:]]):
+    for n in np.concatenate([np.linspace(-0.975 * m, 10.0, 240), np.geomspace(10.0, 400.0, 80)[1:]]):
         with np.errstate(over="ignore", invalid="ignore"):  # y^n of a steep n: skipped below
             b1 = rgx * y * _one_minus_pow_over(y, n)
             b2 = y**n
@@ -653,7 +675,7 @@ def fit_walker(
             continue
         ssr = float(np.sum((basis @ coef - s) ** 2))
         if np.isfinite(ssr) and (best is None or ssr < best[0]):
-            best = (ssr, D, ((n + 2) / (2 * D) - 1) * tan_a, coef[1] / D if fit_st else st_known)
+            best = (ssr, D, ((n + m) / (m * D) - 1) * tan_a, coef[1] / D if fit_st else st_known)
     if best is None:
         raise ValueError("sigma_n fits no Walker profile with a positive stress ratio D")
     _, D0, mu0, st0 = best
@@ -662,7 +684,7 @@ def fit_walker(
         return math.exp(u[0]), float(u[1]), (u[2] * scale if fit_st else st_known)
 
     def model(D, mu, st):
-        return D * _walker_vertical(y, rgx, walker_exponent(D, mu, alpha), st)
+        return D * _walker_vertical(y, rgx, walker_exponent(D, mu, alpha, hopper), st)
 
     def scaled_residual(u):
         return (model(*natural(u)) - s) / scale
@@ -679,7 +701,7 @@ def fit_walker(
     names = ["stress_ratio", "wall_friction"] + (["transition_stress"] if fit_st else [])
     stderr = {n: float(math.sqrt(cov[k, k])) if np.isfinite(cov[k, k]) else float("nan") for k, n in enumerate(names)}
     derived: Dict[str, Callable[[np.ndarray], float]] = {
-        "exponent": lambda t: walker_exponent(t[0], t[1], alpha),
+        "exponent": lambda t: walker_exponent(t[0], t[1], alpha, hopper),
         "wall_friction_angle_deg": lambda t: _deg(math.atan(t[1])),
         "internal_friction_angle_deg": lambda t: internal_friction_from_walker(
             t[0] / wvr, alpha, _deg(math.atan(t[1]))
@@ -702,6 +724,7 @@ def fit_walker(
         n_points=int(x.size),
         iterations=iterations,
         covariance=cov,
+        hopper=hopper,
     )
 
 

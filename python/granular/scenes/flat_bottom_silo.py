@@ -43,6 +43,7 @@ from granular.flow2d.grid import graded_points
 from granular.flow2d.sequence import prolong
 from granular.result import Result
 from granular.scenes.silo_results import (
+    WHOLE,
     boundary_stress_diagnostics,
     continuation_result,
     finite_fit_diagnostics,
@@ -104,6 +105,9 @@ class FlatBottomSilo:
     stagnant_fraction: a cell is stagnant where its speed is below this
         fraction of the mean descent velocity of the cylinder, U = V
         (R_o/R)^2 (default 0.01; see :meth:`solve`).
+    geometry: "axisymmetric" (default: a cylinder) or "planar" (a bin of
+        half-width R with a slot orifice of half-width R_o, per unit depth:
+        rates in kg/(m s), the mean descent V R_o / R, Janssen's slot).
     g: gravity [m/s^2]; comm, options_prefix: MPI communicator, PETSc
         options prefix of the solver (default "flat_silo_").
     """
@@ -123,6 +127,7 @@ class FlatBottomSilo:
         grading_z: float = 1.5,
         stagnant_fraction: float = 0.01,
         g: float = 9.81,
+        geometry: str = "axisymmetric",
         comm=None,
         options_prefix: str = "flat_silo_",
     ):
@@ -142,6 +147,7 @@ class FlatBottomSilo:
                 grading_z=grading_z,
                 stagnant_fraction=stagnant_fraction,
                 g=g,
+                geometry=geometry,
                 options_prefix=options_prefix,
             ),
         )
@@ -175,7 +181,7 @@ class FlatBottomSilo:
         viscosity_max, ramp_viscosity_max = a["viscosity_max"], a["ramp_viscosity_max"]
         grading, grading_z = a["grading"], a["grading_z"]
         n_o, n_w, n_z = a["cells"]
-        self.material, self.g = m, float(g)
+        self.material, self.g, self.geometry = m, float(g), a["geometry"]
         self.radius, self.height, self.orifice_radius = float(radius), float(height), float(orifice_radius)
         self.orifice_velocity, self.inflow_theta = float(orifice_velocity), float(inflow_theta)
         self.stagnant_fraction = float(stagnant_fraction)
@@ -202,7 +208,7 @@ class FlatBottomSilo:
             lambda xi, eta: (np.interp(xi, xi_nodes, r_nodes), H * eta),
             grading_y=self.grading_z,
             cluster_y="start",
-            axisymmetric=True,
+            axisymmetric=self.geometry == "axisymmetric",
         )
         # MUMPS's null-pivot detection: without it a Newton iterate with
         # a near-singular Jacobian ends the factorisation with an error
@@ -248,7 +254,7 @@ class FlatBottomSilo:
         of this one): a level of the grid sequence."""
         level = copy.copy(self)
         k = self.cells[0] // cells[0]
-        level.grid = StructuredGrid2D(self.grid.vertices[::k, ::k], axisymmetric=True)
+        level.grid = StructuredGrid2D(self.grid.vertices[::k, ::k], axisymmetric=self.grid.axisymmetric)
         level.cells = tuple(cells)
         level.flow = self._make_flow(level.grid, self.flow.comm, self.flow.options_prefix)
         return level
@@ -263,6 +269,7 @@ class FlatBottomSilo:
     def describe(self) -> dict:
         return {
             "scene": "FlatBottomSilo",
+            "geometry": self.geometry,
             "material": self.material.as_dict(),
             "radius": self.radius,
             "height": self.height,
@@ -518,7 +525,7 @@ class FlatBottomSilo:
         )
         rho = self.model._params["rho"]
         diag = dict(r.diagnostics)
-        diag["discharge_rate"] = 2 * math.pi * rho * self.flow.side_flux("south")
+        diag["discharge_rate"] = WHOLE[self.geometry] * rho * self.flow.side_flux("south")
         diag.update(self._stagnant(r))
         diag.update(self._loads(w, b, rho))
         diag["wall_normal_stress_max"] = float(np.max(w["normal_stress"]))
@@ -530,7 +537,9 @@ class FlatBottomSilo:
 
     def _stagnant(self, r: Result) -> dict:
         speed, vol = r["speed"], r.grid["volume"]
-        U = self.orifice_velocity * (self.orifice_radius / self.radius) ** 2
+        # The mean descent: the orifice flux over the cross-section.
+        exponent = 2 if self.geometry == "axisymmetric" else 1
+        U = self.orifice_velocity * (self.orifice_radius / self.radius) ** exponent
         limit = self.stagnant_fraction * U
         still = speed < limit
         # The zone: the slow cells connected (through faces) to the corner
@@ -552,7 +561,7 @@ class FlatBottomSilo:
         out = {
             "mean_descent_velocity": U,
             "stagnant_speed_limit": limit,
-            "stagnant_volume": 2 * math.pi * float(np.sum(vol[zone])),
+            "stagnant_volume": WHOLE[self.geometry] * float(np.sum(vol[zone])),
             "stagnant_volume_fraction": float(np.sum(vol[zone]) / np.sum(vol)),
         }
         wall_rows = np.nonzero(zone[:, -1])[0]
@@ -593,7 +602,7 @@ class FlatBottomSilo:
         bottom = float(np.sum(b["normal_stress"] * bottom_area))
         solid = b["x"] > self.orifice_radius
         return {
-            "weight": 2 * math.pi * weight,
+            "weight": WHOLE[self.geometry] * weight,
             "wall_load_fraction": wall / weight,
             "bottom_load_fraction": bottom / weight,
             "bottom_mean_normal_stress": float(
@@ -610,7 +619,14 @@ class FlatBottomSilo:
         z = w["y"]
         part = (z > 0.1 * H) & (z < 0.98 * H)
         return janssen_diagnostics(
-            z[part], w["normal_stress"][part], self.radius, rho, self.g, H, tau=w["shear_stress"][part]
+            z[part],
+            w["normal_stress"][part],
+            self.radius,
+            rho,
+            self.g,
+            H,
+            tau=w["shear_stress"][part],
+            geometry=self.geometry,
         )[0]
 
 

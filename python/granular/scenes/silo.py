@@ -42,6 +42,8 @@ from granular.flow2d.sequence import hierarchy, prolong
 from granular.result import Result
 from granular.scenes.silo_results import (
     FIT_ERRORS,
+    WALKER_HOPPERS,
+    WHOLE,
     boundary_stress_diagnostics,
     continuation_result,
     finite_fit_diagnostics,
@@ -71,6 +73,9 @@ class Silo:
     inflow_theta: theta of the material entering at the top [m^2/s^2].
     viscosity_max: cap of the Eyring viscosity in jammed zones [Pa s].
     cells: (radial, vertical) cells; grading: clustering towards the wall.
+    geometry: "axisymmetric" (default: a cylinder over a cone) or "planar"
+        (a bin of half-width R over a wedge hopper, per unit depth: rates in
+        kg/(m s), Janssen's slot and Walker's wedge in the fits).
     comm, options_prefix: MPI communicator, PETSc options prefix.
     """
 
@@ -88,6 +93,7 @@ class Silo:
         cells: Tuple[int, int] = (12, 60),
         grading: float = 1.5,
         g: float = 9.81,
+        geometry: str = "axisymmetric",
         comm=None,
         options_prefix: str = "silo_",
     ):
@@ -106,6 +112,7 @@ class Silo:
                 cells=cells,
                 grading=grading,
                 g=g,
+                geometry=geometry,
                 options_prefix=options_prefix,
             ),
         )
@@ -136,7 +143,7 @@ class Silo:
             a["g"],
         )
         nr, nz = a["cells"]
-        self.material, self.g = m, float(g)
+        self.material, self.g, self.geometry = m, float(g), a["geometry"]
         self.radius, self.cylinder_height = float(radius), float(cylinder_height)
         self.hopper_half_angle_deg, self.outlet_radius = float(hopper_half_angle_deg), float(outlet_radius)
         self.outlet_velocity, self.inflow_theta = float(outlet_velocity), float(inflow_theta)
@@ -157,7 +164,12 @@ class Silo:
         self.height = self.hopper_height + self.cylinder_height
         # Vertical cells in proportion to the two parts' heights.
         self.grid = StructuredGrid2D.mapped(
-            int(nr), int(nz), mapping, grading_x=grading, cluster_x="end", axisymmetric=True
+            int(nr),
+            int(nz),
+            mapping,
+            grading_x=grading,
+            cluster_x="end",
+            axisymmetric=self.geometry == "axisymmetric",
         )
         self.cells, self.grading = (int(nr), int(nz)), float(grading)
         self.flow = self._make_flow(self.grid, comm, options_prefix)
@@ -193,6 +205,7 @@ class Silo:
     def describe(self) -> dict:
         return {
             "scene": "Silo",
+            "geometry": self.geometry,
             "material": self.material.as_dict(),
             "radius": self.radius,
             "cylinder_height": self.cylinder_height,
@@ -435,7 +448,7 @@ class Silo:
             diagnostics=diag,
             meta={
                 "scene": self.describe(),
-                "model_level": "2D axisymmetric transient, backward-Euler steps (PETSc TS)",
+                "model_level": f"2D {self.geometry} transient, backward-Euler steps (PETSc TS)",
                 "parameters": {"ramp_time": ramp_time, "duration": duration, "steps": steps},
             },
         )
@@ -489,8 +502,9 @@ class Silo:
         )
         rho = self.model._params["rho"]
         diag = dict(r.diagnostics)
-        # Discharge: the imposed outlet flux, 2 pi per radian, times rho.
-        diag["discharge_rate"] = 2 * math.pi * rho * self.flow.side_flux("south")
+        # Discharge: the imposed outlet flux (2 pi per radian, or both halves
+        # of a planar bin), times rho.
+        diag["discharge_rate"] = WHOLE[self.geometry] * rho * self.flow.side_flux("south")
         diag["transition_height"] = self.hopper_height
         k = int(np.argmax(w["normal_stress"]))
         diag["peak_wall_normal_stress"] = float(w["normal_stress"][k])
@@ -512,7 +526,9 @@ class Silo:
         zt = self.hopper_height
         top = self.height
         cyl = (z > zt + 0.1 * self.cylinder_height) & (z < top - 0.02 * self.cylinder_height)
-        janssen, jf = janssen_diagnostics(z[cyl], sigma[cyl], self.radius, rho, self.g, top, tau=tau[cyl])
+        janssen, jf = janssen_diagnostics(
+            z[cyl], sigma[cyl], self.radius, rho, self.g, top, tau=tau[cyl], geometry=self.geometry
+        )
         out.update(janssen)
         # Hopper: distance from the (virtual) apex along the axis.
         apex = -self.outlet_radius / math.tan(math.radians(self.hopper_half_angle_deg))
@@ -523,7 +539,16 @@ class Silo:
             # The mean vertical stress entering the hopper: Janssen's at the
             # transition when the cylinder fit holds, else fitted too.
             sigma_t = None if jf is None else float(jf.vertical_stress(np.array([zt]))[0])
-            wf = fit_walker(z[hop] - apex, sigma[hop], self.hopper_half_angle_deg, zt - apex, sigma_t, rho, self.g)
+            wf = fit_walker(
+                z[hop] - apex,
+                sigma[hop],
+                self.hopper_half_angle_deg,
+                zt - apex,
+                sigma_t,
+                rho,
+                self.g,
+                hopper=WALKER_HOPPERS[self.geometry],
+            )
             out.update(
                 walker_stress_ratio=wf.stress_ratio,
                 walker_wall_friction=wf.wall_friction,

@@ -31,6 +31,16 @@ def mean_wall_friction(sigma: np.ndarray, tau: np.ndarray) -> float:
     return float(np.mean(np.abs(tau[loaded]) / sigma[loaded])) if loaded.any() else math.nan
 
 
+#: The silo scenes' geometries: Janssen's shape (analysis.fit_janssen),
+#: Walker's hopper (analysis.fit_walker), and the factor from the solved
+#: half (per radian axisymmetric, one side of the mid-plane planar) to the
+#: whole silo (planar: per unit depth).
+GEOMETRIES = ("axisymmetric", "planar")
+JANSSEN_SHAPES = {"axisymmetric": "cylinder", "planar": "slot"}
+WALKER_HOPPERS = {"axisymmetric": "cone", "planar": "wedge"}
+WHOLE = {"axisymmetric": 2 * math.pi, "planar": 2.0}
+
+
 def janssen_diagnostics(
     z: np.ndarray,
     sigma: np.ndarray,
@@ -39,6 +49,7 @@ def janssen_diagnostics(
     g: float,
     z_top: float,
     tau: Optional[np.ndarray] = None,
+    geometry: str = "axisymmetric",
 ) -> Tuple[dict, Optional[JanssenFit]]:
     """fit_janssen on the compressed wall points given (a tensile top layer
     is left out), as janssen_* diagnostics: K and mu_w fitted together, and
@@ -46,20 +57,22 @@ def janssen_diagnostics(
     difference, so its wall and vertical stresses agree, and K fixed keeps K
     and mu_w from trading off); with the wall shear stresses tau,
     janssen_wall_mean_friction, the wall's own mean |tau| / sigma_n over the
-    same points. Returns the free fit too (None, with janssen_error saying
-    why, when it failed)."""
+    same points; ``geometry`` "axisymmetric" (a cylinder of that radius) or
+    "planar" (a slot of that half-width). Returns the free fit too (None,
+    with janssen_error saying why, when it failed)."""
+    shape = JANSSEN_SHAPES[geometry]
     loaded = sigma > 0
     z, sigma = z[loaded], sigma[loaded]
     out: dict = {"janssen_points": int(z.size)}
     if tau is not None:
         out["janssen_wall_mean_friction"] = mean_wall_friction(sigma, tau[loaded])
     try:
-        k1 = fit_janssen(z, sigma, radius, rho, g, z_top=z_top, stress_ratio=1.0)
+        k1 = fit_janssen(z, sigma, radius, rho, g, z_top=z_top, geometry=shape, stress_ratio=1.0)
         out.update(janssen_k1_wall_friction=k1.wall_friction, janssen_k1_residual_rms=k1.residual_rms)
     except FIT_ERRORS as err:
         out["janssen_k1_error"] = str(err)
     try:
-        jf = fit_janssen(z, sigma, radius, rho, g, z_top=z_top)
+        jf = fit_janssen(z, sigma, radius, rho, g, z_top=z_top, geometry=shape)
     except FIT_ERRORS as err:
         out["janssen_error"] = str(err)
         return out, None
@@ -185,12 +198,18 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
     diag["solve_time"] = elapsed
     meta = dict(r.meta)
     meta["scene"] = scene
-    meta["model_level"] = "2D axisymmetric incompressible granular-temperature model (MODELS 2.5)"
+    meta["model_level"] = (
+        f"2D {scene.get('geometry', 'axisymmetric')} incompressible granular-temperature model (MODELS 2.5)"
+    )
     meta["solver_statistics"] = with_levels({"ramp": steps, "time": elapsed}, r)
     return Result(fields=fields, grid=r.grid, diagnostics=diag, meta=meta)
 
 
 __all__ = [
+    "GEOMETRIES",
+    "JANSSEN_SHAPES",
+    "WALKER_HOPPERS",
+    "WHOLE",
     "janssen_diagnostics",
     "continuation_result",
     "boundary_stress_diagnostics",
