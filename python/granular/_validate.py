@@ -932,6 +932,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "surface_temperature": Real(0.0, 1e6, lo_open=False, hi_open=False, unit="m^2/s^2"),
         "regularization": REGULARIZATION,
         "temperature_floor": Real(0.0, 1e6, lo_open=False, hi_open=False, unit="m^2/s^2"),
+        "temperature_function": TEMPERATURE_FUNCTION,
     },
     "ShearCellProfile": {
         "material": MATERIAL,
@@ -975,6 +976,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "grading": GRADING,
         "g": GRAVITY,
         "geometry": Choice(("axisymmetric", "planar")),
+        "outlet": Choice(("imposed", "free")),
         "options_prefix": Text(empty=True),
     },
     "FlatBottomSilo": {
@@ -995,6 +997,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "stagnant_fraction": Real(0.0, 1.0),
         "g": GRAVITY,
         "geometry": Choice(("axisymmetric", "planar")),
+        "outlet": Choice(("imposed", "free")),
         "options_prefix": Text(empty=True),
     },
     "SiloDischarge": {

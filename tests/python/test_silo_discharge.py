@@ -161,3 +161,12 @@ def test_bad_input_named():
 
 def test_exported():
     assert granular.SiloDischarge is SiloDischarge
+
+
+def test_temperature_silos_refuse_a_free_outlet_and_name_the_scene_that_has_one():
+    for scene in (granular.Silo, granular.FlatBottomSilo):
+        with pytest.raises(ValueError, match="SiloDischarge") as info:
+            scene(cells=(8, 40) if scene is granular.Silo else (2, 6, 40), outlet="free")
+        assert "does not sustain a free discharge" in str(info.value)
+        with pytest.raises(ValueError, match="outlet"):
+            scene(outlet="open")

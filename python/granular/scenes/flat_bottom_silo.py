@@ -43,6 +43,7 @@ from granular.flow2d.grid import graded_points
 from granular.flow2d.sequence import prolong
 from granular.result import Result
 from granular.scenes.silo_results import (
+    FREE_OUTLET_REFUSED,
     WHOLE,
     boundary_stress_diagnostics,
     continuation_result,
@@ -105,6 +106,9 @@ class FlatBottomSilo:
     stagnant_fraction: a cell is stagnant where its speed is below this
         fraction of the mean descent velocity of the cylinder, U = V
         (R_o/R)^2 (default 0.01; see :meth:`solve`).
+    outlet: "imposed" (default, the only one this model takes: "free" is
+        refused with the evidence; granular.SiloDischarge predicts the rate
+        of a free discharge with mu(I)).
     geometry: "axisymmetric" (default: a cylinder) or "planar" (a bin of
         half-width R with a slot orifice of half-width R_o, per unit depth:
         rates in kg/(m s), the mean descent V R_o / R, Janssen's slot).
@@ -128,6 +132,7 @@ class FlatBottomSilo:
         stagnant_fraction: float = 0.01,
         g: float = 9.81,
         geometry: str = "axisymmetric",
+        outlet: str = "imposed",
         comm=None,
         options_prefix: str = "flat_silo_",
     ):
@@ -148,9 +153,12 @@ class FlatBottomSilo:
                 stagnant_fraction=stagnant_fraction,
                 g=g,
                 geometry=geometry,
+                outlet=outlet,
                 options_prefix=options_prefix,
             ),
         )
+        if a["outlet"] == "free":
+            raise ValueError(FREE_OUTLET_REFUSED)
         m = _v.material(material)
         if not m.temperature:
             raise ValueError(f"material {m.name!r} has no granular-temperature constants (MODELS 2.5)")

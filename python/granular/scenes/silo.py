@@ -41,6 +41,7 @@ from granular.flow2d.grid import hopper_mapping
 from granular.flow2d.sequence import hierarchy, prolong
 from granular.result import Result
 from granular.scenes.silo_results import (
+    FREE_OUTLET_REFUSED,
     FIT_ERRORS,
     WALKER_HOPPERS,
     WHOLE,
@@ -73,6 +74,9 @@ class Silo:
     inflow_theta: theta of the material entering at the top [m^2/s^2].
     viscosity_max: cap of the Eyring viscosity in jammed zones [Pa s].
     cells: (radial, vertical) cells; grading: clustering towards the wall.
+    outlet: "imposed" (default, the only one this model takes: "free" is
+        refused with the evidence; granular.SiloDischarge predicts the rate
+        of a free discharge with mu(I)).
     geometry: "axisymmetric" (default: a cylinder over a cone) or "planar"
         (a bin of half-width R over a wedge hopper, per unit depth: rates in
         kg/(m s), Janssen's slot and Walker's wedge in the fits).
@@ -94,6 +98,7 @@ class Silo:
         grading: float = 1.5,
         g: float = 9.81,
         geometry: str = "axisymmetric",
+        outlet: str = "imposed",
         comm=None,
         options_prefix: str = "silo_",
     ):
@@ -113,9 +118,12 @@ class Silo:
                 grading=grading,
                 g=g,
                 geometry=geometry,
+                outlet=outlet,
                 options_prefix=options_prefix,
             ),
         )
+        if a["outlet"] == "free":
+            raise ValueError(FREE_OUTLET_REFUSED)
         m = _v.material(material)
         if not m.temperature:
             raise ValueError(f"material {m.name!r} has no granular-temperature constants (MODELS 2.5)")

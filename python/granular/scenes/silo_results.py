@@ -41,6 +41,16 @@ WALKER_HOPPERS = {"axisymmetric": "cone", "planar": "wedge"}
 WHOLE = {"axisymmetric": 2 * math.pi, "planar": 2.0}
 
 
+#: Why the granular-temperature silos keep an imposed outlet (measured:
+#: docs/scenes/silo_discharge.rst).
+FREE_OUTLET_REFUSED = (
+    "outlet = 'free': the granular-temperature model does not sustain a free discharge at these constants "
+    "(opened from the imposed-velocity state, the Table 3.1 silo's rate falls from 0.061 to 0.010 kg/s over "
+    "11 s with no sign of levelling off: the cold inflow sits at the viscosity cap); for a predicted discharge "
+    "rate use granular.SiloDischarge (mu(I) with inertia, flat-bottomed or a hopper, planar or axisymmetric)"
+)
+
+
 def janssen_diagnostics(
     z: np.ndarray,
     sigma: np.ndarray,
@@ -206,6 +216,7 @@ def continuation_result(r: Result, fields: dict, diag: dict, steps: List[dict], 
 
 
 __all__ = [
+    "FREE_OUTLET_REFUSED",
     "GEOMETRIES",
     "JANSSEN_SHAPES",
     "WALKER_HOPPERS",
