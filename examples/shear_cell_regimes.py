@@ -18,9 +18,14 @@ d sigma_zz/dz = -rho g decide where the layer shears:
      thin layer under the top wall;
   B  frictionless sidewalls, light load, 50 Pa: sigma_zx is uniform, the
      ratio rises towards the lightly loaded top and the shear goes there;
-  C  frictionless sidewalls, heavy load, 1e5 Pa: the ratio is nearly
-     uniform and the shear spreads over a quarter of the depth.
-The decay length (e-folding length of u/V from a log-linear fit) is swept
+  C  frictionless sidewalls, a very heavy load and fast shear, 1e6 Pa and
+     V = 10 m/s: the ratio is nearly uniform and so is the shear (each
+     third of the depth carries a third of it). At 1e5 Pa and 0.1 m/s the
+     same walls still shear only the top quarter (labelled B).
+The regimes are told apart by where the shear is (the scene's
+``regime``: the shares of the velocity difference in the thirds of the
+depth, diagnostics shear_fraction_*).
+The decay length (of the shear rate, fitted over its decaying part only) is swept
 against the top pressure, 20 Pa to 1e5 Pa, with and without sidewall
 friction; the regime diagnosed at each point is marked. The thin top layer
 of regime B needs a fine grid: 12800 cells (the length within a few %;
@@ -54,15 +59,15 @@ W, H, V = 10 * D, 45 * D, 0.1
 SIDEWALL = rheology.SaturatingWallFriction(0.5, 0.01, 1.0)
 TEMPERATURE = {"rho": BEADS.rho_p * 0.6, "eta_0": 1.0, "k_0": 1.0, "theta_star": 10.0, "mu": 0.4}  # assumed
 REGIMES = {
-    "A": ("sidewall friction, 500 Pa", 500.0, SIDEWALL),
-    "B": ("frictionless sidewalls, 50 Pa", 50.0, None),
-    "C": ("frictionless sidewalls, 1e5 Pa", 1e5, None),
+    "A": ("sidewall friction, 500 Pa", 500.0, SIDEWALL, V),
+    "B": ("frictionless sidewalls, 50 Pa", 50.0, None, V),
+    "C": ("frictionless, 1e6 Pa, 10 m/s", 1e6, None, 10.0),
 }
 
 
-def cell(pressure, sidewall, cells):
+def cell(pressure, sidewall, cells, velocity=V):
     return granular.ShearCellProfile(
-        BEADS, height=H, gap=W, velocity=V, pressure=pressure, sidewall=sidewall, cells=cells
+        BEADS, height=H, gap=W, velocity=velocity, pressure=pressure, sidewall=sidewall, cells=cells
     ).solve()
 
 
@@ -112,7 +117,7 @@ def plot(runs, warm, pressures, lengths, path):
     fig, ((a, b), (c, e)) = plt.subplots(2, 2, figsize=(11, 8.5))
     for (key, r), color in zip(runs.items(), ("C0", "C1", "C2")):
         label = f"{key}: {REGIMES[key][0]}"
-        z, u = r["z"] / D, r["u"] / V
+        z, u = r["z"] / D, r["u"] / REGIMES[key][3]
         a.plot(z, u, color=color, label=label)
         b.semilogy(z[u > 0], u[u > 0], color=color, label=label)
         c.plot(z, r["mu_star"], color=color, label=label)
@@ -174,7 +179,7 @@ def main():
     args, _ = parser.parse_known_args()
     comm, out = MPI.COMM_WORLD, Path(args.out)
     cells = 1600 if args.quick else 12800
-    runs = {key: cell(P, sidewall, cells) for key, (_, P, sidewall) in REGIMES.items()}
+    runs = {key: cell(P, sidewall, cells, velocity) for key, (_, P, sidewall, velocity) in REGIMES.items()}
     files = [r.save(out / f"regime_{key}.h5", comm=comm) for key, r in runs.items()]
     warm = temperature_cell(REGIMES["A"][1], cells // 8)
     files.append(warm.save(out / "temperature_A.h5", comm=comm))

@@ -232,7 +232,7 @@ def check_shear_cell_output(out: Path, stdout: str):
     assert sorted(p.name for p in out.iterdir()) == sorted(files)
     assert (out / "shear_cell_regimes.png").stat().st_size > 10_000
     results = {}
-    for key, (pressure, friction) in zip("ABC", ((500.0, True), (50.0, False), (1e5, False))):
+    for key, (pressure, friction) in zip("ABC", ((500.0, True), (50.0, False), (1e6, False))):
         r = granular.load(out / f"regime_{key}.h5")
         scene, g = r.meta["scene"], r.diagnostics
         assert scene["scene"] == "ShearCellProfile" and scene["pressure"] == pytest.approx(pressure)
@@ -241,9 +241,17 @@ def check_shear_cell_output(out: Path, stdout: str):
         assert scene["gap"] == pytest.approx(10 * 0.004) and scene["height"] == pytest.approx(45 * 0.004)
         assert g["regime"] == key
         z, u = r["z"], r["u"]
-        assert u[0] == pytest.approx(0.1) and abs(u[-1]) < 1e-8 and np.all(np.diff(u) <= 1e-12)
+        assert u[0] == pytest.approx(10.0 if key == "C" else 0.1) and abs(u[-1]) < 1e-8 and np.all(np.diff(u) <= 1e-12)
         np.testing.assert_allclose(r["mu_star"], r["sigma_zx"] / r["sigma_zz"], rtol=1e-12)
-        assert 0 < g["decay_length"] < math.inf and z[-1] == pytest.approx(45 * 0.004)
+        # B: the shear rate under the light top is singular, not exponential
+        # (no fit); C: uniform shear, no decay within the depth.
+        if key == "A":
+            assert 0 < g["decay_length"] < math.inf
+        elif key == "B":
+            assert g["decay_length"] == math.inf
+        else:
+            assert g["decay_length"] > 5 * 0.18
+        assert z[-1] == pytest.approx(45 * 0.004)
         results[key] = r
     a, b, c = (results[k].diagnostics for k in "ABC")
     assert a["stress_ratio_slope"] < 0 < b["stress_ratio_slope"]

@@ -43,9 +43,14 @@ def test_three_regimes():
     assert a["regime"] == "A" and a["stress_ratio_slope"] < 0 and a["shear_peak_height"] < 0.1 * H
     # B: no sidewall friction, light load: the ratio rises, shear at the top.
     assert b["regime"] == "B" and b["stress_ratio_slope"] > 0 and b["shear_peak_height"] > 0.9 * H
-    # C: heavy load: nearly uniform ratio, the shear spreads over more depth.
-    assert c["regime"] == "C" and c["sheared_fraction"] > 5 * b["sheared_fraction"]
-    assert c["decay_length"] > b["decay_length"] > a["decay_length"] > 0
+    # Heavy load: nearly uniform ratio, the shear spreads over more depth but
+    # stays in the top quarter: by where the shear is, B (uniform shear, C:
+    # test_shear_cell_regimes.py).
+    assert c["regime"] == "B" and c["sheared_fraction"] > 5 * b["sheared_fraction"]
+    assert c["stress_ratio_slope"] < b["stress_ratio_slope"] and c["shear_fraction_top_third"] > 0.99
+    # The decay away from the shear peak: a wider band under the heavy load;
+    # under the light top the shear rate is singular, not exponential.
+    assert c["decay_length"] > a["decay_length"] > 0 and b["decay_length"] == float("inf")
 
 
 def test_frictionless_sidewalls_keep_the_shear_stress():

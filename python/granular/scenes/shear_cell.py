@@ -22,37 +22,182 @@ from granular.scenes.profiles import wall_diagnostics
 MODELS = tuple(m for m in _v.SCENES["ShearCellProfile"]["model"].choices if m != "auto")
 
 
-def decay_length(z, u, V) -> float:
-    """e-folding length of u(z)/V from a log-linear fit over the part of the
-    profile where 0.02 < u/V < 0.98; inf if fewer than 3 points qualify."""
-    s = np.asarray(u) / V
-    ok = (s > 0.02) & (s < 0.98)
-    if ok.sum() < 3:
-        return math.inf
-    slope = np.polyfit(np.asarray(z)[ok], np.log(s[ok]), 1)[0]
-    return float(-1.0 / slope) if slope < 0 else math.inf
+#: The decay fit ends where the shear rate has fallen to this fraction of
+#: its peak (the plug, or the creep and the noise level below it).
+DECAY_FLOOR = 1e-3
+#: Largest rms deviation of log(shear rate) from the fitted line over the
+#: fit range: the fit stops where the decay stops being exponential.
+DECAY_LINEARITY = 0.05
+#: Regime C: every third of the height carries within this much of 1/3 of
+#: the shear (a linear velocity profile carries 1/3 in each).
+UNIFORM_SHEAR_TOLERANCE = 0.1
+
+
+def half_peak(z, shear_rate, bottom: bool) -> int:
+    """Index of the largest shear rate in the bottom (or top) half of the
+    height, mid-height included."""
+    z = np.asarray(z, dtype=float)
+    gd = np.abs(np.asarray(shear_rate, dtype=float))
+    mid = 0.5 * (z[0] + z[-1])
+    half = np.flatnonzero(z <= mid if bottom else z >= mid)
+    return int(half[np.argmax(gd[half])])
+
+
+def decay_fit(z, u, V, shear_rate=None) -> dict:
+    """Exponential decay of the shear away from the wall that takes most of
+    it.
+
+    The fit is log-linear in the shear rate ``gd`` (``-du/dz`` from ``u``
+    when ``shear_rate`` is None). It starts at the shear-rate peak of the
+    half of the height that carries more of the velocity difference
+    u(bottom) - u(top) (the bottom half on a tie) and runs into the cell:
+    upward from the bottom half's peak, downward from the top half's. It
+    covers the decaying part only: it ends before ``gd`` falls to
+    DECAY_FLOOR of the peak (the plug, or the creep below it), where ``gd``
+    rises again, and before the rms deviation of ``log gd`` from the line
+    exceeds DECAY_LINEARITY (the decay is no longer exponential). For
+    ``u = u_p + (V - u_p) exp(-z/l)`` the length found is ``l``, whatever the
+    plug's velocity ``u_p``. ``V`` (the moving wall's velocity) is kept for
+    the signature of :func:`decay_length`; the fit does not depend on it.
+
+    Returns length (the e-folding length [m]; inf when fewer than 3 points
+    qualify or the shear does not decay), fit_from (z of the peak, where
+    the fit starts), fit_to (z of its last point), points (0 without a fit;
+    fit_from = fit_to then) and rms (the rms deviation of log gd)."""
+    z = np.asarray(z, dtype=float)
+    u = np.asarray(u, dtype=float)
+    gd = np.abs(-np.gradient(u, z) if shear_rate is None else np.asarray(shear_rate, dtype=float))
+    upward = shear_fractions(z, u)["shear_fraction_bottom_half"] >= 0.5 or not u[0] > u[-1]
+    k0 = half_peak(z, gd, bottom=upward)
+    peak = float(gd[k0])
+    none = {"length": math.inf, "fit_from": float(z[k0]), "fit_to": float(z[k0]), "points": 0, "rms": 0.0}
+    if not (peak > 0 and math.isfinite(peak)):
+        return none
+    idx = np.arange(k0, z.size) if upward else np.arange(k0, -1, -1)
+    g = gd[idx]
+    below = np.flatnonzero(g <= DECAY_FLOOR * peak)
+    end = int(below[0]) if below.size else g.size
+    rising = np.flatnonzero(np.diff(g[:end]) > 0)
+    if rising.size:
+        end = int(rising[0]) + 1
+    if end < 3:
+        return none
+    idx = idx[:end]
+    # Distance from the peak over the cell's height, log gd from its peak
+    # value: sums of order one.
+    x = np.abs(z[idx] - z[k0]) / (z[-1] - z[0])
+    y = np.log(gd[idx] / peak)
+    # Weighted by the length each point stands for: a graded grid does not
+    # weigh its clustered points more.
+    dx = np.diff(x)
+    w = 0.5 * (np.concatenate(([0.0], dx)) + np.concatenate((dx, [0.0])))
+    # Least squares over every window idx[:k + 1] at once (running sums).
+    S, Sx, Sxx, Sy, Sxy, Syy = (np.cumsum(a) for a in (w, w * x, w * x * x, w * y, w * x * y, w * y * y))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (S * Sxy - Sx * Sy) / (S * Sxx - Sx**2)
+        icpt = (Sy - slope * Sx) / S
+        rss = Syy - 2 * icpt * Sy - 2 * slope * Sxy + icpt**2 * S + 2 * icpt * slope * Sx + slope**2 * Sxx
+        rms = np.sqrt(np.maximum(rss, 0.0) / S)
+    k = np.arange(end)
+    bad = np.flatnonzero((k >= 2) & ~(rms <= DECAY_LINEARITY))
+    last = int(bad[0]) - 1 if bad.size else end - 1
+    if last < 2:
+        return none
+    b = slope[last] / (z[-1] - z[0])  # d log gd / d(distance from the peak)
+    return {
+        "length": float(-1.0 / b) if b < 0 else math.inf,
+        "fit_from": float(z[idx[0]]),
+        "fit_to": float(z[idx[last]]),
+        "points": last + 1,
+        "rms": float(rms[last]),
+    }
+
+
+def decay_length(z, u, V, shear_rate=None) -> float:
+    """e-folding length of the shear's decay away from its peak
+    (:func:`decay_fit`); inf if there is no exponential decay to fit."""
+    return decay_fit(z, u, V, shear_rate)["length"]
+
+
+def shear_fractions(z, u) -> dict:
+    """Where the shear is: the fraction of the velocity difference across
+    the cell, u(bottom) - u(top), taken up in the bottom, middle and top
+    thirds of the height and in the bottom half (shear_fraction_bottom_third,
+    _middle_third, _top_third, _bottom_half); all 0 if the cell does not
+    shear."""
+    z = np.asarray(z, dtype=float)
+    u = np.asarray(u, dtype=float)
+    total, L = float(u[0] - u[-1]), float(z[-1] - z[0])
+
+    def part(a: float, b: float) -> float:
+        if not total > 0:
+            return 0.0
+        return float((np.interp(z[0] + a * L, z, u) - np.interp(z[0] + b * L, z, u)) / total)
+
+    return {
+        "shear_fraction_bottom_third": part(0.0, 1.0 / 3.0),
+        "shear_fraction_middle_third": part(1.0 / 3.0, 2.0 / 3.0),
+        "shear_fraction_top_third": part(2.0 / 3.0, 1.0),
+        "shear_fraction_bottom_half": part(0.0, 0.5),
+    }
+
+
+def classify(fractions: dict, bottom_peak_height: float, z0: float, H: float) -> str:
+    """The regime from where the shear is (:func:`shear_fractions`): "C"
+    when it is spread nearly evenly (each third of the height carries
+    within UNIFORM_SHEAR_TOLERANCE of 1/3 of it); else "A" when it is
+    localised at the moving bottom (more than half of it in the bottom half,
+    and the largest shear rate of the bottom half, at bottom_peak_height,
+    in the bottom third); else "B" (localised elsewhere: at the top, or in a
+    band away from the bottom). A thin, strongly sheared layer under a
+    lightly loaded top does not make an A profile B: the shear rate's peak
+    is looked for in the bottom half only."""
+    thirds = (
+        fractions["shear_fraction_bottom_third"],
+        fractions["shear_fraction_middle_third"],
+        fractions["shear_fraction_top_third"],
+    )
+    if all(abs(f - 1.0 / 3.0) <= UNIFORM_SHEAR_TOLERANCE for f in thirds):
+        return "C"
+    if fractions["shear_fraction_bottom_half"] > 0.5 and bottom_peak_height - z0 < H / 3.0:
+        return "A"
+    return "B"
 
 
 def profile_diagnostics(z, ratio, gd, u, V, H, sigma_zx, sigma_zz, I, rho) -> dict:
     """Where the cell shears: stress_ratio_slope (mean d(sigma_zx/sigma_zz)/dz),
-    shear_peak_height, sheared_fraction, decay_length and the regime ("A"
-    ratio largest in the lower half, "B" in the upper, "C" nearly uniform:
-    relative spread below 10 %); shear_band_width(_95), slip_velocity,
+    shear_peak_height, sheared_fraction; the shear fractions of
+    :func:`shear_fractions` (shear_fraction_bottom_third, _middle_third,
+    _top_third, _bottom_half: parts of the velocity difference u(0) - u(H)),
+    shear_peak_height_bottom_half (z of the largest shear rate below
+    mid-height) and the regime they give (:func:`classify`: "A" shear
+    localised at the moving bottom, more than half of it in the bottom half
+    and the bottom half's shear-rate peak in the bottom third; "B"
+    localised elsewhere; "C" nearly uniform, each third carrying
+    1/3 +- UNIFORM_SHEAR_TOLERANCE); decay_length from the
+    fit of :func:`decay_fit` over the decaying part only, with its range
+    decay_fit_from, decay_fit_to (z of its first and last point),
+    decay_fit_points and decay_fit_rms; shear_band_width(_95), slip_velocity,
     slip_length from the moving wall (profiles.wall_diagnostics); flow_rate
     (rho int u dz, per unit width of the gap), wall_shear_stress and
     wall_normal_stress at the moving wall, I_min/I_max (sheared part)."""
     slope = float(np.polyfit(z, ratio, 1)[0])
-    # The ratio need not be monotone (sidewall friction lowers it, the light
-    # top raises it again): classify by its spread and by where it is
-    # largest, which is where the shear concentrates.
-    spread = (ratio.max() - ratio.min()) / max(abs(ratio).max(), 1e-300)
-    regime = "C" if spread < 0.1 else ("A" if z[int(np.argmax(ratio))] < 0.5 * H else "B")
+    peak = float(z[int(np.argmax(gd))])
+    fractions = shear_fractions(z, u)
+    bottom_peak = float(z[half_peak(z, gd, bottom=True)])
+    fit = decay_fit(z, u, V, gd)
     out = {
         "stress_ratio_slope": slope,
-        "shear_peak_height": float(z[int(np.argmax(gd))]),
+        "shear_peak_height": peak,
         "sheared_fraction": float(np.mean(gd > 0)),
-        "decay_length": decay_length(z, u, V),
-        "regime": regime,
+        "decay_length": fit["length"],
+        "regime": classify(fractions, bottom_peak, float(z[0]), H),
+        **fractions,
+        "shear_peak_height_bottom_half": bottom_peak,
+        "decay_fit_from": fit["fit_from"],
+        "decay_fit_to": fit["fit_to"],
+        "decay_fit_points": fit["points"],
+        "decay_fit_rms": fit["rms"],
     }
     # From the moving bottom wall, in its frame: V - u rises from 0 (both
     # walls are rough: no slip).
@@ -80,9 +225,13 @@ class ShearCellProfile:
     mu* = sigma_zx/sigma_zz, are shot from the bottom on the unknown bottom
     shear stress until the top is at rest. Strong sidewall friction
     localises the shear at the bottom (regime A: sigma_zx/sigma_zz falls
-    with height); no sidewall friction and a light load localise it at the
-    top (regime B: the ratio rises); a heavy load makes the ratio nearly
-    uniform and spreads the shear (regime C).
+    with height, the velocity decays upward from the moving wall); no
+    sidewall friction and a light load localise it at the top (regime B:
+    the ratio rises); a heavy load makes the ratio nearly uniform and
+    spreads the shear (regime C, uniform shear when the ratio's variation
+    over the height is small against mu(I) - mu_s). The diagnosed regime
+    is read from where the shear is, not from the ratio
+    (:func:`classify`).
 
     Parameters
     ----------
@@ -202,9 +351,17 @@ class ShearCellProfile:
         mu_star, I, shear_rate, sidewall_shear and diagnostics
         bottom_shear_stress, top_shear_stress, stress_ratio_slope (mean
         d(sigma_zx/sigma_zz)/dz), shear_peak_height (z of the largest shear
-        rate), sheared_fraction, static_from, decay_length, regime ("A"
-        ratio falling with height, "B" rising, "C" nearly uniform: relative
-        change below 10 %)."""
+        rate), sheared_fraction, static_from, the shear fractions
+        shear_fraction_bottom_third, _middle_third, _top_third,
+        _bottom_half (parts of the velocity difference u(0) - u(H)), regime
+        (from them, :func:`classify`: "A" more than half of the shear in the
+        bottom half and the bottom half's shear-rate peak in the bottom
+        third, shear_peak_height_bottom_half, "C" each third carrying
+        1/3 +- UNIFORM_SHEAR_TOLERANCE of it, "B" otherwise), decay_length
+        (the e-folding length of the shear rate away from its peak, fitted
+        over the decaying, log-linear part only: :func:`decay_fit`) with the
+        fit's range decay_fit_from, decay_fit_to [m], decay_fit_points and
+        decay_fit_rms, and the rest of :func:`profile_diagnostics`."""
         if self.model == "auto":
             from granular.advisor import solve_auto  # here: the advisor imports the scenes
 
@@ -261,4 +418,4 @@ class ShearCellProfile:
         )
 
 
-__all__ = ["ShearCellProfile", "decay_length"]
+__all__ = ["ShearCellProfile", "classify", "decay_fit", "decay_length", "half_peak", "shear_fractions"]
