@@ -70,7 +70,10 @@ class VerticalChute:
         the level of theta (MODELS 2.5). Then solve(flow_rate=...) finds the
         pressure; solve(pressure=...) has no steady state above the largest
         alpha = mu p/tau_wall of the family and two below it, the cold and
-        the hot runaway root (granular.scenes.temperature_slot).
+        the hot runaway root (granular.scenes.temperature_slot); the
+        diagnostics give the family's alpha_max and where it is
+        (alpha_max_edge_temperature, alpha_max_flow_rate, alpha_max_pressure)
+        and the state's theta_w (edge_temperature).
     temperature_root: "cold" (default) or "hot": the root taken at an
         imposed pressure with an insulated wall.
     regularization: granular_temperature model: the viscosity cap (default
@@ -405,6 +408,8 @@ class VerticalChute:
             "continuation_steps": s["continuation_steps"],
             "solve_time": elapsed,
         }
+        if insulated:  # the family: alpha_max and where it is (theta_w, flow rate, pressure)
+            diag.update(s["family"], edge_temperature=float(s["edge_temperature"]))
         rho = self.eyring.rho
         I = s["shear_rate"] * self.material.d / np.sqrt(pressure / rho)
         sheared = s["shear_rate"] > 0
