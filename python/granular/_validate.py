@@ -924,7 +924,7 @@ SCENES: Dict[str, Dict[str, Spec]] = {
         "slip_length_factor": SLIP_LENGTH_FACTOR,
         "solid_fraction": SOLID_FRACTION,
         "g": GRAVITY,
-        "cells": CELLS,
+        "cells": Maybe(CELLS),
         "grading": GRADING,
         "base_energy": Choice(("insulated", "fixed")),
         "surface_energy": Choice(("insulated", "fixed")),

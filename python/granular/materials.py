@@ -27,6 +27,7 @@ from granular.rheology import (
     PhiClosure,
     PowerLawTemperatureFunction,
     Regularization,
+    TemperatureFunction,
     YieldStressModel,
 )
 
@@ -99,12 +100,7 @@ class Material:
                 "temperature",
                 self._table("temperature", self.temperature, _v.MATERIAL_TEMPERATURE, tuple(_v.MATERIAL_TEMPERATURE)),
             )
-            ys = self._table("yield_stress", self.yield_stress, _v.MATERIAL_YIELD_STRESS, ("mu_y", "mu"))
-            if ys and not ys["mu"] > ys["mu_y"]:
-                raise ValueError(
-                    f"yield_stress: mu = {ys['mu']!r} is outside its valid range (mu_y, inf) = ({ys['mu_y']!r}, inf)"
-                )
-            object.__setattr__(self, "yield_stress", ys)
+            object.__setattr__(self, "yield_stress", self._yield_stress_table(self.yield_stress))
             if (
                 isinstance(self.assumed, str)
                 or not isinstance(self.assumed, (tuple, list))
@@ -112,6 +108,34 @@ class Material:
             ):
                 raise _v.wrong_type("assumed", self.assumed, "a tuple of field names")
             object.__setattr__(self, "assumed", tuple(self.assumed))
+        except ValueError as err:
+            raise type(err)(f"material {self.name!r}: {err}") from None
+
+    @classmethod
+    def _yield_stress_table(cls, value) -> dict:
+        """The checked yield-stress constants (mu_y, mu, optionally eta_0,
+        k_0; mu > mu_y). f(T) is no material constant: it is told apart."""
+        if isinstance(value, dict) and "f" in value:
+            raise ValueError(
+                "yield_stress['f']: f(T) is not a material constant; the constants are "
+                f"{', '.join(_v.MATERIAL_YIELD_STRESS)}. Pass f to the scene as temperature_function=... "
+                "(InclinedChute) or to Material.yield_stress_model(f=...), a granular.rheology.TemperatureFunction"
+            )
+        ys = cls._table("yield_stress", value, _v.MATERIAL_YIELD_STRESS, ("mu_y", "mu"))
+        if ys and not ys["mu"] > ys["mu_y"]:
+            raise ValueError(
+                f"yield_stress: mu = {ys['mu']!r} is outside its valid range (mu_y, inf) = ({ys['mu_y']!r}, inf)"
+            )
+        return ys
+
+    def yield_stress_constants(self) -> dict:
+        """A checked copy of the yield-stress table (mu_y, mu and any of
+        eta_0, k_0). The table is a plain dict that may have been changed
+        since the Material was made: it is checked again, and a key that is
+        unknown or holds something other than a number raises ValueError
+        (ParameterTypeError) naming ``yield_stress[key]``."""
+        try:
+            return self._yield_stress_table(self.yield_stress)
         except ValueError as err:
             raise type(err)(f"material {self.name!r}: {err}") from None
 
@@ -195,15 +219,24 @@ class Material:
             )
         return EyringTemperatureModel(d=self.d, regularization=regularization, **self.temperature)
 
-    def yield_stress_model(self, regularization: Optional[Regularization] = None, g: float = 9.81) -> YieldStressModel:
+    def yield_stress_model(
+        self,
+        regularization: Optional[Regularization] = None,
+        g: float = 9.81,
+        f: Optional[TemperatureFunction] = None,
+    ) -> YieldStressModel:
+        """The yield-stress model of this material (rho = rho_p) with f(T)
+        = `f`, by default the DEM fit for its d, g and eta_0."""
         self._need("d", "rho_p")
-        if not self.yield_stress:
+        constants = self.yield_stress_constants()
+        if not constants:
             raise ValueError(
                 f"material {self.name!r} has no yield-stress constants "
                 "(material.replace(yield_stress={'mu_y': ..., 'mu': ...}))"
             )
-        f = PowerLawTemperatureFunction.dem_fitted(self.d, g)
-        return YieldStressModel(rho=self.rho_p, d=self.d, f=f, regularization=regularization, **self.yield_stress)
+        if f is None:
+            f = PowerLawTemperatureFunction.dem_fitted(self.d, g, eta_0=constants.get("eta_0", 1.0))
+        return YieldStressModel(rho=self.rho_p, d=self.d, f=f, regularization=regularization, **constants)
 
     def wall_friction(self, surface: Optional[str] = None) -> float:
         """Wall friction coefficient tan(angle) for a named wall surface (the

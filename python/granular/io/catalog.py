@@ -22,6 +22,9 @@ Written as TOML tables rather than objects:
   ``{law = "SaturatingWallFriction", mu_inf = ..., c = ..., zeta = ...}``
   for ConstantWallFriction, SaturatingWallFriction, GeneralizedWallLaw or
   TabulatedWallLaw (arrays ``v``, ``mu``, optional ``theta``).
+* ``temperature_function`` (InclinedChute, yield-stress f(T)): a table
+  ``{law = "PowerLawTemperatureFunction", prefactor = ..., exponent = ...,
+  T_ref = ...}`` or ``{law = "BagnoldTemperatureFunction", T_ref = ...}``.
 * ``regularization``: a table ``{gd_min = ..., eta_max = ..., cap_form =
   "hard"}``; ``gas`` (MovingBed): a table ``{eta_g = ..., rho_g = ..., d =
   ...}`` (an ErgunLaw).
@@ -208,8 +211,25 @@ GAS = Field(
     Table(law_fields("ErgunLaw", rheology.ErgunLaw), what="a gas table (Ergun's law)"),
     build=lambda v: rheology.ErgunLaw(**v),
 )
+TEMPERATURE_FUNCTIONS: Dict[str, Callable[..., Any]] = {
+    "PowerLawTemperatureFunction": rheology.PowerLawTemperatureFunction,
+    "BagnoldTemperatureFunction": rheology.BagnoldTemperatureFunction,
+}
+TEMPERATURE_FUNCTION = Field(
+    Tagged(
+        "law",
+        {name: law_fields(name, cls) for name, cls in TEMPERATURE_FUNCTIONS.items()},
+        what="a temperature-function table",
+    ),
+    build=lambda v: TEMPERATURE_FUNCTIONS[v["law"]](**{k: x for k, x in v.items() if k != "law"}),
+)
 #: Keywords whose value is an object, by name: their TOML form.
-OBJECTS = {"material": material_field(), "regularization": REGULARIZATION, "gas": GAS}
+OBJECTS = {
+    "material": material_field(),
+    "regularization": REGULARIZATION,
+    "gas": GAS,
+    "temperature_function": TEMPERATURE_FUNCTION,
+}
 WALLS = ("wall", "base", "sidewall")
 
 

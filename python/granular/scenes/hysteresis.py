@@ -3,11 +3,15 @@
 For an :class:`~granular.InclinedChute` with ``model="yield_stress"``:
 
 * start angle: the smallest angle at which a layer released from rest
-  (T = 1e-6 g d) flows (transient outcome "steady" or "accelerating");
+  (T = 1e-6 g d) flows (transient outcome "steady", "accelerating" or
+  "runaway", or still moving faster than the jammed creep when t_end is
+  reached);
 * stop angle: the smallest angle at which a flowing layer (the state found
   just above the start angle) keeps flowing;
-* acceleration angle: the smallest angle at which the layer from rest
-  accelerates without bound (no steady flow);
+* acceleration angle: the smallest angle at which the layer from rest runs
+  away, without a steady state: it accelerates without bound
+  ("accelerating"), or its temperature grows without bound while the
+  velocity levels off ("runaway", for an f(T) that tends to a constant);
 * the steady flowing branch by natural continuation in the angle, down and
   up from the start angle, with where it ends.
 
@@ -27,8 +31,35 @@ import numpy as np
 from granular._progress import extend, progress_bar
 from granular import _validate as _v
 from granular.errors import SolverError
+from granular.scenes.yield_stress_incline import RUNAWAY
 
-FLOWING = ("steady", "accelerating")
+FLOWING = ("steady",) + RUNAWAY
+
+
+def _flows(r) -> bool:
+    """Whether a transient's layer flows: a flowing outcome, or undecided at
+    t_end while still moving faster than the jammed creep."""
+    outcome = r.diagnostics["outcome"]
+    return outcome in FLOWING or (outcome == "undecided" and r.diagnostics["state"] == "flowing")
+
+
+def _what_happened(r) -> str:
+    """A transient's outcome in words, for messages."""
+    d = r.diagnostics
+    outcome = d["outcome"]
+    if outcome == "undecided":
+        moving = "moving" if d["state"] == "flowing" else "no faster than the jammed creep"
+        return (
+            f"was still evolving when t_end = {d['final_time']:.4g} s was reached ({moving}, surface "
+            f"velocity {d['surface_velocity']:.4g} m/s; a longer t_end may decide it)"
+        )
+    if outcome == "stopped":
+        return "does not flow (it stays jammed)"
+    if outcome == "runaway":
+        return "runs away (T grows without bound while the velocity levels off)"
+    if outcome == "accelerating":
+        return "runs away (it accelerates without bound)"
+    return f"flows ({outcome})"
 
 
 def _halvings(width: float, tolerance: float) -> int:
@@ -71,8 +102,10 @@ def flow_thresholds(
     Returns a dict: theta_stop, theta_start (theory), start_angle,
     stop_angle, acceleration_angle (None if none below theta_start + span),
     hysteresis (bool), hysteresis_width, branch_angles, branch_surface_velocity,
-    branch_low_end, branch_high_end, runs (number of transients), and the
-    energy boundary conditions.
+    branch_low_end, branch_high_end, runs (number of transients),
+    outcome_at_top (the outcome from rest at the top of the bracket,
+    theta_start + span: "accelerating" or "runaway" where no steady flow
+    is left there), and the energy boundary conditions.
     """
     angle = _v.Real(0.0, 90.0, unit="deg")
     tolerance, span, continuation_step = (
@@ -111,25 +144,29 @@ def _thresholds(chute, tolerance, t_end, lo, hi, continuation_step, theta_stop, 
     def from_rest(angle: float):
         r = transient(angle, "rest")
         states[angle] = r
-        return r.diagnostics["outcome"]
+        return r
 
-    if from_rest(lo) in FLOWING:
-        raise SolverError(f"the layer flows from rest already at {lo:.4g} deg, below theta_stop - span")
-    if from_rest(hi) not in FLOWING:
-        raise SolverError(f"the layer does not flow from rest at {hi:.4g} deg (theta_start + span)")
-    start = _bisect(lambda a: from_rest(a) in FLOWING, lo, hi, tolerance)
+    bottom = from_rest(lo)
+    if _flows(bottom):
+        raise SolverError(
+            f"the layer released from rest at {lo:.4g} deg (below theta_stop - span) {_what_happened(bottom)}"
+        )
+    top = from_rest(hi)
+    if not _flows(top):
+        raise SolverError(f"the layer released from rest at {hi:.4g} deg (theta_start + span) {_what_happened(top)}")
+    start = _bisect(lambda a: _flows(from_rest(a)), lo, hi, tolerance)
 
     # A flowing state just above the start angle: its final temperature
     # field seeds the runs at lower angles.
-    flowing_angle = min(a for a, r in states.items() if r.diagnostics["outcome"] in FLOWING)
+    flowing_angle = min(a for a, r in states.items() if _flows(r))
     flowing = states[flowing_angle]
     extend(bar, _halvings(flowing_angle - lo, tolerance))
-    stop = _bisect(lambda a: transient(a, flowing).diagnostics["outcome"] in FLOWING, lo, flowing_angle, tolerance)
+    stop = _bisect(lambda a: _flows(transient(a, flowing)), lo, flowing_angle, tolerance)
 
     acceleration = None
-    if states[hi].diagnostics["outcome"] == "accelerating":
+    if top.diagnostics["outcome"] in RUNAWAY:
         extend(bar, _halvings(hi - flowing_angle, tolerance))
-        acceleration = _bisect(lambda a: from_rest(a) == "accelerating", flowing_angle, hi, tolerance)
+        acceleration = _bisect(lambda a: from_rest(a).diagnostics["outcome"] in RUNAWAY, flowing_angle, hi, tolerance)
 
     # The branch: at most the steps to either end of the bracket plus the
     # halvings of the step in each direction; the bar ends where it does.
@@ -154,6 +191,7 @@ def _thresholds(chute, tolerance, t_end, lo, hi, continuation_step, theta_stop, 
         "branch_low_end": low_end,
         "branch_high_end": high_end,
         "runs": runs["count"],
+        "outcome_at_top": top.diagnostics["outcome"],
         "tolerance": tolerance,
         "depth": chute.depth,
         "z0": chute.z0,

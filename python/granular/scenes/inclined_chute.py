@@ -14,13 +14,16 @@ from granular import _cpp
 from granular import _validate as _v
 from granular import materials as _materials
 from granular.result import Result
-from granular.rheology import Regularization
+from granular.rheology import Regularization, TemperatureFunction
 from granular.scenes.profiles import wall_diagnostics
 from granular.scenes.walls import WallLike, wall_spec
-from granular.scenes.yield_stress_incline import YieldStressIncline
+from granular.scenes.yield_stress_incline import YieldStressIncline, default_cells
 
 #: Model levels (from the catalogue, granular._validate.SCENES).
 MODELS = _v.SCENES["InclinedChute"]["model"].choices
+#: Cells across the depth when none are given (model="yield_stress":
+#: granular.scenes.yield_stress_incline.default_cells).
+DEFAULT_CELLS = 400
 
 
 class InclinedChute:
@@ -39,15 +42,16 @@ class InclinedChute:
     at or above the largest friction of mu(I) no steady flow exists (error).
 
     ``model="yield_stress"``: the yield-stress variant of the temperature
-    model (MODELS 2.6), ``tau = mu_y p + rho d^2 |gd|^2 eta_0 f(T)`` with the
-    DEM-fitted f, the temperature T from its balance with shear heating and
-    frictional cooling ``mu p |gd|``; steady states (:meth:`solve`) and
-    transients from rest or from a flowing state (:meth:`transient`), whose
-    thresholds :mod:`granular.scenes.hysteresis` locates. The energy
-    boundaries at base and surface are insulated or at a fixed T. Transients
-    follow the temperature balance with the velocity in equilibrium with T
-    (the inertia of the mean flow is neglected; see the C++ header). Base:
-    no slip.
+    model (MODELS 2.6), ``tau = mu_y p + rho d^2 |gd|^2 eta_0 f(T)`` with f
+    pluggable (``temperature_function``; default the DEM fit
+    ``f = (10/eta_0) (T/(g d))^-1.75``), the temperature T from its balance
+    with shear heating and frictional cooling ``mu p |gd|``; steady states
+    (:meth:`solve`) and transients from rest or from a flowing state
+    (:meth:`transient`), whose thresholds :mod:`granular.scenes.hysteresis`
+    locates. The energy boundaries at base and surface are insulated or at a
+    fixed T. Transients follow the temperature balance with the velocity in
+    equilibrium with T (the inertia of the mean flow is neglected; see the
+    C++ header). Base: no slip.
 
     Parameters
     ----------
@@ -58,13 +62,23 @@ class InclinedChute:
     base: "no_slip", "navier" or a granular.rheology.WallLaw.
     slip_length_factor: k_lambda of a Navier base, lambda = k_lambda d.
     solid_fraction: phi.  cells, grading: grid across the depth, clustered
-        towards base and surface.
+        towards base and surface. cells None: 400; for
+        model="yield_stress" 400 up to H = 20 d and 400 sqrt(H/(20 d))
+        beyond (its velocities converge at second order; this grid keeps
+        the steady surface velocity within 1 % of the converged one,
+        benchmarks/oned/bench_yield_stress_grid.py).
     base_energy, surface_energy: "insulated" or "fixed" (yield_stress).
     base_temperature, surface_temperature: the fixed T [m^2/s^2].
     regularization: minimum shear rate of the yield-stress law (default
         1e-6 sqrt(g/d)).
     temperature_floor: T below which frictional cooling switches off
         [m^2/s^2] (0: 1e-8 g d); the jammed state sits near it.
+    temperature_function: f(T) of the yield-stress law, a
+        granular.rheology.TemperatureFunction (PowerLawTemperatureFunction,
+        BagnoldTemperatureFunction, CallableTemperatureFunction); None: the
+        DEM fit for the material's d and eta_0. It must be finite and > 0
+        (model="yield_stress" only). mu_y, mu, eta_0 and k_0 come from the
+        material's yield_stress table.
     """
 
     def __init__(
@@ -78,7 +92,7 @@ class InclinedChute:
         slip_length_factor: float = 1.0,
         solid_fraction: float = 0.6,
         g: float = 9.81,
-        cells: int = 400,
+        cells: Optional[int] = None,
         grading: float = 1.5,
         base_energy: str = "insulated",
         surface_energy: str = "insulated",
@@ -86,6 +100,7 @@ class InclinedChute:
         surface_temperature: float = 0.0,
         regularization: Optional[Regularization] = None,
         temperature_floor: float = 0.0,
+        temperature_function: Optional[TemperatureFunction] = None,
     ):
         a = _v.arguments(
             _v.SCENES["InclinedChute"],
@@ -107,13 +122,16 @@ class InclinedChute:
                 surface_temperature=surface_temperature,
                 regularization=regularization,
                 temperature_floor=temperature_floor,
+                temperature_function=temperature_function,
             ),
         )
-        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         self.material = _v.material(material)
         self.depth, self.angle, self.z0, self.model = a["depth"], a["angle"], a["z0"], model
         self.material._need("d", "rho_p")
         _v.grains("depth", self.depth, self.material.d, "the layer's depth")
+        if a["cells"] is None:
+            a["cells"] = default_cells(self.depth, self.material.d) if model == "yield_stress" else DEFAULT_CELLS
+        _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
         if not self.z0 <= self.depth:
             # z0 ~ d (T3.46): a shift beyond the layer itself is no surface
             # correction, and unbounded it overflows the pressure.
@@ -137,8 +155,13 @@ class InclinedChute:
                 surface_temperature,
                 regularization,
                 temperature_floor,
+                temperature_function,
             )
         else:
+            if temperature_function is not None:
+                raise ValueError(
+                    f"temperature_function applies to model='yield_stress' only (this chute has model={model!r})"
+                )
             self.law = self.material.mu_i()
             if model == "phi_closure":
                 self.material._need("phi_max", "phi_min")
@@ -187,8 +210,14 @@ class InclinedChute:
         """Transient of the yield-stress model from `initial` ("rest": T =
         1e-6 g d; a Result, e.g. a flowing steady state; a T array on the
         cell centres) until `t_end` [s] or until an outcome is decided:
-        diagnostics["outcome"] is "stopped", "steady", "accelerating" or
-        "undecided". The Result carries the final profiles and the history
+        diagnostics["outcome"] is "stopped", "steady", "accelerating" (the
+        velocity grows without bound), "runaway" (T grows without bound,
+        as a power of t over the last two decades of time, while the
+        velocity levels off: the heating no longer depends on T) or
+        "undecided" (still evolving at t_end); diagnostics["runaway"] is
+        True for the two without a steady state, and
+        diagnostics["temperature_growth"] is d ln T_max/d ln t over the
+        last decade. The Result carries the final profiles and the history
         t, surface_velocity, T_max, T_base, flow_rate. Options: outputs,
         relative_tolerance, absolute_tolerance, stop_velocity,
         runaway_velocity, steady_rate."""

@@ -17,7 +17,13 @@ from granular.errors import SolverError
 from granular.result import Result
 from granular.rheology import Regularization
 from granular.scenes.profiles import wall_diagnostics
-from granular.rheology.temperature import PowerLawTemperatureFunction, YieldStressModel
+from granular.rheology.temperature import (
+    BagnoldTemperatureFunction,
+    CallableTemperatureFunction,
+    PowerLawTemperatureFunction,
+    TemperatureFunction,
+    YieldStressModel,
+)
 
 ENERGY_BOUNDARIES = ("insulated", "fixed")
 # Below this surface velocity, in units of gd_min H, a state counts as
@@ -27,6 +33,42 @@ JAMMED_VELOCITY = 10.0
 # How long (in units of sqrt(d/g)) a steady solve lets the transient run
 # when Newton fails; the transient stops as soon as it is decided.
 STEADY_SEARCH_TIME = 2e5
+#: Outcomes of a transient in which the layer runs away (no steady state):
+#: the velocity grows without bound ("accelerating"), or T does while the
+#: velocity levels off ("runaway": an f(T) that tends to a constant, as
+#: Bagnold's, leaves the shear heating independent of T once the layer is
+#: hot, and with insulated boundaries nothing balances it).
+RUNAWAY = ("accelerating", "runaway")
+# An undecided transient runs away at a bounded velocity when, over the
+# last decade of time, ln T_max grows at least RUNAWAY_GROWTH per unit of
+# ln t (T ~ t for a heating independent of T), over the decade before at
+# least half that, while ln u grows at most LEVELLED_VELOCITY times as fast
+# as ln T_max (while a layer heats up towards a steady state its velocity
+# rises with T), and the layer still gains heat at a fraction at least
+# RUNAWAY_HEATING of its heating (energy_residual; it falls to 0 where a
+# steady state is approached).
+RUNAWAY_GROWTH = 0.5
+LEVELLED_VELOCITY = 0.1
+RUNAWAY_HEATING = 0.05
+
+
+# The default grid (benchmarks/oned/bench_yield_stress_grid.py, DEM fit,
+# z0 = d, insulated): the steady velocities converge at second order, the
+# surface velocity's error largest near the start of the steady branch; a
+# tenth of the way up it, 400 cells are 0.52, 0.83, 1.3 and 1.8 % off for
+# H = 10, 20, 40 and 60 d (40 cells: 56 to 250 %), the error's constant
+# growing as about H^0.7. MIN_CELLS up to REFERENCE_GRAINS, growing as the
+# square root of the depth beyond, keeps it within 1 % (0.83 % at worst).
+MIN_CELLS = 400
+REFERENCE_GRAINS = 20.0
+
+
+def default_cells(depth: float, d: float) -> int:
+    """The default grid of a yield-stress chute of depth `depth` [m] and
+    grain size `d` [m]: MIN_CELLS, times sqrt(H / (REFERENCE_GRAINS d)) on
+    deeper layers (at most the 1D grids' limit)."""
+    scale = math.sqrt(max(1.0, depth / (REFERENCE_GRAINS * d)))
+    return int(min(math.ceil(MIN_CELLS * scale - 1e-9), _v.CELLS.hi))
 
 
 def thresholds(mu_y: float, mu: float, depth: float, z0: float) -> tuple:
@@ -36,6 +78,82 @@ def thresholds(mu_y: float, mu: float, depth: float, z0: float) -> tuple:
     tau > mu p at the base (the jammed state heats, thesis 3.7)."""
     r = (z0 + depth) / depth
     return math.degrees(math.atan(mu_y * r)), math.degrees(math.atan(mu * r))
+
+
+def late_growth(t: np.ndarray, x: np.ndarray, t_end: float) -> Optional[tuple]:
+    """Growth rates d ln x / d ln t (least squares) of a history over the
+    decades [t_end/100, t_end/10] and [t_end/10, t_end]; None unless each
+    holds at least three output times (and x > 0 there)."""
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    rates = []
+    for lo, hi in ((1e-2 * t_end, 1e-1 * t_end), (1e-1 * t_end, t_end)):
+        sel = (t >= lo * (1 - 1e-12)) & (t <= hi * (1 + 1e-12))
+        if sel.sum() < 3 or not (x[sel] > 0).all():
+            return None
+        rates.append(float(np.polyfit(np.log(t[sel]), np.log(x[sel]), 1)[0]))
+    return tuple(rates)
+
+
+def classify_undecided(t, T_max, u_surface, t_end: float, energy_residual: float) -> Optional[str]:
+    """ "runaway" for a transient that reached t_end undecided while its T
+    grows without bound at a levelled velocity (see RUNAWAY_GROWTH); None
+    if it may still settle. A velocity that grows without bound is told by
+    the transient itself ("accelerating")."""
+    T_rates, u_rates = late_growth(t, T_max, t_end), late_growth(t, u_surface, t_end)
+    if T_rates is None or u_rates is None:
+        return None
+    before, last = T_rates
+    growing = last >= RUNAWAY_GROWTH and before >= 0.5 * RUNAWAY_GROWTH
+    levelled = abs(u_rates[1]) <= LEVELLED_VELOCITY * last
+    if growing and levelled and energy_residual >= RUNAWAY_HEATING:
+        return "runaway"
+    return None
+
+
+def describe_temperature_function(f: TemperatureFunction) -> dict:
+    """f(T) as a record: its form and constants."""
+    if isinstance(f, PowerLawTemperatureFunction):
+        return {"form": "power_law", "prefactor": f.prefactor, "exponent": f.exponent, "T_ref": f.T_ref}
+    if isinstance(f, BagnoldTemperatureFunction):
+        return {"form": "bagnold", "T_ref": f.T_ref, "exponent": f.exponent}
+    if isinstance(f, CallableTemperatureFunction):
+        return {"form": "callable", "name": f.name}
+    return {"form": type(f).__name__}
+
+
+def check_temperature_function(f, gd: float) -> TemperatureFunction:
+    """`f` as the ``temperature_function`` of a yield-stress chute: a
+    granular.rheology.TemperatureFunction whose value is finite and > 0 and
+    whose derivative is finite, and matches the value's central difference,
+    from T = 1e-10 g d to 1e6 g d (`gd` = g d [m^2/s^2]): the jammed state
+    sits near the temperature floor, runaway layers far above g d.
+    ParameterTypeError or ValueError naming ``temperature_function``."""
+    f = _v.SCENES["InclinedChute"]["temperature_function"].check("temperature_function", f)
+    T = gd * np.logspace(-10.0, 6.0, 33)
+    what = f"temperature_function ({type(f).__name__})"
+    try:
+        value = np.array([float(f(t)) for t in T])
+        slope = np.array([float(f.derivative(t)) for t in T])
+        h = 1e-4 * T
+        central = np.array([(float(f(t + e)) - float(f(t - e))) / (2.0 * e) for t, e in zip(T, h)])
+    except Exception as err:  # a user's callable may fail in any way
+        raise ValueError(f"{what}: evaluating f(T) or df/dT failed: {err}") from None
+    for k, (t, v, s) in enumerate(zip(T, value, slope)):
+        if not (math.isfinite(v) and v > 0.0):
+            raise ValueError(
+                f"{what}: f(T) = {float(v)!r} at T = {t:.4g} m^2/s^2; f must be finite and > 0 "
+                "(tau = mu_y p + rho d^2 |gd|^2 eta_0 f(T)) for T in [1e-10, 1e6] g d"
+            )
+        if not math.isfinite(s):
+            raise ValueError(f"{what}: df/dT = {float(s)!r} at T = {t:.4g} m^2/s^2; it must be finite")
+        # The central difference is accurate to O(h^2) for a smooth f; a
+        # derivative off by more than a percent of the scale f/T is wrong.
+        if abs(s - central[k]) > 1e-2 * (abs(central[k]) + v / t):
+            raise ValueError(
+                f"{what}: df/dT = {s:.6g} at T = {t:.4g} m^2/s^2, but f's central difference there is "
+                f"{central[k]:.6g}; the derivative must be that of f (Newton and the transients use it)"
+            )
+    return f
 
 
 class YieldStressIncline:
@@ -50,9 +168,13 @@ class YieldStressIncline:
         surface_temperature: float,
         regularization: Optional[Regularization],
         temperature_floor: float,
+        temperature_function: Optional[TemperatureFunction] = None,
     ):
         m = chute.material
-        if not m.yield_stress:
+        # The table is checked again: it is a plain dict, changeable since
+        # the Material was made (an f or a string in it is named here).
+        constants = m.yield_stress_constants()
+        if not constants:
             raise ValueError(
                 f"material {m.name!r} has no yield-stress constants (mu_y, mu); use "
                 "material='dem_yield_stress' or material.replace(yield_stress={...})"
@@ -70,13 +192,16 @@ class YieldStressIncline:
         # The chute needs a minimum shear rate (jammed layers keep a small
         # conductivity); far below any flowing shear rate by default.
         self.regularization = regularization or Regularization(gd_min=1e-6 * math.sqrt(g / d))
-        constants = dict(m.yield_stress)
         eta_0 = constants.pop("eta_0", 1.0)
+        if temperature_function is None:
+            f = PowerLawTemperatureFunction.dem_fitted(d, g, eta_0=eta_0)
+        else:
+            f = check_temperature_function(temperature_function, g * d)
         self.model = YieldStressModel(
             rho=m.rho_p * chute.solid_fraction,
             d=d,
             eta_0=eta_0,
-            f=PowerLawTemperatureFunction.dem_fitted(d, g, eta_0=eta_0),
+            f=f,
             regularization=self.regularization,
             **constants,
         )
@@ -119,6 +244,7 @@ class YieldStressIncline:
             "mu": self.model.mu,
             "eta_0": self.model.eta_0,
             "k_0": self.model.k_0,
+            "temperature_function": describe_temperature_function(self.model.f),
         }
 
     def _initial(self, initial: Union[None, str, float, Result, np.ndarray], default_T: float) -> np.ndarray:
@@ -233,6 +359,14 @@ class YieldStressIncline:
                 f"(T grows without bound; the transient reached t = {r.diagnostics['final_time']:.4g} s). "
                 f"Direct Newton: {direct}"
             )
+        if outcome == "runaway":
+            raise SolverError(
+                f"no steady state at angle = {angle} deg: from the initial state the layer runs away, T "
+                f"growing without bound (as t^{r.diagnostics['temperature_growth']:.2f}, T_max = "
+                f"{r.diagnostics['T_max']:.4g} m^2/s^2 at t = {r.diagnostics['final_time']:.4g} s) while the "
+                f"surface velocity levels off near {r.diagnostics['surface_velocity']:.4g} m/s. "
+                f"Direct Newton: {direct}"
+            )
         if outcome == "undecided":
             raise SolverError(
                 f"no steady state found at angle = {angle} deg: the transient was still evolving "
@@ -319,9 +453,29 @@ class YieldStressIncline:
             "flow_rate": s["history_flow_rate"],
         }
         r = self._result(s, angle, "transient", elapsed, extra_history=hist, statistics=stats)
-        r.diagnostics["outcome"] = s["outcome"]
+        outcome = s["outcome"]
+        growth = late_growth(s["t"], s["history_T_max"], o["t_end"])
+        if outcome == "undecided":
+            outcome = (
+                classify_undecided(
+                    s["t"], s["history_T_max"], s["history_u_surface"], o["t_end"], r.diagnostics["energy_residual"]
+                )
+                or outcome
+            )
+        r.diagnostics["outcome"] = outcome
+        r.diagnostics["runaway"] = outcome in RUNAWAY
+        # d ln T_max / d ln t over the last decade of time (NaN: too few outputs there).
+        r.diagnostics["temperature_growth"] = math.nan if growth is None else growth[1]
         r.diagnostics["final_time"] = float(s["t"][-1]) if len(s["t"]) else 0.0
         return r
 
 
-__all__ = ["YieldStressIncline", "thresholds", "ENERGY_BOUNDARIES"]
+__all__ = [
+    "YieldStressIncline",
+    "thresholds",
+    "ENERGY_BOUNDARIES",
+    "RUNAWAY",
+    "check_temperature_function",
+    "classify_undecided",
+    "describe_temperature_function",
+]
