@@ -305,7 +305,8 @@ private:
   static int box_colour(int i, int j) { return ((i % 5) + 5) % 5 + 5 * (((j % 5) + 5) % 5); }
   /// Coloured finite differences of the residual into matrices like B
   /// (the comparison and the timing of the exact Jacobian).
-  MatFDColoring make_fd_colouring(Mat B) const;
+  using FdColouring = core::PetscHandle<MatFDColoring, MatFDColoringDestroy>;
+  FdColouring make_fd_colouring(Mat B) const;
   /// The matrix of Newton's Jacobian on da (the steady or the transient
   /// DM): sparse as the residual for the exact Jacobian, the box stencil
   /// for coloured differences.

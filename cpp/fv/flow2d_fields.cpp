@@ -24,12 +24,12 @@ std::vector<double> FlowSolver2D::boundary_values(Side side) const
 
 std::vector<double> FlowSolver2D::gather_natural(Vec v) const
 {
-  Vec nat, all;
-  VecScatter sc;
-  GRANULAR_PETSC_CHECK(DMDACreateNaturalVector(da_, &nat));
+  core::PetscHandle<Vec, VecDestroy> nat, all;
+  core::PetscHandle<VecScatter, VecScatterDestroy> sc;
+  GRANULAR_PETSC_CHECK(DMDACreateNaturalVector(da_, nat.out()));
   GRANULAR_PETSC_CHECK(DMDAGlobalToNaturalBegin(da_, v, INSERT_VALUES, nat));
   GRANULAR_PETSC_CHECK(DMDAGlobalToNaturalEnd(da_, v, INSERT_VALUES, nat));
-  GRANULAR_PETSC_CHECK(VecScatterCreateToAll(nat, &sc, &all));
+  GRANULAR_PETSC_CHECK(VecScatterCreateToAll(nat, sc.out(), all.out()));
   GRANULAR_PETSC_CHECK(VecScatterBegin(sc, nat, all, INSERT_VALUES, SCATTER_FORWARD));
   GRANULAR_PETSC_CHECK(VecScatterEnd(sc, nat, all, INSERT_VALUES, SCATTER_FORWARD));
   PetscInt n;
@@ -38,9 +38,6 @@ std::vector<double> FlowSolver2D::gather_natural(Vec v) const
   GRANULAR_PETSC_CHECK(VecGetArrayRead(all, &a));
   std::vector<double> out(a, a + n);
   GRANULAR_PETSC_CHECK(VecRestoreArrayRead(all, &a));
-  VecScatterDestroy(&sc);
-  VecDestroy(&all);
-  VecDestroy(&nat);
   return out;
 }
 
@@ -63,12 +60,10 @@ void FlowSolver2D::set_state(const std::vector<double>& natural)
 
 std::vector<double> FlowSolver2D::residual() const
 {
-  Vec F;
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &F));
+  core::PetscHandle<Vec, VecDestroy> F;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, F.out()));
   evaluate(X_, F);
-  std::vector<double> out = gather_natural(F);
-  VecDestroy(&F);
-  return out;
+  return gather_natural(F);
 }
 
 std::vector<double> FlowSolver2D::cell_viscosity() const
@@ -121,15 +116,13 @@ std::vector<double> FlowSolver2D::cell_viscosity() const
 
 double FlowSolver2D::time_residual(int repeats) const
 {
-  Vec F;
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &F));
+  core::PetscHandle<Vec, VecDestroy> F;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, F.out()));
   evaluate(X_, F);
   const double t0 = MPI_Wtime();
   for (int r = 0; r < repeats; ++r)
     evaluate(X_, F);
-  const double t = (MPI_Wtime() - t0) / std::max(repeats, 1);
-  VecDestroy(&F);
-  return t;
+  return (MPI_Wtime() - t0) / std::max(repeats, 1);
 }
 
 } // namespace granular::fv

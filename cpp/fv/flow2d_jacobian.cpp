@@ -222,8 +222,8 @@ std::vector<char> FlowSolver2D::stencil_pattern() const
   // branch of the residual (a cap, the stiffer cell of a face, upwinding)
   // taken anywhere is in the structure everywhere.
   std::vector<char> pattern(static_cast<std::size_t>(25) * dof_ * dof_, 0);
-  Vec G;
-  GRANULAR_PETSC_CHECK(VecDuplicate(X_, &G));
+  core::PetscHandle<Vec, VecDestroy> G;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, G.out()));
   for (const double sign : {1.0, -1.0})
   {
     PetscScalar*** a;
@@ -237,17 +237,8 @@ std::vector<char> FlowSolver2D::stencil_pattern() const
           a[j][i][k] = k < 2 ? sign * (0.2 + 0.8 * r) : (k == 2 ? 1.0 + r : 2.0 * r - 1.0);
         }
     GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, G, &a));
-    try
-    {
-      assemble_jacobian(G, nullptr, 0.0, &pattern);
-    }
-    catch (...)
-    {
-      VecDestroy(&G);
-      throw;
-    }
+    assemble_jacobian(G, nullptr, 0.0, &pattern);
   }
-  VecDestroy(&G);
   MPI_Allreduce(MPI_IN_PLACE, pattern.data(), static_cast<int>(pattern.size()), MPI_CHAR, MPI_MAX, comm_);
   return pattern;
 }
@@ -403,32 +394,30 @@ Mat FlowSolver2D::create_newton_matrix(DM da)
   return J;
 }
 
-MatFDColoring FlowSolver2D::make_fd_colouring(Mat B) const
+FlowSolver2D::FdColouring FlowSolver2D::make_fd_colouring(Mat B) const
 {
   // The DMDA's colouring, or the matrix graph's on a periodic grid whose nx
   // is not a multiple of 5 (the DMDA colouring of a periodic direction
   // needs one).
-  ISColoring iscoloring;
+  core::PetscHandle<ISColoring, ISColoringDestroy> iscoloring;
   if (problem_.grid->periodic_i() && problem_.grid->nx() % 5 != 0)
   {
-    MatColoring mc;
-    GRANULAR_PETSC_CHECK(MatColoringCreate(B, &mc));
+    core::PetscHandle<MatColoring, MatColoringDestroy> mc;
+    GRANULAR_PETSC_CHECK(MatColoringCreate(B, mc.out()));
     GRANULAR_PETSC_CHECK(MatColoringSetDistance(mc, 2));
     GRANULAR_PETSC_CHECK(MatColoringSetType(mc, MATCOLORINGSL));
-    GRANULAR_PETSC_CHECK(MatColoringApply(mc, &iscoloring));
-    MatColoringDestroy(&mc);
+    GRANULAR_PETSC_CHECK(MatColoringApply(mc, iscoloring.out()));
   }
   else
-    GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, &iscoloring));
-  MatFDColoring fdc;
-  GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, &fdc));
+    GRANULAR_PETSC_CHECK(DMCreateColoring(da_, IS_COLORING_GLOBAL, iscoloring.out()));
+  core::PetscHandle<MatFDColoring, MatFDColoringDestroy> fdc;
+  GRANULAR_PETSC_CHECK(MatFDColoringCreate(B, iscoloring, fdc.out()));
   GRANULAR_PETSC_CHECK(
       MatFDColoringSetFunction(fdc,
                                reinterpret_cast<PetscErrorCode (*)(void)>(
                                    reinterpret_cast<void (*)(void)>(&FlowSolver2D::form_function)),
                                const_cast<FlowSolver2D*>(this)));
   GRANULAR_PETSC_CHECK(MatFDColoringSetUp(B, iscoloring, fdc));
-  ISColoringDestroy(&iscoloring);
   return fdc;
 }
 
@@ -444,29 +433,24 @@ double FlowSolver2D::time_jacobian(int repeats, bool exact)
   }
   // Coloured differences as SNES computes them (the colouring made once;
   // the residual evaluations of each application are what is timed).
-  Mat B;
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
-  MatFDColoring fdc = make_fd_colouring(B);
+  core::PetscHandle<Mat, MatDestroy> B;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, B.out()));
+  const FdColouring fdc = make_fd_colouring(B);
   GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
   const double t0 = MPI_Wtime();
   for (int r = 0; r < repeats; ++r)
     GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
-  const double t = (MPI_Wtime() - t0) / std::max(repeats, 1);
-  MatFDColoringDestroy(&fdc);
-  MatDestroy(&B);
-  return t;
+  return (MPI_Wtime() - t0) / std::max(repeats, 1);
 }
 
 double FlowSolver2D::jacobian_discrepancy()
 {
-  Mat A, B;
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &A));
-  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, &B));
+  core::PetscHandle<Mat, MatDestroy> A, B;
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, A.out()));
+  GRANULAR_PETSC_CHECK(DMCreateMatrix(da_, B.out()));
   assemble_jacobian(X_, A, 0.0);
   // Coloured differences of the same residual.
-  MatFDColoring fdc = make_fd_colouring(B);
-  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, fdc, X_, nullptr));
-  MatFDColoringDestroy(&fdc);
+  GRANULAR_PETSC_CHECK(MatFDColoringApply(B, make_fd_colouring(B), X_, nullptr));
 
   // max over rows of max |A - B| / max |B| within the row.
   PetscInt r0, r1;
@@ -503,8 +487,6 @@ double FlowSolver2D::jacobian_discrepancy()
     const double rel = scale > 0.0 ? diff / scale : (diff > 0.0 ? 1.0 : 0.0);
     worst = std::max(worst, rel);
   }
-  MatDestroy(&A);
-  MatDestroy(&B);
   double all = 0.0;
   MPI_Allreduce(&worst, &all, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return all;
