@@ -157,6 +157,9 @@ def test_bad_input_named():
         silo.sweep_orifice([0.001, 0.002])
     with pytest.raises(ValueError, match="max_steps"):
         silo.solve(max_steps=0)
+    # Too few steps to reach the steady state: the solver says so.
+    with pytest.raises(granular.SolverError, match="no steady discharge after 1 steps"):
+        silo.solve(max_steps=1, progress=False)
 
 
 def test_exported():

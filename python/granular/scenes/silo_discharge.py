@@ -322,10 +322,15 @@ class SiloDischarge:
         try:
             while True:
                 if steps >= a["max_steps"]:
+                    change = (
+                        f"the rate still changed by {abs(history[-1] - history[-2]) / abs(history[-1]):.3g} "
+                        "over the last step"
+                        if len(history) >= 2 and history[-1] != 0.0
+                        else f"the steps had not yet grown to {dt_max:.3g} s"
+                    )
                     raise SolverError(
-                        f"silo discharge: no steady discharge after {steps} steps (t = {t:.4g} s): the rate "
-                        f"still changed by {abs(history[-1] - history[-2]) / abs(history[-1]):.3g} over the "
-                        f"last step (tolerance {a['tolerance']:g}); the state is the last step's"
+                        f"silo discharge: no steady discharge after {steps} steps (t = {t:.4g} s): {change} "
+                        f"(tolerance {a['tolerance']:g}); the state is the last step's"
                     )
                 saved = self.flow.state()
                 try:
