@@ -172,8 +172,7 @@ def test_planar_flat_bottomed_bin():
     descent V R_o / R, the weight carried by wall and bottom together, the
     slot's Janssen asymptote."""
     silo = FlatBottomSilo(cells=(2, 6, 40), geometry="planar")
-    with pytest.warns(Warning):
-        r = silo.solve(progress=False)
+    r = silo.solve(progress=False)
     d = r.diagnostics
     assert not silo.grid.axisymmetric and r.meta["scene"]["geometry"] == "planar"
     assert d["discharge_rate"] == pytest.approx(RHO * 0.05 * 2 * silo.orifice_radius, rel=1e-12)

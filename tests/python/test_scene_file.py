@@ -89,15 +89,23 @@ def test_example_scene_files_match_the_python_call(name):
 
 
 def test_free_discharge_scene_file_matches_the_python_call():
-    """A 2D scene file (no plot: the fields go to the HDF5 file)."""
+    """A 2D scene file (no plot: the fields go to the HDF5 file). The same
+    solve twice: bit for bit on one rank; on several, MUMPS's parallel
+    factorisation sums in a varying order, so to round-off (1e-10)."""
     spec = io.read_scene(SCENES_DIR / "silo_discharge.toml")
     assert spec.output.endswith(".h5") and spec.plot is None
-    same_result(
-        io.run(spec),
-        granular.SiloDischarge(
-            "glass_beads", geometry="planar", radius=0.015, height=0.045, orifice_radius=0.0025, cells=(4, 6, 20)
-        ).solve(progress=False),
-    )
+    a = io.run(spec)
+    b = granular.SiloDischarge(
+        "glass_beads", geometry="planar", radius=0.015, height=0.045, orifice_radius=0.0025, cells=(4, 6, 20)
+    ).solve(progress=False)
+    if MPI.COMM_WORLD.size == 1:
+        same_result(a, b)
+        return
+    assert a.keys() == b.keys() and a.meta["scene"] == b.meta["scene"]
+    for name in a.keys():
+        scale = max(float(np.max(np.abs(b[name]))), 1e-300)
+        np.testing.assert_allclose(a[name], b[name], rtol=0, atol=1e-10 * scale)
+    assert a.diagnostics["discharge_rate"] == pytest.approx(b.diagnostics["discharge_rate"], rel=1e-10)
 
 
 P_HOT = 0.95 * 1000.0 * 9.81 * 0.05 / 0.3  # silo_hopper slot with a wall band (test_temperature_chute)
