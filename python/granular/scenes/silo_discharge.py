@@ -49,8 +49,9 @@ from granular.flow2d import (
 from granular.result import Result
 from granular.rheology import MuI
 from granular.scenes.flat_bottom_silo import _radial_vertices
+from granular.scenes.silo_results import WHOLE
 
-GEOMETRIES = ("planar", "axisymmetric")
+GEOMETRIES = ("planar", "axisymmetric")  # the order the example sweeps them
 #: The largest viscosity over the orifice, relative to the cap, above which
 #: a discharge is reported jammed (measured: flowing discharges 1e-4 to
 #: 1e-3, cap-limited ones 0.25 to 0.35).
@@ -276,7 +277,7 @@ class SiloDischarge:
         [kg/s axisymmetric, kg/(m s) planar]: the whole orifice (2 pi per
         radian; both halves of the planar bin)."""
         flux = self.flow.side_flux("south")
-        return self.bulk_density * flux * (2 * math.pi if self.geometry == "axisymmetric" else 2.0)
+        return self.bulk_density * flux * WHOLE[self.geometry]
 
     def solve(
         self,
@@ -450,7 +451,7 @@ class SiloDischarge:
         # extrapolation; the normal stress there is zero, imposed).
         x, v_down, p = b["x"][at], -b["v"][at], np.asarray(r["p"])[0, : int(np.count_nonzero(at))]
         q = self.discharge_rate()
-        q_in = -self.bulk_density * self.flow.side_flux("north") * (2 * math.pi if axi else 2.0)
+        q_in = -self.bulk_density * self.flow.side_flux("north") * WHOLE[self.geometry]
         area = math.pi * self.orifice_radius**2 if axi else D
         v_axis = float(v_down[0])
         # Jammed: the cells on the orifice at the viscosity cap (a flowing
