@@ -8,6 +8,11 @@ ShearCellProfile runs) solves that level, checks the level's assumptions on
 its own result and escalates to the next level that exists when they fail,
 recording every step in the Result.
 
+The advisor imports no scene. A scene declares its levels and checks its
+own results (:class:`LeveledScene`: ``levels``, ``at_level``, ``checks``),
+building each criterion with the functions here; the advisor keeps the
+assumptions, the criteria and their thresholds, and chooses.
+
 Every level of a 1D scene assumes the flow is fully developed and free of
 gas drag; mu(I) also assumes a uniform solid fraction, a local rheology and
 a single flowing state. Each richer level relaxes some of these and may add
@@ -38,16 +43,12 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
+from typing import Any, Dict, Iterable, List, Optional, Protocol, Tuple, Union, runtime_checkable
 
 import numpy as np
 
 from granular.errors import GranularError
 from granular.result import Result
-from granular.scenes import InclinedChute, ShearCellProfile, VerticalChute
-from granular.scenes import inclined_chute as _inclined
-from granular.scenes import shear_cell as _shear
-from granular.scenes import vertical_chute as _vertical
 
 # -- thresholds -----------------------------------------------------------
 #: MODELS 2.5 and ARCHITECTURE level 3: the incompressible forms are used
@@ -139,8 +140,11 @@ def _finite(x: Any) -> Any:
     return x
 
 
-def _criterion(value: Any, threshold: Any, passed: Optional[bool], assumption: str, reason: str) -> dict:
-    """passed None: not applicable or not evaluated (reason says which)."""
+def criterion(value: Any, threshold: Any, passed: Optional[bool], assumption: str, reason: str) -> dict:
+    """One criterion as the advisor records it: its value against its
+    threshold, whether it passed (None: not applicable or not evaluated,
+    the reason says which), the assumption (a key of ASSUMPTIONS) it tests
+    and a sentence with the numbers."""
     return {"value": value, "threshold": threshold, "passed": passed, "assumption": assumption, "reason": reason}
 
 
@@ -148,12 +152,12 @@ def _failed(criteria: Dict[str, dict]) -> set:
     return {c["assumption"] for c in criteria.values() if c["passed"] is False}
 
 
-# -- criteria computed from a result ----------------------------------------
+# -- criteria computed from a result (a scene's checks use them) -------------
 def phi_variation(material, I) -> dict:
     """Relative solid-fraction variation the material's dilatancy law gives
     over the I values of a profile, against PHI_VARIATION_MAX."""
     if material.phi_max is None or material.phi_min is None:
-        return _criterion(
+        return criterion(
             None,
             PHI_VARIATION_MAX,
             None,
@@ -166,7 +170,7 @@ def phi_variation(material, I) -> dict:
     dense, loose = float(law.solid_fraction(lo)), float(law.solid_fraction(hi))
     v = (dense - loose) / dense
     ok = v < PHI_VARIATION_MAX
-    return _criterion(
+    return criterion(
         v,
         PHI_VARIATION_MAX,
         ok,
@@ -182,11 +186,11 @@ def dilatancy_range(material, I) -> dict:
     """Whether I stays below the saturation of the linear dilatancy law,
     where the phi closure would pin phi at phi_min."""
     if material.phi_max is None or material.phi_min is None:
-        return _criterion(None, 1.0, None, "linear_dilatancy", "dilatancy range not evaluated: no dilatancy law")
+        return criterion(None, 1.0, None, "linear_dilatancy", "dilatancy range not evaluated: no dilatancy law")
     sat = material.dilatancy().I_saturation
     v = float(np.max(I)) / sat
     ok = v < 1.0 - SATURATION_TOLERANCE
-    return _criterion(
+    return criterion(
         v,
         1.0,
         ok,
@@ -201,9 +205,11 @@ def dilatancy_range(material, I) -> dict:
     )
 
 
-def _width(value_d: float, what: str) -> dict:
+def nonlocal_width(value_d: float, what: str) -> dict:
+    """A width in grain diameters (`what`: a band, a plug, a sheared layer)
+    against NONLOCAL_WIDTH_D: the test of a local rheology."""
     ok = value_d >= NONLOCAL_WIDTH_D
-    return _criterion(
+    return criterion(
         value_d,
         NONLOCAL_WIDTH_D,
         ok,
@@ -221,13 +227,33 @@ def sheared_thickness(result: Result, coordinate: str, d: float) -> dict:
     """Extent of the sheared part of a depth profile, in grain diameters."""
     z, sheared = result[coordinate], result["shear_rate"] > 0
     t = float(z[sheared].max() - z[sheared].min()) if sheared.sum() > 1 else 0.0
-    return _width(t / d, "sheared layer")
+    return nonlocal_width(t / d, "sheared layer")
 
 
-# -- criteria from the context --------------------------------------------
-def _gas(context: dict, rho_bulk: float, g: float) -> dict:
+def temperature_root(state: str) -> dict:
+    """Which root of the temperature balance a result is on ("cold", the
+    physical one, or "hot_runaway", MODELS 2.5)."""
+    return criterion(
+        state,
+        "cold",
+        state == "cold",
+        "physical_root",
+        f"temperature balance root: {state}"
+        + (
+            ""
+            if state == "cold"
+            else " (the section runs far hotter than its wall: the spurious hot root of MODELS 2.5)"
+        ),
+    )
+
+
+# -- criteria from the context (a scene's context_checks use them) ----------
+def gas_drag(context: dict, rho_bulk: float, g: float) -> dict:
+    """The gas pressure gradient of the context (``gas_pressure_gradient``
+    [Pa/m]) over the bed weight rho_bulk g, against GAS_DRAG_MAX; not
+    applicable without one."""
     if "gas_pressure_gradient" not in context:
-        return _criterion(
+        return criterion(
             None,
             GAS_DRAG_MAX,
             None,
@@ -249,7 +275,7 @@ def _gas(context: dict, rho_bulk: float, g: float) -> dict:
             else "the gas carries part of the weight; a moving-bed level with gas (MODELS 5) is needed "
             "and does not exist yet"
         )
-    return _criterion(chi, GAS_DRAG_MAX, ok, "no_gas", text)
+    return criterion(chi, GAS_DRAG_MAX, ok, "no_gas", text)
 
 
 def _outputs(requested: Tuple[str, ...], allowed: Tuple[str, ...]) -> Dict[str, dict]:
@@ -258,7 +284,7 @@ def _outputs(requested: Tuple[str, ...], allowed: Tuple[str, ...]) -> Dict[str, 
         if not any(OUTPUTS[o] == assumption for o in allowed):
             continue
         asked = [o for o in requested if OUTPUTS[o] == assumption]
-        out[name] = _criterion(
+        out[name] = criterion(
             asked,
             [],
             not asked,
@@ -270,9 +296,12 @@ def _outputs(requested: Tuple[str, ...], allowed: Tuple[str, ...]) -> Dict[str, 
     return out
 
 
-def _development(length: Optional[float], estimate_m: Optional[float], how: str) -> dict:
+def development_length(length: Optional[float], estimate_m: Optional[float], how: str) -> dict:
+    """A flow's length [m] (None: not given) over its development length
+    [m] (`estimate_m`, DEVELOPMENT_EFOLDS e-folds of the approach to the
+    developed flow, estimated as `how` says; None: not estimated), against 1."""
     if length is None:
-        return _criterion(
+        return criterion(
             None,
             1.0,
             None,
@@ -281,10 +310,10 @@ def _development(length: Optional[float], estimate_m: Optional[float], how: str)
             f"with the development length ({how})",
         )
     if estimate_m is None:
-        return _criterion(None, 1.0, None, "fully_developed", "development length not estimated (no estimate solve)")
+        return criterion(None, 1.0, None, "fully_developed", "development length not estimated (no estimate solve)")
     v = float(length) / estimate_m if estimate_m > 0 else math.inf
     ok = v >= 1.0
-    return _criterion(
+    return criterion(
         v,
         1.0,
         ok,
@@ -299,273 +328,113 @@ def _development(length: Optional[float], estimate_m: Optional[float], how: str)
     )
 
 
-# -- one adapter per scene ----------------------------------------------------
-class _Adapter:
-    """What the advisor needs to know of a scene kind."""
+def hysteresis_band(angle: float, band: Optional[Tuple[float, float]], material: str) -> dict:
+    """Whether an inclination `angle` [deg] lies outside the hysteresis band
+    ``band`` = (theta_stop, theta_start) [deg] of the yield-stress constants
+    (MODELS 7); None: `material` (its name) has no such constants."""
+    if band is None:
+        return criterion(
+            angle,
+            None,
+            None,
+            "no_hysteresis",
+            f"hysteresis band not evaluated: material {material!r} has no yield-stress constants",
+        )
+    stop, start = band
+    inside = stop <= angle <= start
+    return criterion(
+        angle,
+        [stop, start],
+        not inside,
+        "no_hysteresis",
+        f"angle {angle:g} deg is {'inside' if inside else 'outside'} the hysteresis band "
+        f"[theta_stop, theta_start] = [{stop:.2f}, {start:.2f}] deg of the yield-stress constants "
+        "(MODELS 7)" + (": whether it flows depends on its history" if inside else ""),
+    )
 
-    operating_keys: Tuple[str, ...] = ()
-    context_keys: Tuple[str, ...] = ("gas_pressure_gradient",)
-    outputs: Tuple[str, ...] = ()
-    module: Any = None
 
-    def __init__(self, scene):
-        self.scene, self.material = scene, scene.material
+# -- what the advisor needs of a scene ----------------------------------------
+@runtime_checkable
+class LeveledScene(Protocol):
+    """A scene with model levels, as :func:`advise` and :func:`solve_auto`
+    use it (VerticalChute, ShearCellProfile and InclinedChute are ones).
+
+    levels: the scene's model levels, cheapest first (those RELAXES knows
+        are used).
+    at_level(level, **operating_point): the same scene at `level`, ready for
+        ``solve(**operating_point)``; ValueError naming what that level
+        lacks (the level is then not available).
+    checks(result): criterion name -> :func:`criterion`, the checks of the
+        level's assumptions on `result`, a Result of its own ``solve``.
+
+    Optional members, each with its default when a scene has none:
+
+    advice_outputs: the OUTPUTS names the scene gives (none).
+    advice_context: the names advise() takes as context, the operating point
+        first (none).
+    operating_point(context): the ``solve`` arguments among them; ValueError
+        when they make none (no arguments).
+    context_checks(context, estimate): criteria from the context and from
+        the estimate Result (None without one) (none).
+    unsolved_levels: level -> why the advisor does not solve it: it is no
+        estimate, and :func:`solve_auto` refuses the scene (none).
+    """
 
     @property
-    def name(self) -> str:
-        return type(self.scene).__name__
+    def levels(self) -> Tuple[str, ...]: ...
 
-    def levels(self) -> Tuple[str, ...]:
-        # Read at call time: a level added to the scene's MODELS is picked up
-        # (those the advisor does not know are left out).
-        return tuple(m for m in self.module.MODELS if m in RELAXES)
+    def at_level(self, level: str, **operating_point: Any) -> Any: ...
+
+    def checks(self, result: Result) -> Dict[str, dict]: ...
+
+
+class _Scene:
+    """A LeveledScene with the defaults of its optional members, and the
+    levels it is built at (once each) for one operating point."""
+
+    def __init__(self, scene):
+        if not isinstance(scene, LeveledScene):
+            raise TypeError(
+                "advise() takes a scene with model levels (levels, at_level, checks: VerticalChute, "
+                f"ShearCellProfile, InclinedChute), got {type(scene).__name__}"
+            )
+        self.scene, self.name = scene, type(scene).__name__
+        # Read at call time: a level added to the scene is picked up (those
+        # the advisor does not know are left out).
+        self.levels = tuple(m for m in scene.levels if m in RELAXES)
+        self.outputs = tuple(getattr(scene, "advice_outputs", ()))
+        self.context_keys = tuple(getattr(scene, "advice_context", ()))
+        self.unsolved = dict(getattr(scene, "unsolved_levels", {}))
+        self.op: dict = {}
+        self._built: Dict[str, Any] = {}
 
     def operating_point(self, context: dict) -> dict:
-        return {}
+        """The solve arguments of `context`; the levels are built for them."""
+        get = getattr(self.scene, "operating_point", None)
+        self.op, self._built = ({} if get is None else dict(get(context))), {}
+        return self.op
 
-    def sibling(self, level: str):
-        """The scene at another level; ValueError naming what it lacks."""
-        raise NotImplementedError
+    def context_checks(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
+        get = getattr(self.scene, "context_checks", None)
+        return {} if get is None else dict(get(context, estimate))
 
-    def available(self, level: str, op: dict) -> Tuple[bool, str]:
+    def at_level(self, level: str):
+        if level not in self._built:
+            self._built[level] = self.scene.at_level(level, **self.op)
+        return self._built[level]
+
+    def available(self, level: str) -> Tuple[bool, str]:
         try:
-            self.sibling(level)
+            self.at_level(level)
         except ValueError as err:
             return False, str(err)
         return True, ""
 
-    def run(self, level: str, op: dict) -> Result:
-        return self.sibling(level).solve(**op)
+    def run(self, level: str) -> Result:
+        return self.at_level(level).solve(**self.op)
 
-    def can_estimate(self, level: str) -> bool:
-        return True
-
-    def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        raise NotImplementedError
-
-    def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
-        return {"gas_drag_to_weight": _gas(context, self.material.rho_p * self.scene.solid_fraction, self.scene.g)}
-
-
-class _Chute(_Adapter):
-    module = _vertical
-    operating_keys = ("flow_rate", "plug_velocity", "pressure")
-    context_keys = ("length", "gas_pressure_gradient")
-    outputs = (
-        "velocity",
-        "flow_rate",
-        "plug_velocity",
-        "slip_velocity",
-        "shear_band_width",
-        "pressure",
-        "wall_stress",
-        "solid_fraction",
-        "creep",
-        "granular_temperature",
-    )
-
-    def operating_point(self, context: dict) -> dict:
-        op = {k: context[k] for k in self.operating_keys if k in context}
-        if len(op) != 1:
-            raise ValueError(
-                "advising a VerticalChute needs its operating point, exactly one of flow_rate, "
-                f"plug_velocity, pressure (got {sorted(op) or 'none'})"
-            )
-        return op
-
-    def sibling(self, level: str):
-        return self.scene._with_model(level)
-
-    def available(self, level: str, op: dict) -> Tuple[bool, str]:
-        ok, why = super().available(level, op)
-        if ok and level == "granular_temperature" and "pressure" not in op:
-            return False, (
-                "the granular_temperature chute needs an imposed pressure (the fully developed "
-                "reduction leaves it open), and this operating point gives "
-                f"{next(iter(op))}"
-            )
-        return ok, why
-
-    def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        made, d, out = assumptions(level), self.material.d, {}
-        if "incompressible" in made:
-            out["solid_fraction_variation"] = phi_variation(self.material, result["I"])
-        if "phi_closure" in self.levels() and self.material.phi_max is not None:
-            out["dilatancy_range"] = dilatancy_range(self.material, result["I"])
-        if "local" in made:
-            diag = result.diagnostics
-            out["shear_band_width_d"] = _width(diag["shear_band_width"] / d, "shear band (99 % of the velocity rise)")
-            if not np.any(result["shear_rate"] > 0):
-                out["shear_band_width_d"]["reason"] += (
-                    f" (no shear at all: the wall stress ratio {diag['wall_shear_stress'] / diag['pressure']:.3g}"
-                    f" is below mu_s = {self.material.mu_s:.3g}, so mu(I) holds the chute static and any "
-                    "motion is creep)"
-                )
-            out["plug_width_d"] = _width(2.0 * diag["plug_edge"] / d, "plug (full width)")
-        if "physical_root" in made:
-            state = result.diagnostics["state"]
-            out["temperature_root"] = _criterion(
-                state,
-                "cold",
-                state == "cold",
-                "physical_root",
-                f"temperature balance root: {state}"
-                + (
-                    ""
-                    if state == "cold"
-                    else " (the section runs far hotter than its wall: the spurious hot root of MODELS 2.5)"
-                ),
-            )
-        return out
-
-    def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
-        out = super().context_criteria(context, estimate)
-        how = (
-            f"Janssen saturation of the wall stress, {DEVELOPMENT_EFOLDS:g} lambda with lambda = "
-            + ("b" if self.scene.geometry == "slot" else "R/2")
-            + f" / (K mu_w), K = {JANSSEN_K:g}"
-        )
-        est = None
-        if estimate is not None and context.get("length") is not None:
-            diag = estimate.diagnostics
-            mu_w = diag["wall_shear_stress"] / diag["wall_normal_stress"]
-            lam = self.scene.half_width / (1.0 if self.scene.geometry == "slot" else 2.0) / (JANSSEN_K * mu_w)
-            est = DEVELOPMENT_EFOLDS * lam
-            how += f", mu_w = tau_w/p = {mu_w:.3g}"
-        out["development_length"] = _development(context.get("length"), est, how)
-        return out
-
-
-class _ShearCell(_Adapter):
-    module = _shear
-    outputs = ("velocity", "decay_length", "regime", "stress_ratio", "wall_stress", "solid_fraction", "creep")
-
-    def sibling(self, level: str):
-        if level == self.scene.model:
-            return self.scene
-        return self.scene._with_model(level)
-
-    def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        return {
-            "solid_fraction_variation": phi_variation(self.material, result["I"]),
-            "sheared_thickness_d": sheared_thickness(result, "z", self.material.d),
-        }
-
-    def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
-        out = super().context_criteria(context, estimate)
-        out["development_length"] = _criterion(
-            None,
-            1.0,
-            None,
-            "fully_developed",
-            "fully developed by construction: the annular cell is periodic in the shearing direction",
-        )
-        return out
-
-
-class _Incline(_Adapter):
-    module = _inclined
-    context_keys = ("length", "gas_pressure_gradient")
-    outputs = (
-        "velocity",
-        "flow_rate",
-        "surface_velocity",
-        "slip_velocity",
-        "wall_stress",
-        "solid_fraction",
-        "creep",
-        "granular_temperature",
-        "hysteresis",
-        "start_angle",
-        "stop_angle",
-    )
-
-    def sibling(self, level: str):
-        s, m = self.scene, self.material
-        if level == getattr(s, "model", "mu_i"):
-            return s
-        if level in ("mu_i", "phi_closure"):
-            m._need("mu_s", "mu_2", "I_0")
-            base = s.base.law if s.base.law is not None else s.base.kind
-            return InclinedChute(
-                m,
-                depth=s.depth,
-                angle=s.angle,
-                z0=s.z0,
-                model=level,
-                base=base if getattr(s, "model", "mu_i") != "yield_stress" else "no_slip",
-                slip_length_factor=(s.base.slip_length / m.d if s.base.kind == "navier" else 1.0),
-                solid_fraction=s.solid_fraction,
-                g=s.g,
-                cells=s.cells,
-                grading=s.grading,
-            )
-        raise ValueError(f"the advisor builds no {level!r} chute from a {s.model!r} one")
-
-    def available(self, level: str, op: dict) -> Tuple[bool, str]:
-        # The yield-stress chute is judged from what it needs rather than
-        # built: the advisor never solves it.
-        if level == "yield_stress" and getattr(self.scene, "model", "mu_i") != "yield_stress":
-            if not self.material.yield_stress:
-                return False, f"material {self.material.name!r} has no yield-stress constants (mu_y, mu)"
-            if self.scene.base.kind != "no_slip":
-                return False, "the yield-stress chute has a no-slip base"
-            return True, ""
-        return super().available(level, op)
-
-    def can_estimate(self, level: str) -> bool:
-        return level == "mu_i"  # the yield-stress steady state is no cheap estimate
-
-    def result_criteria(self, level: str, result: Result) -> Dict[str, dict]:
-        return {
-            "solid_fraction_variation": phi_variation(self.material, result["I"]),
-            "sheared_thickness_d": sheared_thickness(result, "z", self.material.d),
-        }
-
-    def context_criteria(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
-        s, m = self.scene, self.material
-        out = super().context_criteria(context, estimate)
-        how = (
-            f"relaxation of the depth-averaged momentum, {DEVELOPMENT_EFOLDS:g} u^2 / (g cos(theta) I mu'(I)) "
-            "at the base I"
-        )
-        est = None
-        if estimate is not None and context.get("length") is not None:
-            u, I = estimate.diagnostics["depth_averaged_velocity"], float(estimate["I"][0])
-            rate = s.g * math.cos(math.radians(s.angle)) * I * float(m.mu_i().dmu_dI(I))
-            est = DEVELOPMENT_EFOLDS * u * u / rate if rate > 0 else 0.0
-            how += f", u = {u:.3g} m/s, I = {I:.3g}"
-        out["development_length"] = _development(context.get("length"), est, how)
-        if m.yield_stress:
-            r = (s.z0 + s.depth) / s.depth
-            stop = math.degrees(math.atan(m.yield_stress["mu_y"] * r))
-            start = math.degrees(math.atan(m.yield_stress["mu"] * r))
-            inside = stop <= s.angle <= start
-            out["hysteresis_band"] = _criterion(
-                s.angle,
-                [stop, start],
-                not inside,
-                "no_hysteresis",
-                f"angle {s.angle:g} deg is {'inside' if inside else 'outside'} the hysteresis band "
-                f"[theta_stop, theta_start] = [{stop:.2f}, {start:.2f}] deg of the yield-stress constants "
-                "(MODELS 7)" + (": whether it flows depends on its history" if inside else ""),
-            )
-        else:
-            out["hysteresis_band"] = _criterion(
-                s.angle,
-                None,
-                None,
-                "no_hysteresis",
-                f"hysteresis band not evaluated: material {m.name!r} has no yield-stress constants",
-            )
-        return out
-
-
-def _adapter(scene) -> _Adapter:
-    for cls, adapter in ((VerticalChute, _Chute), (ShearCellProfile, _ShearCell), (InclinedChute, _Incline)):
-        if isinstance(scene, cls):
-            return adapter(scene)
-    raise TypeError(f"advise() takes a VerticalChute, ShearCellProfile or InclinedChute, got {type(scene).__name__}")
+    def checks(self, level: str, result: Result) -> Dict[str, dict]:
+        return dict(self.at_level(level).checks(result))
 
 
 # -- choosing a level --------------------------------------------------------
@@ -654,6 +523,8 @@ def _check_outputs(outputs: Union[None, str, Iterable[str]], allowed: Tuple[str,
 def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) -> Advice:
     """The cheapest model level `scene` needs for `outputs`, and why.
 
+    scene: a :class:`LeveledScene` (VerticalChute, ShearCellProfile,
+        InclinedChute; TypeError for another object).
     outputs: names of the quantities wanted (see the error for the list a
         scene allows); None: the scene's standard profiles and diagnostics.
     context: the operating point of ``scene.solve`` (VerticalChute: exactly
@@ -664,23 +535,25 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
     The I range and band widths come from one solve of the cheapest level
     the scene can run (a mu(I) chute solve takes about a millisecond).
     """
-    ad = _adapter(scene)
-    allowed_keys = ad.operating_keys + ad.context_keys
-    unknown = sorted(set(context) - set(allowed_keys))
+    return _advise(_Scene(scene), outputs, context)
+
+
+def _advise(sc: _Scene, outputs: Union[None, str, Iterable[str]], context: dict) -> Advice:
+    unknown = sorted(set(context) - set(sc.context_keys))
     if unknown:
-        raise ValueError(f"advise() got unknown context {unknown} for {ad.name}; allowed: {', '.join(allowed_keys)}")
-    requested = _check_outputs(outputs, ad.outputs, ad.name)
-    op = ad.operating_point(context)
-    levels = ad.levels()
-    avail = {m: ad.available(m, op) for m in levels}
+        raise ValueError(f"advise() got unknown context {unknown} for {sc.name}; allowed: {', '.join(sc.context_keys)}")
+    requested = _check_outputs(outputs, sc.outputs, sc.name)
+    sc.operating_point(context)
+    levels = sc.levels
+    avail = {m: sc.available(m) for m in levels}
     relaxable = frozenset().union(*(RELAXES[m] for m in levels))
 
-    criteria = _outputs(requested, ad.outputs)
-    est_model = next((m for m in levels if avail[m][0] and ad.can_estimate(m)), None)
-    estimate = ad.run(est_model, op) if est_model is not None else None
+    criteria = _outputs(requested, sc.outputs)
+    est_model = next((m for m in levels if avail[m][0] and m not in sc.unsolved), None)
+    estimate = sc.run(est_model) if est_model is not None else None
     if estimate is not None:
-        criteria.update(ad.result_criteria(est_model, estimate))
-    criteria.update(ad.context_criteria(context, estimate))
+        criteria.update(sc.checks(est_model, estimate))
+    criteria.update(sc.context_checks(context, estimate))
     failed = _failed(criteria)
 
     reasons = [c["reason"] for c in criteria.values()]
@@ -700,11 +573,11 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
     model, warns = _choose(list(levels), failed, relaxable, avail)
     if model is None:
         raise ValueError(
-            f"this {ad.name} can run none of its levels: " + "; ".join(f"{m}: {why}" for m, (_, why) in avail.items())
+            f"this {sc.name} can run none of its levels: " + "; ".join(f"{m}: {why}" for m, (_, why) in avail.items())
         )
     if needed is None and failed & relaxable:
-        warns.append(f"no level of {ad.name} ({', '.join(levels)}) relaxes all of {sorted(failed & relaxable)}")
-    warns += _unrelaxable(model, criteria, relaxable, ad.name)
+        warns.append(f"no level of {sc.name} ({', '.join(levels)}) relaxes all of {sorted(failed & relaxable)}")
+    warns += _unrelaxable(model, criteria, relaxable, sc.name)
     relaxed, still = sorted(RELAXES[model] & failed), sorted(_violations(model, failed, relaxable))
     text = f"recommended: {model} (level {levels.index(model)} of {' < '.join(levels)})"
     if relaxed:
@@ -712,7 +585,7 @@ def advise(scene, outputs: Union[None, str, Iterable[str]] = None, **context) ->
     reasons.append(text + (f"; it still assumes {still}" if still else ""))
     reasons += [f"{m} not available: {why}" for m, (ok, why) in avail.items() if not ok]
     return Advice(
-        ad.name, model, levels.index(model), levels, needed, reasons, criteria, warns, requested, est_model, estimate
+        sc.name, model, levels.index(model), levels, needed, reasons, criteria, warns, requested, est_model, estimate
     )
 
 
@@ -742,23 +615,24 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
 
     Starting from the advice's estimate solve (already done, the cheapest
     level the scene can run), each level's assumptions are checked on its
-    own result; when some fail that another level relaxes, the next such
-    level that exists and that the scene can run is solved. When none can
-    (a missing input, no such level yet), the last result is kept and a
-    ModelSelectionWarning says why (also in the record's warnings).
+    own result (the scene's ``checks``); when some fail that another level
+    relaxes, the next such level that exists and that the scene can run is
+    solved. When none can (a missing input, no such level yet), the last
+    result is kept and a ModelSelectionWarning says why (also in the
+    record's warnings). A scene with levels the advisor does not solve
+    (``unsolved_levels``, InclinedChute's yield_stress) is refused.
     context: as for :func:`advise`; the operating point is passed to solve.
     """
-    if isinstance(scene, InclinedChute):
+    sc = _Scene(scene)
+    if sc.unsolved:
         raise ValueError(
-            "model='auto' is not offered for InclinedChute (its yield-stress level needs "
-            "transients and initial states): use granular.advise and choose the model"
+            f"model='auto' is not offered for {sc.name} ({'; '.join(sc.unsolved.values())}): "
+            "use granular.advise and choose the model"
         )
-    ad = _adapter(scene)
-    advice = advise(scene, outputs, **context)
-    op = ad.operating_point(context)
+    advice = _advise(sc, outputs, context)
     levels = advice.levels
     relaxable = frozenset().union(*(RELAXES[m] for m in levels))
-    avail = {m: ad.available(m, op) for m in levels}
+    avail = {m: sc.available(m) for m in levels}
     # A level's own check replaces, criterion by criterion, what the advice
     # (or a lower level) found.
     criteria = dict(advice.criteria)
@@ -770,7 +644,7 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
             r, source = advice.estimate, "the advice's estimate solve"
         else:
             try:
-                r, source = ad.run(level, op), "solve"
+                r, source = sc.run(level), "solve"
             except GranularError as err:
                 if result is None:
                     raise
@@ -778,7 +652,7 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
                 tried.append({"model": level, "source": "solve", "outcome": f"failed: {err}"})
                 break
         result, final = r, level
-        checks = ad.result_criteria(level, r)
+        checks = sc.checks(level, r)
         criteria.update(checks)
         failed = _failed(criteria)
         now = _violations(level, failed, relaxable)
@@ -800,14 +674,14 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
         why = (
             "; ".join(f"{m} would relax it but is not available: {avail[m][1]}" for m in better)
             if better
-            else f"no level of {ad.name} above {final} relaxes {sorted(now)}"
+            else f"no level of {sc.name} above {final} relaxes {sorted(now)}"
         )
         entry["outcome"] = f"kept: violates {sorted(now)}; {why}"
         warns.append(
             f"the {final} result violates {sorted(now)} "
             f"({'; '.join(ASSUMPTIONS[a] for a in sorted(now))}); not escalated: {why}"
         )
-    warns += _unrelaxable(final, criteria, relaxable, ad.name)
+    warns += _unrelaxable(final, criteria, relaxable, sc.name)
     record = {
         "requested": "auto",
         "model": final,
@@ -818,19 +692,31 @@ def solve_auto(scene, outputs: Union[None, str, Iterable[str]] = None, **context
     }
     _record(result, record)
     for w in warns:
-        warnings.warn(f"{ad.name} model='auto': {w}", ModelSelectionWarning, stacklevel=3)
+        warnings.warn(f"{sc.name} model='auto': {w}", ModelSelectionWarning, stacklevel=3)
     return result
 
 
 __all__ = [
     "advise",
     "Advice",
+    "LeveledScene",
     "solve_auto",
     "model_selection",
     "assumptions",
+    "criterion",
+    "phi_variation",
+    "dilatancy_range",
+    "nonlocal_width",
+    "sheared_thickness",
+    "temperature_root",
+    "gas_drag",
+    "development_length",
+    "hysteresis_band",
     "ModelSelectionWarning",
     "PHI_VARIATION_MAX",
     "NONLOCAL_WIDTH_D",
     "GAS_DRAG_MAX",
+    "DEVELOPMENT_EFOLDS",
+    "JANSSEN_K",
     "OUTPUTS",
 ]

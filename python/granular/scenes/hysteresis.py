@@ -195,8 +195,8 @@ def _thresholds(chute, tolerance, t_end, lo, hi, continuation_step, theta_stop, 
         "tolerance": tolerance,
         "depth": chute.depth,
         "z0": chute.z0,
-        "base_energy": chute._yield.base_energy,
-        "surface_energy": chute._yield.surface_energy,
+        "base_energy": chute.yield_stress_incline.base_energy,
+        "surface_energy": chute.yield_stress_incline.surface_energy,
     }
 
 

@@ -6,20 +6,22 @@ from __future__ import annotations
 import copy
 import math
 import time
-from typing import Optional, Union
+from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
 from granular import _cpp
 from granular import _validate as _v
+from granular import advisor
 from granular import materials as _materials
 from granular.result import Result
 from granular.rheology import Regularization, TemperatureFunction
 from granular.scenes.profiles import wall_diagnostics
 from granular.scenes.walls import WallLike, wall_spec
 from granular.scenes.yield_stress_incline import YieldStressIncline, default_cells
+from granular.scenes.yield_stress_incline import thresholds as hysteresis_thresholds
 
-#: Model levels (from the catalogue, granular._validate.SCENES).
+#: Model levels, cheapest first (from the catalogue, granular._validate.SCENES).
 MODELS = _v.SCENES["InclinedChute"]["model"].choices
 #: Cells across the depth when none are given (model="yield_stress":
 #: granular.scenes.yield_stress_incline.default_cells).
@@ -129,6 +131,7 @@ class InclinedChute:
         self.depth, self.angle, self.z0, self.model = a["depth"], a["angle"], a["z0"], model
         self.material._need("d", "rho_p")
         _v.grains("depth", self.depth, self.material.d, "the layer's depth")
+        self._cells_given = a["cells"] is not None  # else each level's default grid (at_level)
         if a["cells"] is None:
             a["cells"] = default_cells(self.depth, self.material.d) if model == "yield_stress" else DEFAULT_CELLS
         _v.require_memory_1d("cells", a["cells"], a["cells"])  # before any profile is allocated
@@ -188,6 +191,120 @@ class InclinedChute:
         }
         if self._yield is not None:
             out["yield_stress"] = self._yield.describe()
+        return out
+
+    @property
+    def yield_stress_incline(self) -> YieldStressIncline:
+        """The yield-stress model of this chute (model="yield_stress"; read
+        only): the granular.scenes.yield_stress_incline.YieldStressIncline
+        holding its law (``.model``, a granular.rheology YieldStressModel),
+        its energy boundaries (base_energy, surface_energy, base_temperature,
+        surface_temperature), temperature_floor and jammed_velocity().
+        ValueError for another model."""
+        return self._need_yield("yield_stress_incline")
+
+    # -- model levels, as granular.advisor uses them (advisor.LeveledScene) --
+    #: What granular.advise can be asked for (granular.advisor.OUTPUTS).
+    advice_outputs = (
+        "velocity",
+        "flow_rate",
+        "surface_velocity",
+        "slip_velocity",
+        "wall_stress",
+        "solid_fraction",
+        "creep",
+        "granular_temperature",
+        "hysteresis",
+        "start_angle",
+        "stop_angle",
+    )
+    #: The context granular.advise takes: the chute's length [m] and a gas
+    #: pressure gradient [Pa/m] (solve takes no operating point).
+    advice_context = ("length", "gas_pressure_gradient")
+    #: Levels the advisor does not solve, and why: the yield-stress steady
+    #: state is no cheap estimate, and model="auto" is not offered.
+    unsolved_levels = {"yield_stress": "its yield-stress level needs transients and initial states"}
+
+    @property
+    def levels(self) -> Tuple[str, ...]:
+        """The model levels, cheapest first (MODELS)."""
+        return MODELS
+
+    def at_level(self, level: str) -> "InclinedChute":
+        """The same chute at model level `level` (one of :attr:`levels`;
+        this chute itself at its own level): a mu_i or phi_closure chute
+        from a yield-stress one has a no-slip base; a yield-stress chute
+        keeps the grid only when it was given (else its own default), and
+        its energy boundaries are the defaults. ValueError naming what
+        that level lacks (mu(I), dilatancy or yield-stress constants, a
+        no-slip base)."""
+        if level not in MODELS:
+            raise ValueError(f"level = {level!r} is not one of the chute's model levels {MODELS}")
+        m = self.material
+        if level == self.model:
+            return self
+        if level == "yield_stress":
+            if not m.yield_stress:
+                raise ValueError(f"material {m.name!r} has no yield-stress constants (mu_y, mu)")
+            if self.base.kind != "no_slip":
+                raise ValueError("the yield-stress chute has a no-slip base")
+            base, slip_length_factor = "no_slip", 1.0
+        else:
+            m._need("mu_s", "mu_2", "I_0")
+            base = self.base.law if self.base.law is not None else self.base.kind
+            if self.model == "yield_stress":
+                base = "no_slip"
+            slip_length_factor = self.base.slip_length / m.d if self.base.kind == "navier" else 1.0
+        return InclinedChute(
+            m,
+            depth=self.depth,
+            angle=self.angle,
+            z0=self.z0,
+            model=level,
+            base=base,
+            slip_length_factor=slip_length_factor,
+            solid_fraction=self.solid_fraction,
+            g=self.g,
+            cells=self.cells if level != "yield_stress" or self._cells_given else None,
+            grading=self.grading,
+        )
+
+    def checks(self, result: Result) -> Dict[str, dict]:
+        """The checks of mu(I)'s assumptions on `result`, a steady Result of
+        this chute's solve, criterion name -> granular.advisor.criterion:
+        the solid-fraction variation over its I range and the thickness of
+        the sheared layer in grains (a level that relaxes an assumption is
+        not held to its check)."""
+        m = self.material
+        return {
+            "solid_fraction_variation": advisor.phi_variation(m, result["I"]),
+            "sheared_thickness_d": advisor.sheared_thickness(result, "z", m.d),
+        }
+
+    def context_checks(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
+        """The advisor's criteria from `context`: gas drag against the bed
+        weight; the length against the development length, estimated as
+        DEVELOPMENT_EFOLDS relaxation lengths u^2 / (g cos(theta) I mu'(I))
+        of the depth-averaged momentum at the base I of the `estimate`
+        Result; the angle against the hysteresis band of the material's
+        yield-stress constants (MODELS 7)."""
+        m = self.material
+        out = {"gas_drag_to_weight": advisor.gas_drag(context, m.rho_p * self.solid_fraction, self.g)}
+        how = (
+            f"relaxation of the depth-averaged momentum, {advisor.DEVELOPMENT_EFOLDS:g} u^2 / "
+            "(g cos(theta) I mu'(I)) at the base I"
+        )
+        est = None
+        if estimate is not None and context.get("length") is not None:
+            u, I = estimate.diagnostics["depth_averaged_velocity"], float(estimate["I"][0])
+            rate = self.g * math.cos(math.radians(self.angle)) * I * float(m.mu_i().dmu_dI(I))
+            est = advisor.DEVELOPMENT_EFOLDS * u * u / rate if rate > 0 else 0.0
+            how += f", u = {u:.3g} m/s, I = {I:.3g}"
+        out["development_length"] = advisor.development_length(context.get("length"), est, how)
+        band = None
+        if m.yield_stress:
+            band = hysteresis_thresholds(m.yield_stress["mu_y"], m.yield_stress["mu"], self.depth, self.z0)
+        out["hysteresis_band"] = advisor.hysteresis_band(self.angle, band, m.name)
         return out
 
     def with_angle(self, angle: float) -> "InclinedChute":

@@ -6,19 +6,20 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from typing import Optional, Union
+from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
 from granular import _cpp
 from granular import _validate as _v
+from granular import advisor
 from granular import materials as _materials
 from granular.errors import CalibrationWarning
 from granular.result import Result
 from granular.rheology.wall_laws import WallLaw
 from granular.scenes.profiles import wall_diagnostics
 
-#: Model levels, cheapest first (granular.advisor); "auto" picks among them.
+#: Model levels, cheapest first (ShearCellProfile.levels); "auto" picks among them.
 MODELS = tuple(m for m in _v.SCENES["ShearCellProfile"]["model"].choices if m != "auto")
 
 
@@ -326,8 +327,55 @@ class ShearCellProfile:
                 self.material._need("phi_max", "phi_min")
 
     def _with_model(self, model: str) -> "ShearCellProfile":
-        """The same cell at another model level (granular.advisor)."""
+        """The same cell at another model level."""
         return ShearCellProfile(**dict(self._arguments, model=model))
+
+    # -- model levels, as granular.advisor uses them (advisor.LeveledScene) --
+    #: What granular.advise can be asked for (granular.advisor.OUTPUTS).
+    advice_outputs = ("velocity", "decay_length", "regime", "stress_ratio", "wall_stress", "solid_fraction", "creep")
+    #: The context granular.advise takes (the cell's solve takes no operating
+    #: point): a gas pressure gradient [Pa/m].
+    advice_context = ("gas_pressure_gradient",)
+
+    @property
+    def levels(self) -> Tuple[str, ...]:
+        """The model levels, cheapest first (MODELS; "auto" picks among them)."""
+        return MODELS
+
+    def at_level(self, level: str) -> "ShearCellProfile":
+        """The same cell at model level `level` (one of :attr:`levels`; this
+        cell itself at its own level); ValueError naming what that level
+        lacks (e.g. the material's temperature constants)."""
+        if level not in MODELS:
+            raise ValueError(f"level = {level!r} is not one of the cell's model levels {MODELS}")
+        return self if level == self.model else self._with_model(level)
+
+    def checks(self, result: Result) -> Dict[str, dict]:
+        """The checks of mu(I)'s assumptions on `result`, a Result of this
+        cell's solve, criterion name -> granular.advisor.criterion: the
+        solid-fraction variation over its I range and the thickness of the
+        sheared layer in grains. Every level is checked on both; a level
+        that relaxes an assumption (phi_closure incompressibility,
+        granular_temperature locality) is not held to its check."""
+        m = self.material
+        return {
+            "solid_fraction_variation": advisor.phi_variation(m, result["I"]),
+            "sheared_thickness_d": advisor.sheared_thickness(result, "z", m.d),
+        }
+
+    def context_checks(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
+        """The advisor's criteria from `context`: gas drag against the bed
+        weight; the cell is fully developed by construction."""
+        return {
+            "gas_drag_to_weight": advisor.gas_drag(context, self.material.rho_p * self.solid_fraction, self.g),
+            "development_length": advisor.criterion(
+                None,
+                1.0,
+                None,
+                "fully_developed",
+                "fully developed by construction: the annular cell is periodic in the shearing direction",
+            ),
+        }
 
     def describe(self) -> dict:
         return {
@@ -363,9 +411,7 @@ class ShearCellProfile:
         fit's range decay_fit_from, decay_fit_to [m], decay_fit_points and
         decay_fit_rms, and the rest of :func:`profile_diagnostics`."""
         if self.model == "auto":
-            from granular.advisor import solve_auto  # here: the advisor imports the scenes
-
-            return solve_auto(self)
+            return advisor.solve_auto(self)
         if self._temperature is not None:
             return self._temperature.solve()
         m = self.material

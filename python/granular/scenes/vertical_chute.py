@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Optional, Union
+from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
 from granular import _cpp
 from granular import _validate as _v
+from granular import advisor
 from granular import materials as _materials
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
@@ -62,7 +63,8 @@ class VerticalChute:
         impose the flow rate and the pressure is solved for)
         or "auto": the level :func:`granular.advise` recommends for the
         operating point given to :meth:`solve`, checked on its own result
-        and escalated when its assumptions fail (:func:`granular.advisor.solve_auto`).
+        and escalated when its assumptions fail (:func:`granular.advisor.solve_auto`,
+        with :attr:`levels`, :meth:`at_level` and :meth:`checks`).
     wall_temperature: granular_temperature model: theta at the wall
         [m^2/s^2] (default 1.0 when model="granular_temperature"; model="auto"
         moves to that level only when it is given) or "insulated": zero heat
@@ -105,7 +107,7 @@ class VerticalChute:
         temperature_root: str = "cold",
     ):
         # Kept so that the same chute can be built at another model level
-        # (model="auto" and granular.advisor).
+        # (model="auto" and at_level).
         self._arguments = dict(
             material=material,
             half_width=half_width,
@@ -182,6 +184,129 @@ class VerticalChute:
                 "chute was not given (wall_temperature=... m^2/s^2)"
             )
         return other
+
+    # -- model levels, as granular.advisor uses them (advisor.LeveledScene) --
+    #: What granular.advise can be asked for (granular.advisor.OUTPUTS).
+    advice_outputs = (
+        "velocity",
+        "flow_rate",
+        "plug_velocity",
+        "slip_velocity",
+        "shear_band_width",
+        "pressure",
+        "wall_stress",
+        "solid_fraction",
+        "creep",
+        "granular_temperature",
+    )
+    #: The context granular.advise takes: the operating point of solve, the
+    #: chute's length [m] and a gas pressure gradient [Pa/m].
+    advice_context = ("flow_rate", "plug_velocity", "pressure", "length", "gas_pressure_gradient")
+
+    @property
+    def levels(self) -> Tuple[str, ...]:
+        """The model levels, cheapest first (MODELS; "auto" picks among them)."""
+        return MODELS
+
+    def at_level(
+        self,
+        level: str,
+        flow_rate: Optional[float] = None,
+        plug_velocity: Optional[float] = None,
+        pressure: Optional[float] = None,
+    ) -> "VerticalChute":
+        """The same chute at model level `level` (one of :attr:`levels`;
+        this chute itself at its own level). ValueError naming what that
+        level lacks: its material constants, the granular_temperature
+        level's fixed wall temperature, or, given the operating point solve
+        will take, an imposed pressure (the granular_temperature level is
+        chosen only where the pressure is imposed: its fully developed
+        reduction leaves it open)."""
+        if level not in MODELS:
+            raise ValueError(f"level = {level!r} is not one of the chute's model levels {MODELS}")
+        other = self._with_model(level)
+        given = [k for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity)) if v is not None]
+        if level == "granular_temperature" and given and pressure is None:
+            raise ValueError(
+                "the granular_temperature chute needs an imposed pressure (the fully developed "
+                f"reduction leaves it open), and this operating point gives {given[0]}"
+            )
+        return other
+
+    def operating_point(self, context: dict) -> dict:
+        """The solve arguments among the advisor's `context`: exactly one of
+        flow_rate, plug_velocity, pressure (ValueError otherwise)."""
+        op = {k: context[k] for k in ("flow_rate", "plug_velocity", "pressure") if k in context}
+        if len(op) != 1:
+            raise ValueError(
+                "advising a VerticalChute needs its operating point, exactly one of flow_rate, "
+                f"plug_velocity, pressure (got {sorted(op) or 'none'})"
+            )
+        return op
+
+    def _result_level(self, result: Result) -> str:
+        solved = result.meta.get("scene", {}).get("model")
+        if self.model == "auto":
+            if solved not in MODELS:
+                raise ValueError("checks(result) of a model='auto' chute takes a Result of its solve")
+            return solved
+        if solved is not None and solved != self.model:
+            raise ValueError(
+                f"checks(result): the result is of the {solved!r} level, this chute's is {self.model!r} "
+                "(at_level gives the chute at that level)"
+            )
+        return self.model
+
+    def checks(self, result: Result) -> Dict[str, dict]:
+        """The checks of this level's assumptions on `result`, a Result of
+        its own solve (of a model="auto" chute: the level it was solved at),
+        criterion name -> granular.advisor.criterion: the solid-fraction
+        variation (levels assuming incompressibility), the dilatancy range
+        (when the chute has a phi_closure level and the material a
+        dilatancy law), band and plug widths in grains (levels assuming a
+        local rheology) and the root of the temperature balance (levels
+        assuming the physical root)."""
+        level = self._result_level(result)
+        made, m, out = advisor.assumptions(level), self.material, {}
+        if "incompressible" in made:
+            out["solid_fraction_variation"] = advisor.phi_variation(m, result["I"])
+        if "phi_closure" in self.levels and m.phi_max is not None:
+            out["dilatancy_range"] = advisor.dilatancy_range(m, result["I"])
+        if "local" in made:
+            diag = result.diagnostics
+            band = advisor.nonlocal_width(diag["shear_band_width"] / m.d, "shear band (99 % of the velocity rise)")
+            if not np.any(result["shear_rate"] > 0):
+                band["reason"] += (
+                    f" (no shear at all: the wall stress ratio {diag['wall_shear_stress'] / diag['pressure']:.3g}"
+                    f" is below mu_s = {m.mu_s:.3g}, so mu(I) holds the chute static and any "
+                    "motion is creep)"
+                )
+            out["shear_band_width_d"] = band
+            out["plug_width_d"] = advisor.nonlocal_width(2.0 * diag["plug_edge"] / m.d, "plug (full width)")
+        if "physical_root" in made:
+            out["temperature_root"] = advisor.temperature_root(result.diagnostics["state"])
+        return out
+
+    def context_checks(self, context: dict, estimate: Optional[Result]) -> Dict[str, dict]:
+        """The advisor's criteria from `context`: gas drag against the bed
+        weight and the length against the development length, estimated as
+        DEVELOPMENT_EFOLDS Janssen lengths b / (K mu_w) (pipe: R / (2 K
+        mu_w)) with mu_w = tau_w / p of the `estimate` Result."""
+        out = {"gas_drag_to_weight": advisor.gas_drag(context, self.material.rho_p * self.solid_fraction, self.g)}
+        how = (
+            f"Janssen saturation of the wall stress, {advisor.DEVELOPMENT_EFOLDS:g} lambda with lambda = "
+            + ("b" if self.geometry == "slot" else "R/2")
+            + f" / (K mu_w), K = {advisor.JANSSEN_K:g}"
+        )
+        est = None
+        if estimate is not None and context.get("length") is not None:
+            diag = estimate.diagnostics
+            mu_w = diag["wall_shear_stress"] / diag["wall_normal_stress"]
+            lam = self.half_width / (1.0 if self.geometry == "slot" else 2.0) / (advisor.JANSSEN_K * mu_w)
+            est = advisor.DEVELOPMENT_EFOLDS * lam
+            how += f", mu_w = tau_w/p = {mu_w:.3g}"
+        out["development_length"] = advisor.development_length(context.get("length"), est, how)
+        return out
 
     def _init_temperature(self, wall, wall_temperature, slip_length_factor, regularization):
         from granular.rheology import Regularization
@@ -267,9 +392,7 @@ class VerticalChute:
             raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
         ((constraint, value),) = _v.arguments(_v.SOLVE["VerticalChute"], given).items()
         if self.model == "auto":
-            from granular.advisor import solve_auto  # here: the advisor imports the scenes
-
-            return solve_auto(self, **{constraint: value})
+            return advisor.solve_auto(self, **{constraint: value})
         if self.model == "granular_temperature":
             return self._solve_temperature(constraint, value)
         m, w = self.material, self.wall

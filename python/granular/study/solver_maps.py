@@ -325,7 +325,7 @@ def yield_stress_incline(depth: float = 0.02, z0: float = 0.001, cells: int = 60
 def _incline_problem(chute, angle: float, continuation: bool):
     # The scene's native problem (YieldStressIncline._problem) with the
     # continuation switched on or off.
-    y = chute._yield
+    y = chute.yield_stress_incline
     return _cpp.fv.YieldStressChuteProblem(
         chute.depth,
         math.radians(angle),
@@ -353,7 +353,7 @@ def incline_point(chute, angle: float, continuation: bool, T_initial: np.ndarray
         s = _cpp.fv.solve_yield_stress_chute(_incline_problem(chute, angle, continuation), T_initial)
     except SolverError as e:
         return {"converged": False, "state": "failed", "error": str(e)}
-    jammed = s["u_surface"] < chute._yield.jammed_velocity()
+    jammed = s["u_surface"] < chute.yield_stress_incline.jammed_velocity()
     return {
         "converged": True,
         "state": "jammed" if jammed else "flowing",
@@ -773,7 +773,7 @@ def _yield_stress_explicit_step(chute, result) -> float:
     min_i (3/2) rho h_i / (k_i/dz_i + k_{i+1}/dz_{i+1}) with the face
     conductivities k = k_0 rho d^2 |gd| (regularised) and insulated
     boundary faces (no flux); on a uniform grid 1.5 rho h^2 / (2 k)."""
-    model = chute._yield.model
+    model = chute.yield_stress_incline.model
     faces, centres = (np.asarray(a) for a in _cpp.fv.graded_grid(chute.depth, chute.cells, "both", chute.grading))
     h = np.diff(faces)
     dz = np.concatenate(([centres[0]], np.diff(centres), [chute.depth - centres[-1]]))
