@@ -153,6 +153,7 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
       throw core::InvalidArgument("-" + prefix + "jacobian = " + k + ": exact or fd");
     exact_jacobian_ = k == "exact";
   }
+  choose_linear_solver();
   J_.reset(create_newton_matrix(da_));
   set_jacobian(snes_, J_);
   // MUMPS's workspace estimate does not foresee the fill that pivoting on
@@ -179,24 +180,8 @@ FlowSolver2D::FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::stri
     GRANULAR_PETSC_CHECK(VecNorm(R_, NORM_2, &forcing));
     abstol_ = forcing > 0.0 ? 1e-11 * forcing : 1e-50;
   }
-  configure_newton(snes_);
+  configure_newton(snes_, true);
   GRANULAR_PETSC_CHECK(SNESSetFromOptions(snes_));
-}
-
-void FlowSolver2D::configure_newton(SNES snes) const
-{
-  // Defaults that converge without user options: a direct solve (MUMPS
-  // pivots, which the saddle-point rows need) inside a line-search Newton.
-  KSP ksp;
-  PC pc;
-  GRANULAR_PETSC_CHECK(SNESGetKSP(snes, &ksp));
-  GRANULAR_PETSC_CHECK(KSPSetType(ksp, KSPPREONLY));
-  GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-  GRANULAR_PETSC_CHECK(PCSetType(pc, PCLU));
-  GRANULAR_PETSC_CHECK(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-  GRANULAR_PETSC_CHECK(SNESSetTolerances(snes, abstol_, 1e-10, 0.0, 50, 100000));
-  GRANULAR_PETSC_CHECK(SNESSetConvergenceTest(snes, &FlowSolver2D::converged_at_round_off,
-                                              const_cast<FlowSolver2D*>(this), nullptr));
 }
 
 PetscErrorCode FlowSolver2D::converged_at_round_off(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm,

@@ -165,6 +165,13 @@ void reset_preconditioner(SNES snes);
 class FlowSolver2D
 {
 public:
+  /// Grids of at least this many cells solve their steady states with the
+  /// block preconditioner by default (-<prefix>linear_solver auto), smaller
+  /// ones with LU. Measured (benchmarks/twod/bench_linear_solvers.py, one
+  /// rank): on a Newtonian box LU is faster at 65k cells and 1.35x slower
+  /// at 262k (with twice the memory: 7 GB); on the granular-temperature
+  /// silo LU is still 1.8x faster at 82k cells (4.6 GB against 2.8 GB).
+  static constexpr long FIELDSPLIT_MIN_CELLS = 200000;
   /// Collective on comm. `prefix` is the options prefix of the SNES (and so
   /// of its KSP and PC), e.g. "granular_flow_".
   FlowSolver2D(MPI_Comm comm, FlowProblem2D problem, const std::string& prefix);
@@ -263,15 +270,27 @@ private:
   /// terms while those are on), or only the boundary record (F null).
   void evaluate(Vec X, Vec F, std::vector<double>* boundary_record = nullptr,
                 Side record_side = Side::west) const;
+  /// What the residual kernel records beside the residual (each optional).
+  struct KernelRecord
+  {
+    /// Per face of `side`: u, v, p, t_x, t_y, theta (boundary_values).
+    std::vector<double>* boundary = nullptr;
+    Side side = Side::west;
+    /// The viscosity at the centre of each owned cell (row-major over the
+    /// owned range; 0 where a cell has no gradient: masked, walled in).
+    std::vector<double>* cell_viscosity = nullptr;
+  };
   /// The residual of every owned cell, templated over its scalar T
   /// (flow2d_residual.h): double, or core::Dual<K> for the Jacobian.
   /// x: the ghosted state; xdot: the time derivative (owned cells) or
   /// null, with `shift` = d(xdot)/dx of the time integrator; xprev: the
   /// pseudo-transient's previous state or null. emit(i, j, c, value) takes
-  /// each equation's residual.
+  /// each equation's residual; record (or null) what else is wanted.
   template <class T, class Emit>
   void residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double shift, PetscScalar*** xprev, Emit&& emit,
-                       std::vector<double>* record, Side record_side) const;
+                       const KernelRecord* record) const;
+  /// The centre viscosity of the owned cells at state X (KernelRecord).
+  std::vector<double> owned_cell_viscosity(Vec X) const;
   /// The exact Jacobian dF/dX (+ shift dF/dXdot while xdot_ is set) into P
   /// by forward-mode differentiation of residual_kernel, K = 25 dof
   /// columns compressed by the colouring of the box stencil (flow2d_jacobian.cpp).
@@ -330,8 +349,16 @@ private:
   /// Installs the Jacobian the options choose (-<prefix>jacobian exact|fd)
   /// on a SNES whose matrix is J.
   void set_jacobian(SNES snes, Mat J);
-  /// Newton's defaults: a direct solve (MUMPS) inside a line search.
-  void configure_newton(SNES snes) const;
+  /// Newton's defaults: a direct solve (MUMPS) inside a line search, or
+  /// for steady solves on large grids FGMRES with the block preconditioner
+  /// (flow2d_linear_solver.cpp).
+  void configure_newton(SNES snes, bool steady) const;
+  /// Reads -<prefix>linear_solver (auto, lu, fieldsplit) and makes the
+  /// splits of the block preconditioner when it is chosen.
+  void choose_linear_solver();
+  /// The block preconditioner's approximation of the Schur complement at
+  /// state X from the Jacobian P (when snes runs that preconditioner).
+  void update_schur_preconditioner(SNES snes, Mat P, Vec X) const;
   /// On more than one rank: drops the LU factors, so that no collective
   /// MUMPS clean-up is left for the destructor (which the ranks may run
   /// at different times: Python's collector decides). Collective.
@@ -345,10 +372,16 @@ private:
   struct Attempt
   {
     bool converged = false;
+    bool linear_solve_failed = false; ///< stopped by DIVERGED_LINEAR_SOLVE
     int its = 0, lits = 0;
     std::string reason;
   };
+  /// Newton from X_ (with the block preconditioner, once more with LU if
+  /// its Krylov solve fails), and one SNESSolve as it is configured.
   Attempt newton();
+  Attempt newton_once();
+  /// Switches the steady Newton from the block preconditioner to LU.
+  void fall_back_to_lu();
   double residual_norm();
   std::vector<double> gather_natural(Vec v) const;
   const CellGeometry& geom(int i, int j) const;
@@ -382,6 +415,12 @@ private:
   /// Jacobian (a domain error for Newton), cleared at each solve.
   mutable std::string domain_error_;
   bool exact_jacobian_ = true; ///< -<prefix>jacobian exact (default) or fd (coloured differences)
+  /// Steady solves by FGMRES with the block preconditioner (else LU);
+  /// its splits (the unknowns other than p, and p) and Schur approximation.
+  bool fieldsplit_ = false;
+  bool lu_fallback_ = false; ///< the block preconditioner failed once: LU since
+  core::PetscHandle<IS, ISDestroy> is_flow_, is_pressure_;
+  mutable core::PetscHandle<Mat, MatDestroy> schur_pre_;
   int xs_ = 0, ys_ = 0, xm_ = 0, ym_ = 0, gxs_ = 0, gys_ = 0, gxm_ = 0, gym_ = 0;
   std::vector<CellGeometry> geometry_;
   /// The Jacobian's structure: (offset, equation, unknown) entries the

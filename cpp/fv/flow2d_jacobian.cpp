@@ -87,7 +87,7 @@ void FlowSolver2D::assemble_jacobian_colours(Vec X, Mat P, double shift, std::ve
     // cell can be reached along two ways round, and both contribute.
     GRANULAR_PETSC_CHECK(MatSetValuesStencil(P, 1, &row, n, cols.data(), vals.data(), ADD_VALUES));
   };
-  residual_kernel<T>(in.x, in.xdot, shift, in.xprev, emit, nullptr, Side::west);
+  residual_kernel<T>(in.x, in.xdot, shift, in.xprev, emit, nullptr);
   if (pattern)
     return;
   GRANULAR_PETSC_CHECK(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
@@ -264,6 +264,7 @@ PetscErrorCode FlowSolver2D::form_jacobian(SNES snes, Vec X, Mat A, Mat P, void*
       PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
       PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
     }
+    self->update_schur_preconditioner(snes, P, X);
   }
   catch (const core::PETScError& e)
   {
@@ -271,6 +272,11 @@ PetscErrorCode FlowSolver2D::form_jacobian(SNES snes, Vec X, Mat A, Mat P, void*
   }
   catch (const std::exception& e)
   {
+    if (A != P)
+    {
+      PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+      PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+    }
     return self->jacobian_domain_error(snes, P, e);
   }
   return 0;

@@ -11,10 +11,12 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   // Without F only the boundary record is wanted: no transient terms.
   const detail::KernelInputs in(da_, X, F ? xdot_ : nullptr,
                                 F && !xdot_ && ptc_dt_ > 0.0 ? Xprev_.get() : nullptr);
+  KernelRecord what;
+  what.boundary = record, what.side = record_side;
   if (!F)
   {
     residual_kernel<double>(
-        in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, record, record_side);
+        in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, &what);
     return;
   }
   PetscScalar*** f;
@@ -22,8 +24,7 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
   try
   {
     residual_kernel<double>(
-        in.x, in.xdot, 0.0, in.xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; }, record,
-        record_side);
+        in.x, in.xdot, 0.0, in.xprev, [f](int i, int j, int c, double r) { f[j][i][c] = r; }, &what);
   }
   catch (...)
   {
@@ -31,6 +32,17 @@ void FlowSolver2D::evaluate(Vec X, Vec F, std::vector<double>* record, Side reco
     throw;
   }
   GRANULAR_PETSC_CHECK(DMDAVecRestoreArrayDOF(da_, F, &f));
+}
+
+std::vector<double> FlowSolver2D::owned_cell_viscosity(Vec X) const
+{
+  const detail::KernelInputs in(da_, X, nullptr, nullptr);
+  std::vector<double> eta;
+  KernelRecord what;
+  what.cell_viscosity = &eta;
+  residual_kernel<double>(
+      in.x, nullptr, 0.0, nullptr, [](int, int, int, double) {}, &what);
+  return eta;
 }
 
 PetscErrorCode FlowSolver2D::form_function(SNES snes, Vec X, Vec F, void* ctx)

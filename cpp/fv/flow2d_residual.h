@@ -131,7 +131,7 @@ private:
 
 template <class T, class Emit>
 void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double shift, PetscScalar*** xprev,
-                                   Emit&& emit, std::vector<double>* record, Side record_side) const
+                                   Emit&& emit, const KernelRecord* record) const
 {
   using core::max_of;
   using core::value;
@@ -247,6 +247,14 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
       cell_stress[pidx(i, j)] = stress(gr[0], gr[1], axi ? T(X(i, j, 0) / c.c.x) : T(0.0), X(i, j, 2), factor,
                                        thermal ? X(i, j, 3) : T(0.0));
     }
+  if (record && record->cell_viscosity)
+  {
+    record->cell_viscosity->assign(static_cast<std::size_t>(xm_) * ym_, 0.0);
+    for (int j = ys_; j < ys_ + ym_; ++j)
+      for (int i = xs_; i < xs_ + xm_; ++i)
+        (*record->cell_viscosity)[static_cast<std::size_t>(j - ys_) * xm_ + (i - xs_)] =
+            value(cell_stress[pidx(i, j)].eta);
+  }
 
   // The normal stress on a wall face: the pressure there, not below zero.
   auto wall_normal_stress = [&](int i, int j, const Face& fc) -> T {
@@ -671,10 +679,10 @@ void FlowSolver2D::residual_kernel(PetscScalar*** x, PetscScalar*** xdot, double
               Re -= conductivity * detail::dot(fc.normal, gth) * fc.area;
             }
           }
-          if (record && side == record_side && !obstacle)
+          if (record && record->boundary && side == record->side && !obstacle)
           {
             const int k = (side == Side::west || side == Side::east) ? j : i;
-            double* r = record->data() + 6 * static_cast<std::size_t>(k);
+            double* r = record->boundary->data() + 6 * static_cast<std::size_t>(k);
             r[0] = value(ub.x), r[1] = value(ub.y), r[2] = value(pb), r[3] = value(tx), r[4] = value(ty);
             r[5] = thermal ? value(thb) : 0.0;
           }

@@ -11,25 +11,27 @@
 namespace granular::fv
 {
 
-std::string linear_solver_name(SNES snes)
+FlowSolver2D::Attempt FlowSolver2D::newton()
 {
-  // "lu" (MUMPS unless the options chose another factor package), or the
-  // Krylov method and the preconditioner, e.g. "fgmres-fieldsplit".
-  KSP ksp;
-  PC pc;
-  KSPType kt;
-  PCType pt;
-  GRANULAR_PETSC_CHECK(SNESGetKSP(snes, &ksp));
-  GRANULAR_PETSC_CHECK(KSPGetPC(ksp, &pc));
-  GRANULAR_PETSC_CHECK(KSPGetType(ksp, &kt));
-  GRANULAR_PETSC_CHECK(PCGetType(pc, &pt));
-  const std::string k = kt ? kt : "", p = pt ? pt : "";
-  if (k == KSPPREONLY && p == PCLU)
-    return "lu";
-  return k + "-" + p;
+  if (!fieldsplit_)
+    return newton_once();
+  // The block preconditioner can fail where LU does not (a Krylov solve
+  // that does not reach its tolerance in its iterations): then LU, from
+  // the same start, for this solve and the later ones of this solver.
+  core::PetscHandle<Vec, VecDestroy> start;
+  GRANULAR_PETSC_CHECK(VecDuplicate(X_, start.out()));
+  GRANULAR_PETSC_CHECK(VecCopy(X_, start));
+  Attempt a = newton_once();
+  if (a.converged || !a.linear_solve_failed)
+    return a;
+  GRANULAR_PETSC_CHECK(VecCopy(start, X_));
+  fall_back_to_lu();
+  Attempt b = newton_once();
+  b.its += a.its, b.lits += a.lits;
+  return b;
 }
 
-FlowSolver2D::Attempt FlowSolver2D::newton()
+FlowSolver2D::Attempt FlowSolver2D::newton_once()
 {
   Attempt a;
   domain_error_.clear();
@@ -45,6 +47,7 @@ FlowSolver2D::Attempt FlowSolver2D::newton()
   if (!domain_error_.empty())
     a.reason += " (last refused state: " + domain_error_ + ")";
   a.converged = ierr == 0 && reason > 0;
+  a.linear_solve_failed = ierr == 0 && reason == SNES_DIVERGED_LINEAR_SOLVE;
   if (!a.converged)
   {
     // A failed factorisation (DIVERGED_LINEAR_SOLVE: MUMPS out of room or
@@ -125,11 +128,13 @@ FlowSolveReport FlowSolver2D::solve(int pseudo_transient_steps)
           GRANULAR_PETSC_CHECK(VecCopy(trial, X_));
       }
     }
-    if (!ok)
-      rep.residual_norm = residual_norm();
   }
+  if (!ok)
+    rep.residual_norm = residual_norm();
   rep.time = MPI_Wtime() - t0;
   rep.linear_solver = linear_solver_name(snes_);
+  if (lu_fallback_)
+    rep.linear_solver += " (after fgmres-fieldsplit failed)";
   if (ok)
   {
     rep.converged = true;

@@ -88,7 +88,7 @@ FlowSolveReport FlowSolver2D::advance(double duration, double dt, const std::str
       GRANULAR_PETSC_CHECK(TSSetIJacobian(ts_, Jts_, Jts_, &FlowSolver2D::form_ijacobian, this));
     else
       GRANULAR_PETSC_CHECK(SNESSetJacobian(snes, Jts_, Jts_, SNESComputeJacobianDefaultColor, nullptr));
-    configure_newton(snes);
+    configure_newton(snes, false);
     TSAdapt adapt;
     GRANULAR_PETSC_CHECK(TSGetAdapt(ts_, &adapt));
     GRANULAR_PETSC_CHECK(TSAdaptSetType(adapt, TSADAPTNONE));
