@@ -31,6 +31,7 @@ add_library(granular_core STATIC
   fv/flow2d_jacobian.cpp
   fv/flow2d_fields.cpp
   fv/flow2d_linear_solver.cpp
+  fv/flow2d_state.cpp
   fv/flow2d_steady.cpp
   fv/flow2d_transient.cpp
   rheology/generalized_newtonian.cpp

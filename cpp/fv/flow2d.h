@@ -162,6 +162,15 @@ std::string linear_solver_name(SNES snes);
 /// failed factorisation), keeping its type and options. Collective.
 void reset_preconditioner(SNES snes);
 
+/// A copy of a 2D solver's state (and its time), distributed as the
+/// solver holds it: what continuation keeps to go back to, without
+/// gathering the state anywhere.
+struct FlowState2D
+{
+  core::PetscHandle<Vec, VecDestroy> x;
+  double time = 0.0;
+};
+
 class FlowSolver2D
 {
 public:
@@ -233,6 +242,17 @@ public:
   /// domain) and theta there: 6 values (u, v, p, t_x, t_y, theta) a face.
   std::vector<double> boundary_values(Side side) const;
   void set_state(const std::vector<double>& natural);
+  /// The current state (and time), kept distributed; collective.
+  std::shared_ptr<FlowState2D> snapshot() const;
+  /// Back to a snapshot of this solver; collective.
+  void restore(const FlowState2D& saved);
+  /// Multiplies the velocity of every cell by factor (continuation in a
+  /// boundary velocity: continuity and the velocity boundaries are linear in it).
+  void scale_velocity(double factor);
+  /// The state prolongated from a solver on the nested grid half as fine
+  /// (bilinear in logical coordinates, as granular.flow2d.sequence.prolong),
+  /// each rank fetching only the coarse cells it needs; collective.
+  void prolong_from(const FlowSolver2D& coarse);
   /// The residual at the current state, natural order, on every rank.
   std::vector<double> residual() const;
   /// Viscosity at the cell centres of the current state, natural order.

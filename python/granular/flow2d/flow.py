@@ -450,6 +450,36 @@ class StokesFlow2D:
             raise ValueError("state is not finite")
         self._solver.set_state(s)
 
+    def snapshot(self):
+        """The current state and time, kept distributed as the solver holds
+        them (no gather: what continuation keeps to go back to); collective.
+        :meth:`restore` returns to it."""
+        return self._solver.snapshot()
+
+    def restore(self, snapshot) -> None:
+        """Back to a :meth:`snapshot` of this flow (state and time);
+        collective. ValueError for a snapshot of another flow."""
+        if not isinstance(snapshot, _cpp.fv.FlowState2D):
+            raise ValueError(f"snapshot must come from StokesFlow2D.snapshot(), got {type(snapshot).__name__}")
+        self._solver.restore(snapshot)
+
+    def scale_velocity(self, factor: float) -> None:
+        """Multiplies the velocity of every cell by ``factor`` in place (no
+        gather); continuation in a boundary velocity starts from it, since
+        continuity and the velocity boundaries are linear in the velocity."""
+        self._solver.scale_velocity(_v.real("factor", factor))
+
+    def prolong_from(self, coarse: "StokesFlow2D") -> None:
+        """The state prolongated from ``coarse``, a flow on the nested grid
+        half as fine (granular.flow2d.sequence.coarsened of this one's):
+        bilinear in logical coordinates, as
+        :func:`granular.flow2d.sequence.prolong`, but each rank fetches only
+        the coarse cells its own cells need (no gather); collective.
+        ValueError when the grids are not nested so or the unknowns differ."""
+        if not isinstance(coarse, StokesFlow2D):
+            raise ValueError(f"coarse must be a StokesFlow2D, got {type(coarse).__name__}")
+        self._solver.prolong_from(coarse._solver)
+
     def residual_time(self, repeats: int = 10) -> float:
         """Mean wall time of one residual evaluation [s] (benchmarks)."""
         return self._solver.time_residual(int(repeats))

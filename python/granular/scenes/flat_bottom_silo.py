@@ -40,7 +40,6 @@ from granular.flow2d import (
     Velocity,
 )
 from granular.flow2d.grid import graded_points
-from granular.flow2d.sequence import prolong
 from granular.result import Result
 from granular.scenes.silo_results import (
     FREE_OUTLET_REFUSED,
@@ -427,13 +426,13 @@ class FlatBottomSilo:
         """The continuation on the first (coarsest) of the cell counts
         ``counts``, then Newton on each finer grid from the prolongated
         state; the last level's Result."""
-        state = None
+        coarser = None  # the previous level's flow (its state stays distributed)
         for cells in counts:
             silo = self if cells == self.cells else self._on_grid(cells)
             t_level, first = time.perf_counter(), len(steps)
-            ramped = state is None
-            if state is not None:
-                silo.flow.set_state(prolong(state))
+            ramped = coarser is None
+            if coarser is not None:
+                silo.flow.prolong_from(coarser)
                 try:
                     r = silo.flow.solve(pseudo_transient_steps=8)
                     steps.append(
@@ -466,7 +465,7 @@ class FlatBottomSilo:
                     "linear_iterations": int(sum(st["linear_iterations"] for st in mine)),
                 }
             )
-            state = silo.flow.state()
+            coarser = silo.flow
         return r
 
     def _continuation(self, plan: List[Tuple[float, float]], steps: list, bar) -> Result:
@@ -482,9 +481,7 @@ class FlatBottomSilo:
                 # velocity satisfies them exactly, so Newton (and its
                 # pseudo-transient fallback, which holds the velocity
                 # near its start) only has momentum and energy to correct.
-                st = self.flow.state()
-                st[..., :2] *= V / V_last
-                self.flow.set_state(st)
+                self.flow.scale_velocity(V / V_last)
             self.flow.viscosity = self.model.with_regularisation(cap)
             self.flow.set_boundary("south", self._bottom(V))
             try:

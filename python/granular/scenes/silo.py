@@ -38,7 +38,7 @@ from granular.flow2d import (
     Velocity,
 )
 from granular.flow2d.grid import hopper_mapping
-from granular.flow2d.sequence import hierarchy, prolong
+from granular.flow2d.sequence import hierarchy
 from granular.result import Result
 from granular.scenes.silo_results import (
     FREE_OUTLET_REFUSED,
@@ -281,14 +281,14 @@ class Silo:
     def _sequence(self, grids, fractions: Sequence[float], steps: list, levels_done: list, bar) -> Result:
         """The ramp on the first (coarsest) of ``grids``, then Newton on
         each finer one from the prolongated state; the last level's Result."""
-        state = None
+        coarser = None  # the previous level's flow (its state stays distributed)
         for k, grid in enumerate(grids):
             silo = self if grid is self.grid else self._on_grid(grid)
             t_level, first = time.perf_counter(), len(steps)
-            ramped = state is None
-            if state is not None:
+            ramped = coarser is None
+            if coarser is not None:
                 silo.flow.set_boundary("south", Velocity(0.0, -self.outlet_velocity))
-                silo.flow.set_state(prolong(state))
+                silo.flow.prolong_from(coarser)
                 try:
                     # A few pseudo-transient steps at most: from a good guess
                     # Newton converges, and the ramp is the cheaper fallback.
@@ -319,7 +319,7 @@ class Silo:
                     "linear_iterations": int(sum(st["linear_iterations"] for st in mine)),
                 }
             )
-            state = silo.flow.state()
+            coarser = silo.flow
         return r
 
     def _continuation(self, fractions: Sequence[float], steps: list, bar) -> Result:
@@ -346,16 +346,14 @@ class Silo:
         met from the start; otherwise the whole correction sits in the
         outlet cells and Newton fails as the grid is refined), and the
         increment halved where Newton still fails (down to 1/16)."""
-        saved = self.flow.state()
+        saved = self.flow.snapshot()
         if V_from > 0.0:
-            predicted = saved.copy()
-            predicted[..., :2] *= V_to / V_from
-            self.flow.set_state(predicted)
+            self.flow.scale_velocity(V_to / V_from)
         self.flow.set_boundary("south", Velocity(0.0, -V_to))
         try:
             r = self.flow.solve()
         except SolverError as err:
-            self.flow.set_state(saved)
+            self.flow.restore(saved)
             if depth >= 4 or V_from <= 0.0:
                 raise SolverError(
                     f"silo: the discharge at outlet velocity {V_to:.4g} m/s (step {len(steps) + 1} of "

@@ -333,11 +333,11 @@ class SiloDischarge:
                         f"silo discharge: no steady discharge after {steps} steps (t = {t:.4g} s): {change} "
                         f"(tolerance {a['tolerance']:g}); the state is the last step's"
                     )
-                saved = self.flow.state()
+                saved = self.flow.snapshot()
                 try:
                     rep = self.flow.step(dt)
                 except SolverError as err:
-                    self.flow.set_state(saved)
+                    self.flow.restore(saved)
                     failures += 1
                     if dt < 1e-8 * t_scale:
                         raise SolverError(

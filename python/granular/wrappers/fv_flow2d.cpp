@@ -323,6 +323,10 @@ void declare_fv_flow2d(py::module_& m)
            py::arg("friction"), py::arg("viscosity_max") = 1e6, py::arg("heat_capacity") = 1.5,
            py::arg("shear_rate_min") = 1e-3);
 
+  py::class_<FlowState2D, std::shared_ptr<FlowState2D>>(
+      m, "FlowState2D", "A 2D solver's state and time, kept distributed as the solver holds it")
+      .def_readonly("time", &FlowState2D::time);
+
   py::class_<FlowSolver2D>(m, "FlowSolver2D",
                            "The 2D finite-volume solver (PETSc DMDA, SNES, TS): steady Newton with "
                            "pseudo-transient continuation, transients, exact Jacobian.")
@@ -408,6 +412,12 @@ void declare_fv_flow2d(py::module_& m)
            })
       .def(
           "set_state", [](FlowSolver2D& s, Array a) { s.set_state(as_vector(a)); }, py::arg("a"))
+      .def("snapshot", &FlowSolver2D::snapshot, "The state and time, kept distributed (no gather)")
+      .def("restore", &FlowSolver2D::restore, py::arg("snapshot"), "Back to a snapshot of this solver")
+      .def("scale_velocity", &FlowSolver2D::scale_velocity, py::arg("factor"),
+           "Multiplies the velocity of every cell by factor")
+      .def("prolong_from", &FlowSolver2D::prolong_from, py::arg("coarse"),
+           "The state prolongated from a solver on the nested grid half as fine")
       .def("residual",
            [](const FlowSolver2D& s) {
              const auto& g = *s.problem().grid;
