@@ -161,22 +161,17 @@ def test_newton_failure_carries_the_last_iterate():
     # Plain Newton (no continuation) from the wall value at a low load fails;
     # the error names the reason and carries where it stopped.
     with pytest.raises(granular.SolverError, match="no continuation allowed") as err:
-        _cpp.fv.solve_temperature_chute(
-            "slot",
-            B,
-            c.eyring._cpp,
-            G,
+        P = _cpp.fv.TemperatureChuteProblem
+        problem = P()
+        problem.geometry, problem.half_width, problem.model, problem.g = P.Geometry.slot, B, c.eyring._cpp, G
+        problem.pressure, problem.wall_temperature, problem.theta_wall = (
             0.5 * RHO * G * B / MU,
-            "fixed",
+            P.WallTemperature.fixed,
             1.0,
-            0.0,
-            50,
-            2.0,
-            0.0,
-            1e-10,
-            200,
-            max_continuation_steps=0,
         )
+        problem.cells, problem.grading = 50, 2.0
+        problem.newton.max_continuation_steps = 0
+        _cpp.fv.solve_temperature_chute(problem)
     last = err.value.last_iterate
     assert set(last) == {"y_centres", "theta"}
     assert last["theta"].shape == (50,) and np.all(np.isfinite(last["theta"])) and np.all(last["theta"] > 0)

@@ -10,7 +10,7 @@ from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import _validate as _v
 from granular import advisor
 from granular import materials as _materials
@@ -362,23 +362,26 @@ class InclinedChute:
         m, b = self.material, self.base
         compressible = self.model == "phi_closure"
         t0 = time.perf_counter()
-        s = _cpp.fv.solve_inclined_chute(
-            self.depth,
-            math.radians(self.angle),
-            self.z0,
-            self.law._cpp,
-            m.d,
-            m.rho_p,
-            self.solid_fraction,
-            self.g,
-            b.kind,
-            b.slip_length,
-            None if b.law is None else b.law._cpp,
-            self.cells,
-            self.grading,
-            m.phi_max if compressible else 0.0,
-            m.phi_min if compressible else 0.0,
+        P = _cpp.fv.InclinedChuteProblem
+        problem = _native.problem(
+            P,
+            depth=self.depth,
+            angle=math.radians(self.angle),
+            z0=self.z0,
+            law=self.law._cpp,
+            d=m.d,
+            rho_p=m.rho_p,
+            phi=self.solid_fraction,
+            g=self.g,
+            base=_native.kind(P.Base, b.kind),
+            slip_length=b.slip_length,
+            wall_law=None if b.law is None else b.law._cpp,
+            cells=self.cells,
+            grading=self.grading,
+            phi_max=m.phi_max if compressible else 0.0,
+            phi_min=m.phi_min if compressible else 0.0,
         )
+        s = _cpp.fv.solve_inclined_chute(problem)
         elapsed = time.perf_counter() - t0
         sheared = s["shear_rate"] > 0
         # Mass per unit area of the layer: rho_p int phi dz (trapezoid on the faces).

@@ -15,7 +15,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import _validate as _v
 from granular import materials as _materials
 from granular.errors import SolverError
@@ -170,28 +170,25 @@ class MovingBed:
             )
         loosest = self.loosest_solid_fraction(G)
         try:
-            return _cpp.fv.solve_vertical_chute(
-                self.geometry,
-                "phi_closure",
-                self.half_width,
-                self.law._cpp,
-                m.d,
-                m.rho_p,
-                0.6,
-                m.phi_max,
-                loosest,
-                self.g,
-                self.wall_kind,
-                self.mu_w,
-                0.0,
-                None if self.wall_law is None else self.wall_law._cpp,
-                self.cells,
-                self.grading,
-                "flow_rate",
-                float(flow_rate),
-                float(m.dilatancy_slope),
-                float(G),
+            problem = _native.vertical_chute_problem(
+                geometry=self.geometry,
+                model="phi_closure",
+                wall=self.wall_kind,
+                law=self.law,
+                wall_law=self.wall_law,
+                half_width=self.half_width,
+                d=m.d,
+                rho_p=m.rho_p,
+                phi_max=m.phi_max,
+                phi_min=loosest,
+                g=self.g,
+                mu_w=self.mu_w,
+                cells=self.cells,
+                grading=self.grading,
+                dilatancy_slope=float(m.dilatancy_slope),
+                gas_pressure_gradient=float(G),
             )
+            return _cpp.fv.solve_vertical_chute(problem, _cpp.fv.ChuteConstraint.flow_rate, float(flow_rate))
         except SolverError as err:
             # Past the packing the gas carries, the wall layer is fluidised.
             if loosest > LOOSEST_SOLID_FRACTION and "loosen past phi_min" in str(err):

@@ -10,7 +10,7 @@ from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import _validate as _v
 from granular import advisor
 from granular import materials as _materials
@@ -417,22 +417,24 @@ class ShearCellProfile:
         m = self.material
         compressible = self.model == "phi_closure"
         t0 = time.perf_counter()
-        s = _cpp.fv.solve_shear_cell(
-            self.height,
-            self.gap,
-            self.velocity,
-            self.pressure,
-            self.lateral_ratio,
-            self.law._cpp,
-            None if self.sidewall is None else self.sidewall._cpp,
-            m.d,
-            m.rho_p,
-            self.solid_fraction,
-            self.g,
-            self.cells,
-            m.phi_max if compressible else 0.0,
-            m.phi_min if compressible else 0.0,
+        problem = _native.problem(
+            _cpp.fv.ShearCellProblem,
+            height=self.height,
+            gap=self.gap,
+            velocity=self.velocity,
+            pressure=self.pressure,
+            lateral_ratio=self.lateral_ratio,
+            law=self.law._cpp,
+            sidewall=None if self.sidewall is None else self.sidewall._cpp,
+            d=m.d,
+            rho_p=m.rho_p,
+            phi=self.solid_fraction,
+            g=self.g,
+            cells=self.cells,
+            phi_max=m.phi_max if compressible else 0.0,
+            phi_min=m.phi_min if compressible else 0.0,
         )
+        s = _cpp.fv.solve_shear_cell(problem)
         elapsed = time.perf_counter() - t0
         z, ratio, gd = s["z"], s["mu_star"], s["shear_rate"]
         rho = self.material.rho_p * (s["phi"] if compressible else self.solid_fraction)

@@ -10,7 +10,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular.result import Result
 from granular.rheology import Regularization
 
@@ -59,24 +59,27 @@ class TemperatureShearCell:
         c, m = self.cell, self.cell.material
         fixed_top = self.top != "insulated"
         t0 = time.perf_counter()
-        s = _cpp.fv.solve_temperature_shear_cell(
-            c.height,
-            c.gap,
-            c.velocity,
-            c.pressure,
-            c.lateral_ratio,
-            self.eyring._cpp,
-            None if c.sidewall is None else c.sidewall._cpp,
-            m.d,
-            m.rho_p,
-            c.g,
-            "fixed",
-            float(self.bottom),
-            "fixed" if fixed_top else "insulated",
-            float(self.top) if fixed_top else 0.0,
-            c.cells,
-            c.grading,
+        P = _cpp.fv.TemperatureShearCellProblem
+        problem = _native.problem(
+            P,
+            height=c.height,
+            gap=c.gap,
+            velocity=c.velocity,
+            pressure=c.pressure,
+            lateral_ratio=c.lateral_ratio,
+            model=self.eyring._cpp,
+            sidewall=None if c.sidewall is None else c.sidewall._cpp,
+            d=m.d,
+            rho_p=m.rho_p,
+            g=c.g,
+            bottom=P.Boundary.fixed,
+            theta_bottom=float(self.bottom),
+            top=P.Boundary.fixed if fixed_top else P.Boundary.insulated,
+            theta_top=float(self.top) if fixed_top else 0.0,
+            cells=c.cells,
+            grading=c.grading,
         )
+        s = _cpp.fv.solve_temperature_shear_cell(problem)
         elapsed = time.perf_counter() - t0
         z, gd = s["z"], s["shear_rate"]
         ratio = s["sigma_zx"] / s["sigma_zz"]

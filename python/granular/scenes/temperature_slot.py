@@ -41,7 +41,7 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular.errors import SolverError
 
 #: Scaled residual of the theta balance at convergence (units of the flux
@@ -84,24 +84,18 @@ def _solve(
     above theta_star the residual tolerance grows with it (TOLERANCE)."""
     tolerance = TOLERANCE * max(1.0, theta_level / scene.eyring.theta_star)
     return _cpp.fv.solve_temperature_chute(
-        scene.geometry,
-        scene.half_width,
-        scene.eyring._cpp,
-        scene.g,
-        pressure,
-        wall_temperature,
-        scene.wall_temperature if wall_temperature == "fixed" else 0.0,
-        scene.wall.slip_length,
-        scene.cells,
-        scene.grading,
-        0.0,
-        tolerance,
-        max_iterations,
-        constraint,
-        flow_rate,
-        edge_temperature,
-        np.zeros(0) if guess is None else guess,
-        max_continuation_steps,
+        _native.temperature_chute_problem(
+            scene,
+            pressure,
+            wall_temperature=wall_temperature,
+            tolerance=tolerance,
+            max_iterations=max_iterations,
+            max_continuation_steps=max_continuation_steps,
+            constraint=constraint,
+            flow_rate=flow_rate,
+            edge_temperature=edge_temperature,
+            theta_guess=guess,
+        )
     )
 
 

@@ -9,7 +9,7 @@ from typing import Dict, Optional, Tuple, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import _validate as _v
 from granular import advisor
 from granular import materials as _materials
@@ -397,26 +397,25 @@ class VerticalChute:
             return self._solve_temperature(constraint, value)
         m, w = self.material, self.wall
         t0 = time.perf_counter()
-        s = _cpp.fv.solve_vertical_chute(
-            self.geometry,
-            self.model,
-            self.half_width,
-            self.law._cpp,
-            m.d,
-            m.rho_p,
-            self.solid_fraction,
-            m.phi_max or 0.0,
-            m.phi_min or 0.0,
-            self.g,
-            w.kind,
-            w.mu_w,
-            w.slip_length,
-            None if w.law is None else w.law._cpp,
-            self.cells,
-            self.grading,
-            constraint,
-            float(value),
+        problem = _native.vertical_chute_problem(
+            geometry=self.geometry,
+            model=self.model,
+            wall=w.kind,
+            law=self.law,
+            wall_law=w.law,
+            half_width=self.half_width,
+            d=m.d,
+            rho_p=m.rho_p,
+            phi=self.solid_fraction,
+            phi_max=m.phi_max or 0.0,
+            phi_min=m.phi_min or 0.0,
+            g=self.g,
+            mu_w=w.mu_w,
+            slip_length=w.slip_length,
+            cells=self.cells,
+            grading=self.grading,
         )
+        s = _cpp.fv.solve_vertical_chute(problem, _native.kind(_cpp.fv.ChuteConstraint, constraint), float(value))
         elapsed = time.perf_counter() - t0
         y, u = s["y"], s["u"]
         dist = self.half_width - y[::-1]
@@ -480,19 +479,7 @@ class VerticalChute:
             s = temperature_slot.solve_fixed_flow_rate(self, value)
         else:
             s = _cpp.fv.solve_temperature_chute(
-                self.geometry,
-                self.half_width,
-                self.eyring._cpp,
-                self.g,
-                value,
-                "fixed",
-                self.wall_temperature,
-                self.wall.slip_length,
-                self.cells,
-                self.grading,
-                0.0,
-                1e-10,
-                200,
+                _native.temperature_chute_problem(self, value, max_continuation_steps=400)
             )
         elapsed = time.perf_counter() - t0
         pressure = float(s["pressure"])

@@ -11,7 +11,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import _validate as _v
 from granular.errors import SolverError
 from granular.result import Result
@@ -205,25 +205,29 @@ class YieldStressIncline:
             regularization=self.regularization,
             **constants,
         )
-        self.problem = self._problem(chute.angle)
+        self.problem = self.native_problem(chute.angle)
 
-    def _problem(self, angle: float):
+    def native_problem(self, angle: float):
+        """The native problem of this incline at ``angle`` [deg]
+        (granular._cpp.fv.YieldStressChuteProblem; Newton to 1e-10 in at most
+        200 iterations)."""
         c = self.chute
-        return _cpp.fv.YieldStressChuteProblem(
-            c.depth,
-            math.radians(angle),
-            c.z0,
-            c.g,
-            self.model._cpp,
-            self.base_energy,
-            self.base_temperature,
-            self.surface_energy,
-            self.surface_temperature,
-            self.temperature_floor,
-            c.cells,
-            c.grading,
-            1e-10,
-            200,
+        P = _cpp.fv.YieldStressChuteProblem
+        return _native.problem(
+            P,
+            depth=c.depth,
+            angle=math.radians(angle),
+            z0=c.z0,
+            g=c.g,
+            model=self.model._cpp,
+            base_energy=_native.kind(P.EnergyBoundary, self.base_energy),
+            T_base=self.base_temperature,
+            surface_energy=_native.kind(P.EnergyBoundary, self.surface_energy),
+            T_surface=self.surface_temperature,
+            T_floor=self.temperature_floor,
+            cells=c.cells,
+            grading=c.grading,
+            newton=_native.newton(1e-10, 200),
         )
 
     def jammed_velocity(self) -> float:
@@ -340,7 +344,7 @@ class YieldStressIncline:
         # None: the native solve seeds itself by grid sequencing.
         T0 = np.zeros(0) if initial is None else self._initial(initial, default)
         try:
-            s = _cpp.fv.solve_yield_stress_chute(self._problem(angle), T0)
+            s = _cpp.fv.solve_yield_stress_chute(self.native_problem(angle), T0)
         except SolverError as direct:
             start = T0 if T0.size else np.full(self.chute.cells, default)
             return self._solve_by_transient(angle, start, direct, t0)
@@ -375,7 +379,7 @@ class YieldStressIncline:
         stats = dict(r.meta["solver_statistics"], method=f"transient ({outcome})")
         if outcome == "steady":
             try:
-                s = _cpp.fv.solve_yield_stress_chute(self._problem(angle), r.history["T_centres"])
+                s = _cpp.fv.solve_yield_stress_chute(self.native_problem(angle), r.history["T_centres"])
                 stats.update(
                     {k: s[k] for k in ("newton_iterations", "residual_evaluations")}, method="transient, then newton"
                 )
@@ -421,7 +425,7 @@ class YieldStressIncline:
         T0 = self._initial(initial, 1e-6 * self.chute.g * self.chute.material.d)
         t0 = time.perf_counter()
         s = _cpp.fv.run_yield_stress_transient(
-            self._problem(angle),
+            self.native_problem(angle),
             T0,
             o["t_end"],
             o["outputs"],

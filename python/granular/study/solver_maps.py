@@ -39,7 +39,7 @@ from typing import Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular.errors import SolverError
 
 PathLike = Union[str, Path]
@@ -155,24 +155,14 @@ def solve_point(chute, pressure: float, continuation: bool, theta_guess: Optiona
     and viscosity (faces); on failure the solver's message as error."""
     try:
         s = _cpp.fv.solve_temperature_chute(
-            chute.geometry,
-            chute.half_width,
-            chute.eyring._cpp,
-            chute.g,
-            pressure,
-            "fixed",
-            chute.wall_temperature,
-            chute.wall.slip_length,
-            chute.cells,
-            chute.grading,
-            0.0,
-            NEWTON_TOLERANCE,
-            NEWTON_ITERATIONS,
-            "pressure",
-            0.0,
-            0.0,
-            np.zeros(0) if theta_guess is None else np.asarray(theta_guess, dtype=float),
-            CONTINUATION_STEPS if continuation else 0,
+            _native.temperature_chute_problem(
+                chute,
+                pressure,
+                tolerance=NEWTON_TOLERANCE,
+                max_iterations=NEWTON_ITERATIONS,
+                max_continuation_steps=CONTINUATION_STEPS if continuation else 0,
+                theta_guess=theta_guess,
+            )
         )
     except SolverError as e:
         return {"converged": False, "error": str(e)}
@@ -326,23 +316,9 @@ def _incline_problem(chute, angle: float, continuation: bool):
     # The scene's native problem (YieldStressIncline._problem) with the
     # continuation switched on or off.
     y = chute.yield_stress_incline
-    return _cpp.fv.YieldStressChuteProblem(
-        chute.depth,
-        math.radians(angle),
-        chute.z0,
-        chute.g,
-        y.model._cpp,
-        y.base_energy,
-        y.base_temperature,
-        y.surface_energy,
-        y.surface_temperature,
-        y.temperature_floor,
-        chute.cells,
-        chute.grading,
-        NEWTON_TOLERANCE,
-        NEWTON_ITERATIONS,
-        CONTINUATION_STEPS if continuation else 0,
-    )
+    problem = y.native_problem(angle)
+    problem.newton = _native.newton(NEWTON_TOLERANCE, NEWTON_ITERATIONS, CONTINUATION_STEPS if continuation else 0)
+    return problem
 
 
 def incline_point(chute, angle: float, continuation: bool, T_initial: np.ndarray) -> Dict:

@@ -44,7 +44,7 @@ from typing import Callable, Dict, Iterable, List, Optional, Sequence, Union
 
 import numpy as np
 
-from granular import _cpp
+from granular import _cpp, _native
 from granular import materials as _materials
 from granular._progress import progress_bar
 from granular.study import _provenance
@@ -199,19 +199,7 @@ def _temperature(tolerance: float) -> Callable[[int], dict]:
     def solve(n: int) -> dict:
         c = hot_chute(n)
         s = _cpp.fv.solve_temperature_chute(
-            c.geometry,
-            c.half_width,
-            c.eyring._cpp,
-            c.g,
-            HOT_P,
-            "fixed",
-            c.wall_temperature,
-            c.wall.slip_length,
-            c.cells,
-            c.grading,
-            0.0,
-            float(tolerance),
-            200,
+            _native.temperature_chute_problem(c, HOT_P, tolerance=float(tolerance), max_continuation_steps=400)
         )
         return {
             "grid": s["y"],

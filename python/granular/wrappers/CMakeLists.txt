@@ -22,6 +22,7 @@ pybind11_add_module(_cpp MODULE
   wall_laws.cpp
   dem.cpp
   fv.cpp
+  fv_problems.cpp
   fv_yield_stress.cpp
   fv_temperature_shear_cell.cpp
   fv_flow2d.cpp

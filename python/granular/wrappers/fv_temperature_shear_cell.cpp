@@ -15,30 +15,7 @@ void declare_fv_temperature_shear_cell(py::module_& m)
 {
   m.def(
       "solve_temperature_shear_cell",
-      [](double height, double gap, double velocity, double pressure, double lateral_ratio,
-         const rheology::EyringTemperatureModel& model, std::shared_ptr<const rheology::WallLaw> sidewall,
-         double d, double rho_p, double g, const std::string& bottom, double theta_bottom,
-         const std::string& top, double theta_top, int cells, double grading) {
-        using P = TemperatureShearCellProblem;
-        P pr;
-        pr.height = height;
-        pr.gap = gap;
-        pr.velocity = velocity;
-        pr.pressure = pressure;
-        pr.lateral_ratio = lateral_ratio;
-        pr.model = std::make_shared<rheology::EyringTemperatureModel>(model);
-        pr.sidewall = std::move(sidewall);
-        pr.d = d;
-        pr.rho_p = rho_p;
-        pr.g = g;
-        const auto choices = {std::pair<const char*, P::Boundary>{"fixed", P::Boundary::fixed},
-                              std::pair<const char*, P::Boundary>{"insulated", P::Boundary::insulated}};
-        pr.bottom = choose<P::Boundary>("bottom_temperature", bottom, choices);
-        pr.top = choose<P::Boundary>("top_temperature", top, choices);
-        pr.theta_bottom = theta_bottom;
-        pr.theta_top = theta_top;
-        pr.cells = cells;
-        pr.grading = grading;
+      [](const TemperatureShearCellProblem& pr) {
         const TemperatureShearCellSolution s = solve_temperature_shear_cell(pr);
         py::dict out;
         out["z"] = as_array(s.z);
@@ -62,10 +39,7 @@ void declare_fv_temperature_shear_cell(py::module_& m)
         out["continuation_steps"] = s.continuation_steps;
         return out;
       },
-      py::arg("height"), py::arg("gap"), py::arg("velocity"), py::arg("pressure"), py::arg("lateral_ratio"),
-      py::arg("model"), py::arg("sidewall"), py::arg("d"), py::arg("rho_p"), py::arg("g"),
-      py::arg("bottom_temperature"), py::arg("theta_bottom"), py::arg("top_temperature"),
-      py::arg("theta_top"), py::arg("cells"), py::arg("grading"));
+      py::arg("problem"));
 }
 
 } // namespace granular::wrappers

@@ -12,15 +12,9 @@ namespace granular::wrappers
 {
 using namespace granular::fv;
 using Problem = YieldStressChuteProblem;
-using Boundary = YieldStressChuteProblem::EnergyBoundary;
 
 namespace
 {
-Boundary boundary(const char* name, const std::string& value)
-{
-  return choose<Boundary>(name, value, {{"insulated", Boundary::insulated}, {"fixed", Boundary::fixed}});
-}
-
 py::dict fields(const YieldStressChuteSolution& s)
 {
   py::dict out;
@@ -50,38 +44,7 @@ py::dict fields(const YieldStressChuteSolution& s)
 
 void declare_fv_yield_stress(py::module_& m)
 {
-  py::class_<Problem>(
-      m, "YieldStressChuteProblem",
-      "The inclined chute with the yield-stress model: parameters of its steady and transient solves.")
-      .def(py::init([](double depth, double angle, double z0, double g,
-                       const rheology::YieldStressModel& model, const std::string& base_energy, double T_base,
-                       const std::string& surface_energy, double T_surface, double T_floor, int cells,
-                       double grading, double residual_tolerance, int max_iterations,
-                       int max_continuation_steps) {
-             Problem pr;
-             pr.depth = depth;
-             pr.angle = angle;
-             pr.z0 = z0;
-             pr.g = g;
-             pr.model = std::make_shared<rheology::YieldStressModel>(model);
-             pr.base_energy = boundary("base_energy", base_energy);
-             pr.T_base = T_base;
-             pr.surface_energy = boundary("surface_energy", surface_energy);
-             pr.T_surface = T_surface;
-             pr.T_floor = T_floor;
-             pr.cells = cells;
-             pr.grading = grading;
-             pr.newton.residual_tolerance = residual_tolerance;
-             pr.newton.max_iterations = max_iterations;
-             pr.newton.max_continuation_steps = max_continuation_steps;
-             return pr;
-           }),
-           py::arg("depth"), py::arg("angle"), py::arg("z0"), py::arg("g"), py::arg("model"),
-           py::arg("base_energy"), py::arg("T_base"), py::arg("surface_energy"), py::arg("T_surface"),
-           py::arg("T_floor"), py::arg("cells"), py::arg("grading"), py::arg("residual_tolerance"),
-           py::arg("max_iterations"), py::arg("max_continuation_steps") = 400)
-      .def_readwrite("angle", &Problem::angle)
-      .def_readonly("cells", &Problem::cells);
+  // The problem is bound with the other problems (fv_problems.cpp).
 
   m.def(
       "solve_yield_stress_chute",

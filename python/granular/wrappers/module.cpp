@@ -13,6 +13,7 @@ void declare_core(py::module_& m);
 void declare_rheology(py::module_& m);
 void declare_dem(py::module_& m);
 void declare_fv(py::module_& m);
+void declare_fv_problems(py::module_& m);
 void declare_fv_yield_stress(py::module_& m);
 void declare_fv_temperature_shear_cell(py::module_& m);
 void declare_fv_flow2d(py::module_& m);
@@ -72,6 +73,7 @@ PYBIND11_MODULE(_cpp, m)
   auto dem = m.def_submodule("dem", "granular::dem");
   granular::wrappers::declare_dem(dem);
   auto fv = m.def_submodule("fv", "granular::fv");
+  granular::wrappers::declare_fv_problems(fv);
   granular::wrappers::declare_fv(fv);
   granular::wrappers::declare_fv_yield_stress(fv);
   granular::wrappers::declare_fv_temperature_shear_cell(fv);
