@@ -69,6 +69,24 @@ private:
   Iterate last_iterate_;
 };
 
+/// No state within a constitutive closure's range: the solid fraction
+/// would have to leave [phi_min, phi_max] (the wall layer loosen past
+/// phi_min, for instance). A SolverError that callers can tell apart.
+class ClosureLimitError : public SolverError
+{
+public:
+  using SolverError::SolverError;
+};
+
+/// An operating point below the least the boundaries admit: imposing it
+/// would need a slip velocity against the flow. Bad input (a ValueError in
+/// Python), of its own type so that callers can tell it apart.
+class NegativeSlipError : public InvalidArgument
+{
+public:
+  using InvalidArgument::InvalidArgument;
+};
+
 /// PETSc's text for an error code and the message of the error that raised
 /// it ("PETSc error 63 (Argument out of range): ...").
 std::string petsc_error_text(PetscErrorCode code);

@@ -285,7 +285,7 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
       else
       {
         const auto no_state = [&] {
-          return core::SolverError(
+          return core::ClosureLimitError(
               "vertical chute (phi closure): no state at the Coulomb wall friction mu_w = " + fmt(pr.mu_w) +
               ": the wall layer would have to loosen past phi_min = " + fmt(pr.phi_min) +
               ", where mu(I) reaches only " +
@@ -313,19 +313,19 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
       const double wall_factor = flow_rate_of(pr, prof, 1.0, m) - shear_part;
       u_w = (value - shear_part) / wall_factor;
       if (u_w < 0.0)
-        throw core::InvalidArgument("flow_rate = " + fmt(value) +
-                                    " would need a negative slip velocity: "
-                                    "with this wall friction the shear zone alone carries " +
-                                    fmt(shear_part) + "; the flow rate must be at least that");
+        throw core::NegativeSlipError("flow_rate = " + fmt(value) +
+                                      " would need a negative slip velocity: "
+                                      "with this wall friction the shear zone alone carries " +
+                                      fmt(shear_part) + "; the flow rate must be at least that");
     }
     else
     {
       u_w = value - m.A;
       if (u_w < 0.0)
-        throw core::InvalidArgument("plug_velocity = " + fmt(value) +
-                                    " would need a negative slip velocity: "
-                                    "the shear zone alone gives " +
-                                    fmt(m.A) + " m/s");
+        throw core::NegativeSlipError("plug_velocity = " + fmt(value) +
+                                      " would need a negative slip velocity: "
+                                      "the shear zone alone gives " +
+                                      fmt(m.A) + " m/s");
     }
   }
   else

@@ -17,7 +17,15 @@ if _chosen:  # MPI has started: the processes this one launches choose their own
 del _chosen
 
 from granular import dem, materials, rheology  # noqa: E402
-from granular.errors import CorruptFileError, GranularError, PETScError, SolverError, SUNDIALSError  # noqa: E402
+from granular.errors import (  # noqa: E402
+    ClosureLimitError,
+    CorruptFileError,
+    GranularError,
+    NegativeSlipError,
+    PETScError,
+    SolverError,
+    SUNDIALSError,
+)
 from granular.info import info  # noqa: E402
 from granular.options import clear_options, get_option, set_options  # noqa: E402
 from granular.result import Result, load  # noqa: E402
@@ -86,6 +94,8 @@ __all__ = [
     "PETScError",
     "SUNDIALSError",
     "SolverError",
+    "ClosureLimitError",
+    "NegativeSlipError",
     "CorruptFileError",
     "__version__",
 ]

@@ -27,12 +27,14 @@ def problem(cls, **fields: Any):
     return obj
 
 
-def kind(enum, name: str):
-    """The member ``name`` of a native enum (ValueError naming the choices)."""
+def kind(enum, name: str, parameter: str = "kind"):
+    """The member ``name`` of a native enum; ValueError naming the
+    ``parameter`` and the choices."""
     try:
         return enum.__members__[name]
     except KeyError:
-        raise ValueError(f"{name!r} is not one of {sorted(enum.__members__)}") from None
+        choices = ", ".join(sorted(enum.__members__))
+        raise ValueError(f"{parameter} = {name!r} is not one of {choices}") from None
 
 
 def newton(tolerance: float = 1e-10, max_iterations: int = 200, max_continuation_steps: int = 400):
@@ -65,17 +67,17 @@ def temperature_chute_problem(
     P = _cpp.fv.TemperatureChuteProblem
     return problem(
         P,
-        geometry=kind(P.Geometry, chute.geometry),
+        geometry=kind(P.Geometry, chute.geometry, "geometry"),
         half_width=chute.half_width,
         model=chute.eyring._cpp,
         g=chute.g,
         pressure=float(pressure),
-        wall_temperature=kind(P.WallTemperature, wall_temperature),
+        wall_temperature=kind(P.WallTemperature, wall_temperature, "wall_temperature"),
         theta_wall=chute.wall_temperature if wall_temperature == "fixed" else 0.0,
         slip_length=chute.wall.slip_length,
         cells=chute.cells,
         grading=chute.grading,
-        constraint=kind(P.Constraint, constraint),
+        constraint=kind(P.Constraint, constraint, "constraint"),
         flow_rate=float(flow_rate),
         edge_temperature=float(edge_temperature),
         theta_guess=[] if theta_guess is None else np.asarray(theta_guess, dtype=float),
@@ -92,9 +94,9 @@ def vertical_chute_problem(
     P = _cpp.fv.VerticalChuteProblem
     return problem(
         P,
-        geometry=kind(P.Geometry, geometry),
-        model=kind(P.Model, "incompressible" if model == "mu_i" else model),
-        wall=kind(P.Wall, wall),
+        geometry=kind(P.Geometry, geometry, "geometry"),
+        model=kind(P.Model, "incompressible" if model == "mu_i" else model, "model"),
+        wall=kind(P.Wall, wall, "wall"),
         law=law._cpp,
         wall_law=None if wall_law is None else wall_law._cpp,
         **fields,

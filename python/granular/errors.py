@@ -39,6 +39,19 @@ class SolverError(GranularError):
         self.last_iterate = {}
 
 
+class ClosureLimitError(SolverError):
+    """No state within a constitutive closure's range: the solid fraction
+    would have to leave [phi_min, phi_max] (e.g. the wall layer loosen past
+    phi_min); the message says where and what the closure reaches."""
+
+
+class NegativeSlipError(ValueError):
+    """An operating point below the least the boundaries admit (a flow rate
+    or plug velocity the shear zone alone exceeds): imposing it would need
+    a slip velocity against the flow. The message names the value and the
+    least admitted."""
+
+
 class CorruptFileError(ValueError):
     """A file granular wrote (a result of :meth:`granular.Result.save`) is
     damaged: its structure cannot be read, a checksum does not match, or it

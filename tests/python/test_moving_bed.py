@@ -338,12 +338,12 @@ def test_packing_looser_than_the_loosest_names_phi_max():
     # Just above it, a wall band that would have to loosen past it: no state,
     # saying why.
     material = granular.materials.get("moving_bed").replace(phi_max=0.35)
-    with pytest.raises(granular.SolverError, match="loosen past phi_min"):
+    with pytest.raises(granular.ClosureLimitError, match="loosen past phi_min"):
         granular.MovingBed(material=material, half_width=0.02).solve(froude=0.5, pressure_gradient=1000.0)
 
 
 def test_below_the_slowest_flow_the_wall_admits():
     # A Coulomb wall above mu_0 shears a band that alone carries a flow:
     # slower beds are refused, saying so.
-    with pytest.raises(ValueError, match="negative slip velocity.*at least"):
+    with pytest.raises(granular.NegativeSlipError, match="negative slip velocity.*at least"):
         bed().solve(froude=0.01, pressure_gradient=1000.0)

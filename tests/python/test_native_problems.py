@@ -20,8 +20,8 @@ def test_problem_by_name_and_its_errors():
     assert pr.law is not None and pr.wall_law is None
     with pytest.raises(TypeError, match="VerticalChuteProblem has no field 'half_widht'"):
         _native.problem(P, half_widht=0.01)
-    with pytest.raises(ValueError, match="'tube' is not one of \\['pipe', 'slot'\\]"):
-        _native.kind(P.Geometry, "tube")
+    with pytest.raises(ValueError, match="geometry = 'tube' is not one of pipe, slot"):
+        _native.kind(P.Geometry, "tube", "geometry")
     # Models bound by value are copied into the problem.
     T = _cpp.fv.TemperatureChuteProblem()
     assert T.model is None

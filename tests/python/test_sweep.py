@@ -51,7 +51,7 @@ def test_chute_sweep(shared_dir):
     assert list(zip(df["b"], df["Q"])) == [(b, Q) for b in GRID["b"] for Q in GRID["Q"]]
     failed = (df["b"] == 0.02) & (df["Q"] == 20.0)
     assert df.loc[failed, "status"].item() == "failed"
-    assert df.loc[failed, "error"].item().startswith("ValueError: ")
+    assert df.loc[failed, "error"].item().startswith("NegativeSlipError: ")
     assert "negative slip velocity" in df.loc[failed, "error"].item()
     assert (df.loc[~failed, "status"] == "ok").all() and df.loc[~failed, "error"].isna().all()
     assert np.isnan(df.loc[failed, "shear_band_width"].item())
@@ -67,7 +67,7 @@ def test_chute_sweep(shared_dir):
         ok = f["cases"][case_key({"b": 0.01, "Q": 60.0})]
         assert ok.attrs["status"] == "ok" and set(ok) == {"meta", "grid", "fields", "diagnostics", "history"}
         bad = f["cases"][case_key({"b": 0.02, "Q": 20.0})]
-        assert bad.attrs["error_type"] == "ValueError" and set(bad) == set()
+        assert bad.attrs["error_type"] == "NegativeSlipError" and set(bad) == set()
     COMM.Barrier()
 
 

@@ -373,7 +373,7 @@ class InclinedChute:
             rho_p=m.rho_p,
             phi=self.solid_fraction,
             g=self.g,
-            base=_native.kind(P.Base, b.kind),
+            base=_native.kind(P.Base, b.kind, "base"),
             slip_length=b.slip_length,
             wall_law=None if b.law is None else b.law._cpp,
             cells=self.cells,

@@ -18,7 +18,7 @@ import numpy as np
 from granular import _cpp, _native
 from granular import _validate as _v
 from granular import materials as _materials
-from granular.errors import SolverError
+from granular.errors import ClosureLimitError, NegativeSlipError, SolverError
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
 from granular.rheology import ConstantWallFriction, ErgunLaw, WallLaw
@@ -189,10 +189,10 @@ class MovingBed:
                 gas_pressure_gradient=float(G),
             )
             return _cpp.fv.solve_vertical_chute(problem, _cpp.fv.ChuteConstraint.flow_rate, float(flow_rate))
-        except SolverError as err:
+        except ClosureLimitError as err:
             # Past the packing the gas carries, the wall layer is fluidised.
-            if loosest > LOOSEST_SOLID_FRACTION and "loosen past phi_min" in str(err):
-                raise SolverError(
+            if loosest > LOOSEST_SOLID_FRACTION:
+                raise ClosureLimitError(
                     f"moving bed: the gas fluidises the wall layer: the wall friction needs a wall "
                     f"layer looser than phi = {loosest:.4g}, whose weight DP/L = {G:.6g} Pa/m carries "
                     f"({err})"
@@ -209,10 +209,8 @@ class MovingBed:
         for _ in range(50):
             try:
                 s = self._solids(m.rho_p * w_mean * phi_area, G)
-            except ValueError as err:
-                if "negative slip velocity" not in str(err):
-                    raise
-                raise ValueError(
+            except NegativeSlipError as err:
+                raise NegativeSlipError(
                     f"froude = {froude:g} is below the smallest solids Froude number this wall "
                     f"admits at DP/L = {G:.6g} Pa/m: {err}"
                 ) from None

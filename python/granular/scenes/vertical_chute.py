@@ -415,7 +415,8 @@ class VerticalChute:
             cells=self.cells,
             grading=self.grading,
         )
-        s = _cpp.fv.solve_vertical_chute(problem, _native.kind(_cpp.fv.ChuteConstraint, constraint), float(value))
+        imposed = _native.kind(_cpp.fv.ChuteConstraint, constraint, "constraint")
+        s = _cpp.fv.solve_vertical_chute(problem, imposed, float(value))
         elapsed = time.perf_counter() - t0
         y, u = s["y"], s["u"]
         dist = self.half_width - y[::-1]

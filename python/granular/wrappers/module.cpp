@@ -38,6 +38,10 @@ PYBIND11_MODULE(_cpp, m)
       if (p)
         std::rethrow_exception(p);
     }
+    catch (const granular::core::NegativeSlipError& e)
+    {
+      raise_granular("NegativeSlipError", e.what());
+    }
     catch (const granular::core::InvalidArgument& e)
     {
       PyErr_SetString(PyExc_ValueError, e.what());
@@ -53,7 +57,9 @@ PYBIND11_MODULE(_cpp, m)
     catch (const granular::core::SolverError& e)
     {
       // The exception carries the last iterate as a dict of arrays.
-      py::object cls = py::module_::import("granular.errors").attr("SolverError");
+      const bool closure = dynamic_cast<const granular::core::ClosureLimitError*>(&e) != nullptr;
+      py::object cls =
+          py::module_::import("granular.errors").attr(closure ? "ClosureLimitError" : "SolverError");
       py::dict iterate;
       for (const auto& [name, values] : e.last_iterate())
         iterate[py::str(name)] = py::array_t<double>(static_cast<py::ssize_t>(values.size()), values.data());
