@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Dict, Optional, Tuple, Union
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -13,6 +13,8 @@ from granular import _cpp, _native
 from granular import _validate as _v
 from granular import advisor
 from granular import materials as _materials
+from granular.batch import BatchResult
+from granular.errors import SolverError
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
 from granular.scenes.walls import WallLike, wall_spec
@@ -395,26 +397,8 @@ class VerticalChute:
             return advisor.solve_auto(self, **{constraint: value})
         if self.model == "granular_temperature":
             return self._solve_temperature(constraint, value)
-        m, w = self.material, self.wall
         t0 = time.perf_counter()
-        problem = _native.vertical_chute_problem(
-            geometry=self.geometry,
-            model=self.model,
-            wall=w.kind,
-            law=self.law,
-            wall_law=w.law,
-            half_width=self.half_width,
-            d=m.d,
-            rho_p=m.rho_p,
-            phi=self.solid_fraction,
-            phi_max=m.phi_max or 0.0,
-            phi_min=m.phi_min or 0.0,
-            g=self.g,
-            mu_w=w.mu_w,
-            slip_length=w.slip_length,
-            cells=self.cells,
-            grading=self.grading,
-        )
+        problem = self._native_problem()
         imposed = _native.kind(_cpp.fv.ChuteConstraint, constraint, "constraint")
         s = _cpp.fv.solve_vertical_chute(problem, imposed, float(value))
         elapsed = time.perf_counter() - t0
@@ -464,6 +448,136 @@ class VerticalChute:
                 ),
                 "regularization": None,
                 "solver_statistics": {"evaluations": s["evaluations"], "time": elapsed},
+            },
+        )
+
+    def _native_problem(self):
+        """The native problem of the mu(I) and phi-closure levels."""
+        m, w = self.material, self.wall
+        return _native.vertical_chute_problem(
+            geometry=self.geometry,
+            model=self.model,
+            wall=w.kind,
+            law=self.law,
+            wall_law=w.law,
+            half_width=self.half_width,
+            d=m.d,
+            rho_p=m.rho_p,
+            phi=self.solid_fraction,
+            phi_max=m.phi_max or 0.0,
+            phi_min=m.phi_min or 0.0,
+            g=self.g,
+            mu_w=w.mu_w,
+            slip_length=w.slip_length,
+            cells=self.cells,
+            grading=self.grading,
+        )
+
+    def solve_many(
+        self,
+        flow_rate: Optional[Sequence[float]] = None,
+        plug_velocity: Optional[Sequence[float]] = None,
+        pressure: Optional[Sequence[float]] = None,
+    ) -> BatchResult:
+        """:meth:`solve` at every value of one imposed quantity (exactly one
+        of flow_rate, plug_velocity, pressure: a sequence of values, each in
+        the range solve takes), as a :class:`granular.batch.BatchResult`:
+        the profiles of solve's Result stacked (one row per solved case)
+        and its scalar diagnostics as arrays; a value that cannot be solved
+        (below the flow the wall admits, no state within the closure) is
+        recorded in ``failed`` with its error instead. The mu(I) and
+        phi-closure levels run in one native loop; the other levels solve
+        case by case."""
+        given = {
+            k: v
+            for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity), ("pressure", pressure))
+            if v is not None
+        }
+        if len(given) != 1:
+            raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
+        ((constraint, values),) = given.items()
+        arr = np.atleast_1d(np.asarray(values, dtype=float))
+        if arr.ndim != 1 or arr.size == 0:
+            raise ValueError(f"{constraint} must be a non-empty sequence of numbers, got shape {arr.shape}")
+        for v in arr:
+            _v.arguments(_v.SOLVE["VerticalChute"], {constraint: float(v)})
+        if self.model not in ("mu_i", "phi_closure"):
+            return self._solve_many_by_case(constraint, arr)
+        t0 = time.perf_counter()
+        imposed = _native.kind(_cpp.fv.ChuteConstraint, constraint, "constraint")
+        s = _cpp.fv.solve_vertical_chute_many(self._native_problem(), imposed, arr)
+        elapsed = time.perf_counter() - t0
+        ok = np.asarray(s["ok"], dtype=bool)
+        y = np.asarray(s["y"])
+        u, I, gd = s["u"], s["I"], s["shear_rate"]
+        dist = self.half_width - y[::-1]
+        n = int(ok.sum())
+        sheared = gd > 0
+        wall_rate = s["wall_shear_rate"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slip_length = np.where(wall_rate > 0, s["u_wall"] / np.where(wall_rate > 0, wall_rate, 1.0), np.inf)
+        diagnostics = {
+            "shear_band_width": np.array([shear_band_width(dist, u[k, ::-1], 0.99) for k in range(n)]),
+            "shear_band_width_95": np.array([shear_band_width(dist, u[k, ::-1], 0.95) for k in range(n)]),
+            "slip_velocity": s["u_wall"],
+            "slip_length": slip_length,
+            "flow_rate": s["flow_rate"],
+            "plug_velocity": s["u_plug"],
+            "shear_flow_rate": s["shear_flow_rate"],
+            "wall_shear_stress": s["tau"][:, -1] if n else np.zeros(0),
+            "wall_normal_stress": s["p"],
+            "pressure": s["p"],
+            "plug_edge": s["plug_edge"],
+            "I_min": np.where(sheared.any(axis=1), np.where(sheared, I, np.inf).min(axis=1), 0.0) if n else np.zeros(0),
+            "I_max": I.max(axis=1) if n else np.zeros(0),
+            "evaluations": s["evaluations"],
+        }
+        if n:
+            _v.warn_uncalibrated(f"VerticalChute ({self.geometry}, {self.model})", float(diagnostics["I_max"].max()))
+        fields = {
+            "u": u,
+            "tau": s["tau"],
+            "p": np.repeat(s["p"][:, None], y.size, axis=1),
+            "phi": s["phi"],
+            "mu_star": s["mu_star"],
+            "I": I,
+            "shear_rate": gd,
+        }
+        return BatchResult(
+            parameter=constraint,
+            values=arr[ok],
+            grid={"y": y},
+            fields=fields,
+            diagnostics=diagnostics,
+            failed={float(v): e for v, e, good in zip(arr, s["errors"], ok) if not good},
+            meta={"scene": self.describe(), "solver_statistics": {"time": elapsed, "cases": int(arr.size)}},
+        )
+
+    def _solve_many_by_case(self, constraint: str, values: np.ndarray) -> BatchResult:
+        """solve_many one case at a time (levels without a native batch)."""
+        results, solved, failed = [], [], {}
+        t0 = time.perf_counter()
+        for v in values:
+            try:
+                results.append(self.solve(**{constraint: float(v)}))
+                solved.append(float(v))
+            except (ValueError, SolverError) as err:
+                failed[float(v)] = f"{type(err).__name__}: {err}"
+        if not results:
+            return BatchResult(constraint, np.zeros(0), {}, {}, {}, failed, {"scene": self.describe()})
+        scalar = [
+            k for k, v in results[0].diagnostics.items() if isinstance(v, (int, float)) and not isinstance(v, bool)
+        ]
+        return BatchResult(
+            parameter=constraint,
+            values=np.array(solved),
+            grid={"y": np.asarray(results[0]["y"])},
+            fields={k: np.stack([r[k] for r in results]) for k in results[0].fields},
+            diagnostics={k: np.array([r.diagnostics[k] for r in results], dtype=float) for k in scalar},
+            failed=failed,
+            meta={
+                "scene": self.describe(),
+                "solver_statistics": {"time": time.perf_counter() - t0, "cases": int(values.size)},
             },
         )
 

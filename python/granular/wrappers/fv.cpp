@@ -56,6 +56,83 @@ void declare_fv(py::module_& m)
       py::arg("problem"), py::arg("constraint"), py::arg("value"));
 
   m.def(
+      "solve_vertical_chute_many",
+      [](const VerticalChuteProblem& pr, ChuteConstraint c, const std::vector<double>& values) {
+        // One problem at many values of the imposed quantity, in one native
+        // loop (the GIL released): the profiles stacked, one row a solved
+        // case; a case that fails gives its error instead.
+        std::vector<VerticalChuteSolution> solved;
+        std::vector<char> ok(values.size(), 0);
+        std::vector<std::string> errors(values.size());
+        {
+          py::gil_scoped_release release;
+          for (std::size_t k = 0; k < values.size(); ++k)
+          {
+            try
+            {
+              solved.push_back(solve_vertical_chute(pr, c, values[k]));
+              ok[k] = 1;
+            }
+            catch (const core::NegativeSlipError& e)
+            {
+              errors[k] = std::string("NegativeSlipError: ") + e.what();
+            }
+            catch (const core::InvalidArgument& e)
+            {
+              errors[k] = std::string("ValueError: ") + e.what();
+            }
+            catch (const core::ClosureLimitError& e)
+            {
+              errors[k] = std::string("ClosureLimitError: ") + e.what();
+            }
+            catch (const core::SolverError& e)
+            {
+              errors[k] = std::string("SolverError: ") + e.what();
+            }
+          }
+        }
+        const std::size_t n = solved.size(), m = n ? solved[0].y.size() : 0;
+        auto stack = [&](std::vector<double> VerticalChuteSolution::*field) {
+          py::array_t<double> a({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(m)});
+          auto r = a.mutable_unchecked<2>();
+          for (std::size_t k = 0; k < n; ++k)
+            for (std::size_t i = 0; i < m; ++i)
+              r(k, i) = (solved[k].*field)[i];
+          return a;
+        };
+        auto column = [&](auto VerticalChuteSolution::*field) {
+          py::array_t<double> a(static_cast<py::ssize_t>(n));
+          auto r = a.mutable_unchecked<1>();
+          for (std::size_t k = 0; k < n; ++k)
+            r(k) = static_cast<double>(solved[k].*field);
+          return a;
+        };
+        py::dict out;
+        py::array_t<bool> solved_ok(static_cast<py::ssize_t>(ok.size()));
+        for (std::size_t k = 0; k < ok.size(); ++k)
+          solved_ok.mutable_at(k) = ok[k] != 0;
+        out["ok"] = solved_ok;
+        out["errors"] = errors;
+        out["y"] = n ? as_array(solved[0].y) : py::array_t<double>(0);
+        out["u"] = stack(&VerticalChuteSolution::u);
+        out["tau"] = stack(&VerticalChuteSolution::tau);
+        out["mu_star"] = stack(&VerticalChuteSolution::mu_star);
+        out["I"] = stack(&VerticalChuteSolution::I);
+        out["shear_rate"] = stack(&VerticalChuteSolution::shear_rate);
+        out["phi"] = stack(&VerticalChuteSolution::phi);
+        out["p"] = column(&VerticalChuteSolution::p);
+        out["u_wall"] = column(&VerticalChuteSolution::u_wall);
+        out["u_plug"] = column(&VerticalChuteSolution::u_plug);
+        out["flow_rate"] = column(&VerticalChuteSolution::flow_rate);
+        out["shear_flow_rate"] = column(&VerticalChuteSolution::shear_flow_rate);
+        out["plug_edge"] = column(&VerticalChuteSolution::plug_edge);
+        out["wall_shear_rate"] = column(&VerticalChuteSolution::wall_shear_rate);
+        out["evaluations"] = column(&VerticalChuteSolution::evaluations);
+        return out;
+      },
+      py::arg("problem"), py::arg("constraint"), py::arg("values"));
+
+  m.def(
       "solve_temperature_chute",
       [](const TemperatureChuteProblem& pr) {
         const TemperatureChuteSolution s = solve_temperature_chute(pr);
