@@ -347,3 +347,28 @@ def test_below_the_slowest_flow_the_wall_admits():
     # slower beds are refused, saying so.
     with pytest.raises(granular.NegativeSlipError, match="negative slip velocity.*at least"):
         bed().solve(froude=0.01, pressure_gradient=1000.0)
+
+
+def test_bypass_stays_a_fraction_where_the_gas_reverses():
+    # Near the gas flow reversal the centre's gas flows down: the mean
+    # deviation of w exceeds 1 there (1.11 at these conditions), the share
+    # of the rising gas passing in excess of a uniform distribution not.
+    r = granular.MovingBed().solve(froude=1.0, pressure_gradient=500.0)
+    d, y, q = r.diagnostics, r["x"], r["gas_superficial_velocity"]
+    assert d["gas_reverses_at_centre"] and q[0] < 0 < q[-1]
+    w = r["normalised_gas_flux"]
+    assert 0.5 * trap(np.abs(w - 1), y) / y[-1] > 1.0  # the old measure
+    excess = trap(np.maximum(q - trap(q, y) / y[-1], 0.0), y)
+    assert d["bypass_fraction"] == pytest.approx(excess / trap(np.maximum(q, 0.0), y), rel=1e-12)
+    assert 0.0 < d["bypass_fraction"] < 1.0
+
+
+def test_a_band_of_a_few_grains_is_flagged():
+    # A channel 10 grains wide shears a band thinner than a grain.
+    d = granular.MovingBed().material.d
+    with pytest.warns(granular.errors.CalibrationWarning, match="narrower than 5 grain diameters"):
+        r = granular.MovingBed(half_width=10 * d).solve(froude=0.5, pressure_gradient=2000.0)
+    assert r.diagnostics["shear_band_width_d"] < 1.0 and not r.diagnostics["local_rheology_valid"]
+    # A sliding plug has no band: nothing to flag.
+    r = bed(wall=0.9).solve(froude=0.5, pressure_gradient=500.0)
+    assert r.diagnostics["shear_band_width"] == 0.0 and r.diagnostics["local_rheology_valid"]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from typing import Optional, Union
 
 import numpy as np
@@ -18,7 +19,8 @@ import numpy as np
 from granular import _cpp, _native
 from granular import _validate as _v
 from granular import materials as _materials
-from granular.errors import ClosureLimitError, NegativeSlipError, SolverError
+from granular.advisor import NONLOCAL_WIDTH_D
+from granular.errors import CalibrationWarning, ClosureLimitError, NegativeSlipError, SolverError
 from granular.result import Result
 from granular.scenes.profiles import shear_band_width
 from granular.rheology import ConstantWallFriction, ErgunLaw, WallLaw
@@ -40,6 +42,24 @@ LOOSEST_SOLID_FRACTION = 0.3
 def _trapezoid(f: np.ndarray, x: np.ndarray, weight: np.ndarray) -> float:
     g = f * weight
     return float(np.sum(0.5 * (g[1:] + g[:-1]) * np.diff(x)))
+
+
+def bypass_fraction(q: np.ndarray, y: np.ndarray, weight: np.ndarray) -> float:
+    """The share of the gas flowing in the net direction that passes in
+    excess of a uniform distribution: int max(s (q - q_mean), 0) dA over
+    int max(s q, 0) dA, s the sign of the net flux, q the gas flux on the
+    faces y, dA = weight dy. While the gas flows the net way everywhere it is
+    (1/2) <|w - 1|> (w = q / q_mean); where part of the gas reverses (near
+    the gas flow reversal at the centre) it stays in [0, 1], where the mean
+    deviation would exceed 1. 1 for a circulation without net flux."""
+    total = _trapezoid(q, y, weight)
+    if total == 0.0:
+        return 1.0 if np.any(q != 0.0) else 0.0
+    s = 1.0 if total > 0.0 else -1.0
+    area = _trapezoid(np.ones_like(q), y, weight)
+    excess = _trapezoid(np.maximum(s * (q - total / area), 0.0), y, weight)
+    carried = _trapezoid(np.maximum(s * q, 0.0), y, weight)
+    return float(min(max(excess / carried, 0.0), 1.0))
 
 
 class MovingBed:
@@ -266,16 +286,20 @@ class MovingBed:
         gas_interstitial_velocity, gas_superficial_velocity (lab frame),
         gas_relative_superficial_velocity (U, relative to the solids),
         normalised_gas_flux w(y), I, tau, phi; diagnostics bypass_fraction
-        (``(1/2) <|w - 1|>`` over the section: the share of gas in excess
-        of a uniform distribution), residence_time_ratio (wall over centre,
+        (the share of the gas flowing in the net direction that passes in
+        excess of a uniform distribution, in [0, 1]: ``(1/2) <|w - 1|>``
+        while the gas rises everywhere; see :func:`bypass_fraction`),
+        residence_time_ratio (wall over centre,
         L/w_g), slip_velocity, effective_gravity (g - DP/(rho_s phi_mean
         L)), Re_p_min/max, ergun_regime, pressure_gradient, gas_flow_rate,
         solids_flow_rate, froude, shear_band_width (wall to 99 % of the
         centre velocity; _95 likewise), porosity_centre, porosity_wall,
         porosity_band_mean (area mean over the band), fluidisation_margin (smallest
         (rho_s - rho_g)(1 - eps) g / (DP/L) over the section: < 1 would
-        fluidise) and gas_reverses_at_centre (the gas no longer rises at
-        the centre)."""
+        fluidise), gas_reverses_at_centre (the gas no longer rises at
+        the centre), shear_band_width_d (the band in grain diameters) and
+        local_rheology_valid (False, with a CalibrationWarning, for a band
+        narrower than granular.advisor.NONLOCAL_WIDTH_D grains)."""
         if (froude is None) == (solids_flow_rate is None):
             raise ValueError("give exactly one of froude, solids_flow_rate")
         if (pressure_gradient is None) == (gas_flow_rate is None):
@@ -358,7 +382,7 @@ class MovingBed:
         A = self._area_weight(y)
         eps, q = gas["eps"], gas["q"]
         w = q / (gas["flow"] / gas["area"])
-        bypass = 0.5 * _trapezoid(np.abs(w - 1.0), y, A) / gas["area"]
+        bypass = bypass_fraction(q, y, A)
         phi_mean = _trapezoid(s["phi"], y, A) / gas["area"]
         with np.errstate(over="ignore"):  # a negligible gradient: a margin beyond the float range, inf
             margin = float(np.min((m.rho_p - self.gas.rho_g) * (1 - eps) * self.g) / G) if G > 0 else math.inf
@@ -405,6 +429,21 @@ class MovingBed:
             "gas_reverses_at_centre": bool(w_g[0] <= 0.0),
             "solve_time": elapsed,
         }
+        # A band of a few grains is shaped by non-local effects a local
+        # rheology cannot represent: said in the diagnostics, and warned
+        # (one text, so that a map warns once, not at every point).
+        diag["shear_band_width_d"] = band / m.d
+        diag["local_rheology_valid"] = not (0.0 < band < NONLOCAL_WIDTH_D * m.d)
+        if not diag["local_rheology_valid"]:
+            warnings.warn(
+                CalibrationWarning(
+                    f"moving bed: the shear band is narrower than {NONLOCAL_WIDTH_D:g} grain diameters "
+                    "(granular.advisor.NONLOCAL_WIDTH_D), below what a local rheology resolves: its porosity "
+                    "and the bypass rest on the model beyond its validity (diagnostics shear_band_width_d, "
+                    "local_rheology_valid)"
+                ),
+                stacklevel=3,
+            )
         fields = {
             "porosity": eps,
             "phi": s["phi"],
