@@ -277,10 +277,13 @@ VerticalChuteSolution solve_vertical_chute(const Problem& pr, ChuteConstraint co
         }
       };
       // A dense plug (mu_w below mu_s) sits at the upper end of the
-      // bracket, where F vanishes to round-off: take it as it is.
+      // bracket, where F vanishes to round-off: take it as it is. The
+      // round-off is that of the stress table's 4 cells RK4 steps (1e-13
+      // of mu_w at 200 cells, of either sign: a tolerance of a few
+      // epsilon refused smooth walls at some gas gradients).
       const double p_dense = tau_w_max / pr.mu_w;
       const double F_dense = F(p_dense);
-      if (std::abs(F_dense) <= 64.0 * std::numeric_limits<double>::epsilon() * pr.mu_w)
+      if (std::abs(F_dense) <= 1e-10 * pr.mu_w)
         p = p_dense;
       else
       {

@@ -372,3 +372,16 @@ def test_a_band_of_a_few_grains_is_flagged():
     # A sliding plug has no band: nothing to flag.
     r = bed(wall=0.9).solve(froude=0.5, pressure_gradient=500.0)
     assert r.diagnostics["shear_band_width"] == 0.0 and r.diagnostics["local_rheology_valid"]
+
+
+@pytest.mark.parametrize("pressure_gradient", [500.0, 1500.0, 2000.0, 2500.0])
+def test_a_wall_smoother_than_the_bulk_slides_as_a_plug(pressure_gradient):
+    # mu_w = 0.9 below mu_0 = 1: no shear anywhere, the bed slides at its
+    # densest packing (was refused at some gradients: the dense plug's
+    # round-off was taken for no state).
+    r = granular.MovingBed(wall=0.9).solve(froude=1.0, pressure_gradient=pressure_gradient)
+    d, m = r.diagnostics, granular.MovingBed().material
+    assert d["shear_band_width"] == 0.0 and d["bypass_fraction"] == pytest.approx(0.0, abs=1e-12)
+    assert np.all(r["phi"] == m.phi_max)
+    # The plug's velocity is the mean: Fr_s sqrt(g d).
+    assert d["slip_velocity"] == pytest.approx(1.0 * np.sqrt(9.81 * m.d), rel=1e-9)
