@@ -41,7 +41,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import common  # noqa: E402
-from twod.bench_sequencing import parallel_capacity  # noqa: E402
+from twod.bench_sequencing import child_environment, parallel_capacity  # noqa: E402
 
 LIMIT = 1500.0
 SOLVERS = ("lu", "fieldsplit")
@@ -80,13 +80,7 @@ if flow.comm.rank == 0:
 
 
 def run(case: str, cells, solver: str, workdir: Path, ranks: int = 1) -> dict:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_RANK"))}
-    env.update(
-        OMP_NUM_THREADS="1",
-        OMPI_ALLOW_RUN_AS_ROOT="1",
-        OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-        OMPI_MCA_rmaps_base_oversubscribe="1",
-    )
+    env = child_environment()
     out = workdir / f"{case}_{cells[0]}x{cells[1]}_{solver}_{ranks}.npy"
     cmd = [sys.executable, "-c", CHILD, case, str(cells[0]), str(cells[1]), solver, str(out)]
     if ranks > 1:

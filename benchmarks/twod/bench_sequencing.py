@@ -49,7 +49,9 @@ print(json.dumps({"cells": [nr, nz], "time_s": time.perf_counter() - t0, "levels
 """
 
 
-def run(nr: int, nz: int, ranks: int = 1) -> dict:
+def child_environment() -> dict:
+    """The environment of a benchmark's child process: one thread, mpirun
+    allowed as root and oversubscribed, no inherited MPI rank."""
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_COMM_WORLD", "PMIX_RANK"))}
     env.update(
         OMP_NUM_THREADS="1",
@@ -57,6 +59,11 @@ def run(nr: int, nz: int, ranks: int = 1) -> dict:
         OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
         OMPI_MCA_rmaps_base_oversubscribe="1",
     )
+    return env
+
+
+def run(nr: int, nz: int, ranks: int = 1) -> dict:
+    env = child_environment()
     cmd = [sys.executable, "-c", CHILD, str(nr), str(nz)]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks)] + cmd

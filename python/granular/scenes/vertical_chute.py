@@ -33,6 +33,15 @@ def _material(material) -> "_materials.Material":
     return _v.material(material)
 
 
+def _imposed(**candidates) -> dict:
+    """The one imposed quantity among flow_rate, plug_velocity, pressure
+    (those not None); ValueError unless exactly one is given."""
+    given = {k: v for k, v in candidates.items() if v is not None}
+    if len(given) != 1:
+        raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
+    return given
+
+
 class VerticalChute:
     """Fully developed flow down a vertical slot (half-width b) or pipe
     (radius R).
@@ -385,13 +394,7 @@ class VerticalChute:
         sheared part), evaluations. I_max above 1, beyond the dense flows
         mu(I) is calibrated on, gives a CalibrationWarning.
         """
-        given = {
-            k: v
-            for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity), ("pressure", pressure))
-            if v is not None
-        }
-        if len(given) != 1:
-            raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
+        given = _imposed(flow_rate=flow_rate, plug_velocity=plug_velocity, pressure=pressure)
         ((constraint, value),) = _v.arguments(_v.SOLVE["VerticalChute"], given).items()
         if self.model == "auto":
             return advisor.solve_auto(self, **{constraint: value})
@@ -488,13 +491,7 @@ class VerticalChute:
         recorded in ``failed`` with its error instead. The mu(I) and
         phi-closure levels run in one native loop; the other levels solve
         case by case."""
-        given = {
-            k: v
-            for k, v in (("flow_rate", flow_rate), ("plug_velocity", plug_velocity), ("pressure", pressure))
-            if v is not None
-        }
-        if len(given) != 1:
-            raise ValueError(f"give exactly one of flow_rate, plug_velocity, pressure (got {sorted(given) or 'none'})")
+        given = _imposed(flow_rate=flow_rate, plug_velocity=plug_velocity, pressure=pressure)
         ((constraint, values),) = given.items()
         arr = np.atleast_1d(np.asarray(values, dtype=float))
         if arr.ndim != 1 or arr.size == 0:

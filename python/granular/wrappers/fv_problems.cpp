@@ -48,6 +48,22 @@ void copied_model(py::class_<P>& c, const char* name, std::shared_ptr<const M> P
       [member](P& p, const M& model) { p.*member = std::make_shared<M>(model); }, doc);
 }
 
+/// The fields the two shear-cell problems share (geometry, drive, load,
+/// grains), bound alike.
+template <class P>
+void shear_cell_fields(py::class_<P>& c)
+{
+  c.def_readwrite("height", &P::height, "H [m]")
+      .def_readwrite("gap", &P::gap, "W [m]")
+      .def_readwrite("velocity", &P::velocity, "V of the bottom wall [m/s]")
+      .def_readwrite("pressure", &P::pressure, "P on the top wall [Pa]")
+      .def_readwrite("lateral_ratio", &P::lateral_ratio, "K = sigma_yy / sigma_zz at the sidewalls")
+      .def_readwrite("d", &P::d)
+      .def_readwrite("rho_p", &P::rho_p)
+      .def_readwrite("g", &P::g)
+      .def_readwrite("cells", &P::cells);
+}
+
 } // namespace
 
 void declare_fv_problems(py::module_& m)
@@ -136,18 +152,10 @@ void declare_fv_problems(py::module_& m)
     using P = ShearCellProblem;
     py::class_<P> c(m, "ShearCellProblem", "The shear cell's depth profile (mu(I))");
     c.def(py::init<>())
-        .def_readwrite("height", &P::height)
-        .def_readwrite("gap", &P::gap)
-        .def_readwrite("velocity", &P::velocity)
-        .def_readwrite("pressure", &P::pressure)
-        .def_readwrite("lateral_ratio", &P::lateral_ratio)
-        .def_readwrite("d", &P::d)
-        .def_readwrite("rho_p", &P::rho_p)
         .def_readwrite("phi", &P::phi)
-        .def_readwrite("g", &P::g)
         .def_readwrite("phi_max", &P::phi_max)
-        .def_readwrite("phi_min", &P::phi_min)
-        .def_readwrite("cells", &P::cells);
+        .def_readwrite("phi_min", &P::phi_min);
+    shear_cell_fields(c);
     shared_law(c, "law", &P::law, "the friction law mu(I)");
     shared_law(c, "sidewall", &P::sidewall, "the sidewalls' wall law (None: frictionless)");
   }
@@ -182,21 +190,13 @@ void declare_fv_problems(py::module_& m)
         .value("fixed", P::Boundary::fixed)
         .value("insulated", P::Boundary::insulated);
     c.def(py::init<>())
-        .def_readwrite("height", &P::height)
-        .def_readwrite("gap", &P::gap)
-        .def_readwrite("velocity", &P::velocity)
-        .def_readwrite("pressure", &P::pressure)
-        .def_readwrite("lateral_ratio", &P::lateral_ratio)
-        .def_readwrite("d", &P::d)
-        .def_readwrite("rho_p", &P::rho_p)
-        .def_readwrite("g", &P::g)
         .def_readwrite("bottom", &P::bottom)
         .def_readwrite("top", &P::top)
         .def_readwrite("theta_bottom", &P::theta_bottom)
         .def_readwrite("theta_top", &P::theta_top)
-        .def_readwrite("cells", &P::cells)
         .def_readwrite("grading", &P::grading)
         .def_readwrite("newton", &P::newton);
+    shear_cell_fields(c);
     copied_model(c, "model", &P::model, "the Eyring temperature model (its rho the bulk density)");
     shared_law(c, "sidewall", &P::sidewall, "the sidewalls' wall law (None: frictionless)");
   }
