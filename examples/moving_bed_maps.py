@@ -112,9 +112,9 @@ def flow_of(b, reynolds):
 
 def classify(error):
     """The state of a refused solve from its error ("Type: message")."""
-    if error.startswith("SolverError") and "fluidis" in error:
+    if error.startswith(("SolverError", "ClosureLimitError")) and "fluidis" in error:
         return "fluidised"
-    if "out of reach" in error or "negative slip velocity" in error:
+    if error.startswith("NegativeSlipError") or "out of reach" in error:
         return "out_of_reach"  # below (or beyond) the flows the wall admits
     return "failed"  # anything else: reported, never expected
 
