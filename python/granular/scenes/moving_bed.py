@@ -245,7 +245,7 @@ class MovingBed:
                 per_slip = (s["flow_rate"] - s["shear_flow_rate"]) / s["u_wall"]
                 shift = m.rho_p * w_mean * (new - phi_area) / per_slip
                 if s["u_wall"] + shift < 0.0:
-                    raise ValueError(
+                    raise NegativeSlipError(
                         f"froude = {froude:g} is below the smallest solids Froude number this wall "
                         f"admits at DP/L = {G:.6g} Pa/m: it would need a negative slip velocity "
                         f"(the shear zone alone carries {s['shear_flow_rate']:.6g}, more than the "
