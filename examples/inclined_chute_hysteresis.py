@@ -59,12 +59,12 @@ def main():
     ap.add_argument(
         "--quick",
         action="store_true",
-        help="3 depths, 40 cells, 0.05 deg (about 10 s; the full run, 7 depths, 100 cells, "
+        help="2 depths, 40 cells, 0.05 deg (about 7 s; the full run, 7 depths, 100 cells, "
         "0.01 deg, about 2 minutes on one core)",
     )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
-    depths = [10, 20, 40] if args.quick else [5, 10, 15, 20, 30, 40, 60]
+    depths = [10, 40] if args.quick else [5, 10, 15, 20, 30, 40, 60]
     cells, tolerance = (40, 0.05) if args.quick else (100, 0.01)
     cases = [(h, b) for b in BOUNDARIES for h in depths]
     mine = [case(h, b, cells, tolerance) for k, (h, b) in enumerate(cases) if k % comm.size == comm.rank]

@@ -472,7 +472,7 @@ def main():
     ap.add_argument(
         "--quick",
         action="store_true",
-        help="coarse maps, 100 cells (about 10 s; the full run about 50 s "
+        help="coarse maps, 50 cells (about 8 s; the full run about 50 s "
         "on one core, less when it resumes its sweep file)",
     )
     ap.add_argument("--fresh", action="store_true", help="start the sweep file afresh (no resuming)")
@@ -488,7 +488,7 @@ def main():
     comm.Barrier()
 
     quick = args.quick
-    cells = 100 if quick else 400
+    cells = 50 if quick else 400
     froudes = np.geomspace(0.1, 5.0, 4 if quick else 14).tolist()
     gradients = np.linspace(0.0, 3200.0, 5 if quick else 17).tolist()
     reynolds = np.geomspace(0.01, 20.0, 5 if quick else 23).tolist()

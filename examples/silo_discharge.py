@@ -46,12 +46,12 @@ def main():
     ap.add_argument(
         "--quick",
         action="store_true",
-        help="8 x 40 cells, 12 onset steps (about 20 s; the full run, "
+        help="6 x 30 cells, 12 onset steps (about 10 s; the full run, "
         "16 x 80 cells and 60 steps, about 70 s on one core)",
     )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
-    cells = (8, 40) if args.quick else (16, 80)
+    cells = (6, 30) if args.quick else (16, 80)
     silo = Silo(cells=cells)
     # The onset of discharge first (it starts from rest), then the steady
     # discharge by continuation.

@@ -52,18 +52,18 @@ REPORTED = (
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="results/silo_discharge_rate")
-    ap.add_argument("--quick", action="store_true", help="a coarse grid, 4 6 20 (seconds)")
+    ap.add_argument("--quick", action="store_true", help="a coarse grid, 4 5 16 (seconds)")
     ap.add_argument(
         "--cells",
         type=int,
         nargs=3,
         metavar=("ORIFICE", "OUTER", "VERTICAL"),
         help="cells over the orifice half-width, over the solid bottom and over the height "
-        "(default 8 16 48, about three minutes with the sweeps on one core; --quick 4 6 20, seconds)",
+        "(default 8 16 48, about three minutes with the sweeps on one core; --quick 4 5 16, seconds)",
     )
     args = ap.parse_args()
     comm = MPI.COMM_WORLD
-    cells = tuple(args.cells) if args.cells else (4, 6, 20) if args.quick else (8, 16, 48)
+    cells = tuple(args.cells) if args.cells else (4, 5, 16) if args.quick else (8, 16, 48)
     silo = SiloDischarge(geometry="planar", cells=cells)
     r = silo.solve(progress=not args.quick)
     d_grain = silo.material.d

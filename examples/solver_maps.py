@@ -39,7 +39,7 @@ def sizes(quick: bool) -> dict:
             "contrasts": 10.0 ** np.arange(4, 15, 2),
             "alphas": np.geomspace(0.5, 2.0, 9),
             "angle_step": 0.2,
-            "cells": (25, 50, 100, 200),
+            "cells": (25, 50, 100),
             "caps": np.geomspace(1e7, 1e14, 8),
             "approach": np.geomspace(0.01, 2.0, 5),
         }

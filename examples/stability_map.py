@@ -7,10 +7,10 @@ For glass beads (Jop's mu(I), thesis Table 2.1) and the partially
 regularised law of Barker & Gray (2017) with the same constants, runs the
 equations linearised about uniform simple shear (granular.study.stability)
 from grid-scale noise, at base inertial numbers I0 from 1e-3 to ~3 on
-N x N grids, N = 16, 32, 64, 128 (--quick: N up to 64, 3 values of I0 per
-decade instead of 6). Where the law is ill posed the growth rate rises like
-N^2 under refinement; where it is well posed it converges. The I0 where
-that changes is compared with the roots of the criterion Q(I0) = 0.
+N x N grids, N = 16, 32, 64, 128 (--quick: N = 16 and 32, 3 values of I0
+per decade instead of 6). Where the law is ill posed the growth rate rises
+like N^2 under refinement; where it is well posed it converges. The I0
+where that changes is compared with the roots of the criterion Q(I0) = 0.
 
 Writes stability_map.png (the maps, the theory's boundaries, growth against
 N at four I0) and stability_map.json (all the numbers). Under mpirun rank 0
@@ -36,13 +36,13 @@ def main():
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="N up to 64, 3 values of I0 per decade, for the tests "
-        "(about 25 s; the full run, N to 128, about 15 minutes on one core)",
+        help="N = 16 and 32, 3 values of I0 per decade, for the tests "
+        "(a few seconds; the full run, N to 128, about 15 minutes on one core)",
     )
     args, _ = parser.parse_known_args()
     if MPI.COMM_WORLD.Get_rank() != 0:
         return
-    per_decade, grids = (3, (16, 32, 64)) if args.quick else (6, (16, 32, 64, 128))
+    per_decade, grids = (3, (16, 32)) if args.quick else (6, (16, 32, 64, 128))
     I = 10.0 ** (-3 + np.arange(3.5 * per_decade) / per_decade)  # 1e-3 .. ~3
     jop = granular.materials.get("glass_beads").mu_i()
     laws = {"mu_i": jop, "partially_regularised": rheology.PartiallyRegularizedMuI(jop.mu_s, jop.mu_2, jop.I_0)}

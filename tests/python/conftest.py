@@ -42,3 +42,37 @@ def foreign_files(shared_dir):
         text.write_text("not hdf5")
     comm.Barrier()
     return plain, text
+
+
+@pytest.fixture(scope="session")
+def solved_silo():
+    """The default granular.Silo on 8 x 40 cells, solved once for the
+    session and shared by the modules that only read it (test_silo,
+    test_silo_diagnostics): the scene, its Result and the warnings the
+    solve gave."""
+    import warnings
+
+    from granular.scenes.silo import Silo
+
+    silo = Silo(cells=(8, 40))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = silo.solve()
+    return silo, r, caught
+
+
+@pytest.fixture(scope="session")
+def solved_flat_bottom_silo():
+    """The default granular.FlatBottomSilo on (3, 6, 40) cells, solved once
+    for the session and shared by the modules that only read it
+    (test_flat_bottom_silo, test_silo_diagnostics): the scene, its Result
+    and the warnings the solve gave."""
+    import warnings
+
+    from granular.scenes.flat_bottom_silo import FlatBottomSilo
+
+    silo = FlatBottomSilo(cells=(3, 6, 40))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = silo.solve()
+    return silo, r, caught

@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -37,6 +38,20 @@ def run_example(script, out, ranks=1, check=False):
 
 
 _serial_runs = {}
+# The examples with a serial run, the longest first (about 12 s down to 2 s
+# on one core), so that two at a time finish at about the same time.
+SERIAL_EXAMPLES = (
+    "solver_maps.py",
+    "silo_discharge_rate.py",
+    "moving_bed_maps.py",
+    "silo_discharge.py",
+    "inclined_chute_hysteresis.py",
+    "stochastic_wall.py",
+    "stability_map.py",
+    "flat_bottom_silo.py",
+    "shear_cell_regimes.py",
+    "vertical_chute.py",
+)
 
 
 def serial_run(script, tmp_path_factory):
@@ -44,9 +59,48 @@ def serial_run(script, tmp_path_factory):
     once per session and shared by its serial test and its comparison with
     mpirun -n 2, so that the slow examples are not run serially twice."""
     if script not in _serial_runs:
-        out = tmp_path_factory.mktemp(Path(script).stem)
-        _serial_runs[script] = (run_example(script, out), out)
+        run_serially([script], tmp_path_factory)
     return _serial_runs[script]
+
+
+def run_serially(scripts, tmp_path_factory):
+    """The serial runs of the examples `scripts`, as many at a time as there
+    are cores to run them (two at most), into the session's cache."""
+
+    outs = {script: tmp_path_factory.mktemp(Path(script).stem) for script in scripts}
+
+    def one(script):
+        return script, (run_example(script, outs[script]), outs[script])
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    workers = max(1, min(2, cores, len(scripts)))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        _serial_runs.update(pool.map(one, scripts))
+
+
+def checks_serial_run(script):
+    """Mark a test as one that checks the serial run of examples/<script>."""
+
+    def mark(test):
+        test.serial_example = script
+        return test
+
+    return mark
+
+
+@pytest.fixture(scope="module", autouse=True)
+def serial_runs_first(request, tmp_path_factory):
+    """A serial pytest leaves the second core idle: the serial runs that the
+    selected tests of this file check run first, two at a time, before any
+    test here launches mpirun (which needs both cores)."""
+    if MPI.COMM_WORLD.Get_size() > 1:
+        return  # every test here is serial only
+    wanted = {
+        getattr(getattr(item, "function", None), "serial_example", None)
+        for item in request.session.items
+        if getattr(item, "module", None) is request.module
+    }
+    run_serially([s for s in SERIAL_EXAMPLES if s in wanted and s not in _serial_runs], tmp_path_factory)
 
 
 def serial_then_mpi(script, tmp_path, tmp_path_factory):
@@ -140,6 +194,7 @@ def check_stochastic_wall_output(out: Path, stdout: str):
 
 
 @serial_only
+@checks_serial_run("stochastic_wall.py")
 def test_stochastic_wall_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("stochastic_wall.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -149,6 +204,7 @@ def test_stochastic_wall_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("stochastic_wall.py")
 def test_stochastic_wall_example_mpi(tmp_path, tmp_path_factory):
     _, serial, r, out = serial_then_mpi("stochastic_wall.py", tmp_path, tmp_path_factory)
     result = check_stochastic_wall_output(out, r.stdout)
@@ -203,6 +259,7 @@ def check_vertical_chute_output(out: Path, stdout: str):
 
 
 @serial_only
+@checks_serial_run("vertical_chute.py")
 def test_vertical_chute_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("vertical_chute.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -212,6 +269,7 @@ def test_vertical_chute_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("vertical_chute.py")
 def test_vertical_chute_example_mpi(tmp_path, tmp_path_factory):
     _, serial, r, out = serial_then_mpi("vertical_chute.py", tmp_path, tmp_path_factory)
     result, tables = check_vertical_chute_output(out, r.stdout)
@@ -278,6 +336,7 @@ def check_shear_cell_output(out: Path, stdout: str):
 
 
 @serial_only
+@checks_serial_run("shear_cell_regimes.py")
 def test_shear_cell_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("shear_cell_regimes.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -287,6 +346,7 @@ def test_shear_cell_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("shear_cell_regimes.py")
 def test_shear_cell_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("shear_cell_regimes.py", tmp_path, tmp_path_factory)
     results = check_shear_cell_output(out, r.stdout)
@@ -304,7 +364,7 @@ def check_hysteresis_output(out: Path, stdout: str):
     assert sorted(p.name for p in out.iterdir()) == ["hysteresis.csv", "hysteresis.json", "hysteresis.png"]
     data = json.loads((out / "hysteresis.json").read_text())
     cases = data["cases"]
-    assert len(cases) == 9
+    assert len(cases) == 6  # 2 depths (--quick), 3 energy boundary conditions
     for c in cases:
         # No steady flow below theta_stop (tau < mu_y p everywhere), for
         # every energy boundary condition.
@@ -313,11 +373,12 @@ def check_hysteresis_output(out: Path, stdout: str):
             # Jammed state: unstable only above theta_start.
             assert abs(c["start_angle"] - c["theta_start"]) < 0.1
     rows = [line for line in stdout.splitlines() if line.split()[:1] in (["insulated"], ["cold"], ["warm"])]
-    assert len(rows) == 9
+    assert len(rows) == 6
     return data
 
 
 @serial_only
+@checks_serial_run("inclined_chute_hysteresis.py")
 def test_hysteresis_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("inclined_chute_hysteresis.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -327,6 +388,7 @@ def test_hysteresis_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("inclined_chute_hysteresis.py")
 def test_hysteresis_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("inclined_chute_hysteresis.py", tmp_path, tmp_path_factory)
     check_hysteresis_output(out, r.stdout)
@@ -335,10 +397,11 @@ def test_hysteresis_example_mpi(tmp_path, tmp_path_factory):
 
 
 @serial_only
-def test_stability_map_example_serial(tmp_path):
+@checks_serial_run("stability_map.py")
+def test_stability_map_example_serial(tmp_path_factory):
     import json
 
-    r = run_example("stability_map.py", tmp_path)
+    r, tmp_path = serial_run("stability_map.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stability_map.json", "stability_map.png"]
     assert (tmp_path / "stability_map.png").stat().st_size > 20_000
@@ -351,10 +414,11 @@ def test_stability_map_example_serial(tmp_path):
 
 
 @serial_only
-def test_solver_maps_example_serial(tmp_path):
+@checks_serial_run("solver_maps.py")
+def test_solver_maps_example_serial(tmp_path_factory):
     import json
 
-    r = run_example("solver_maps.py", tmp_path)
+    r, tmp_path = serial_run("solver_maps.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
     names = ["newton_map.png", "regularisation_map.png", "solver_maps.json", "time_step_map.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == names
@@ -447,6 +511,7 @@ def check_moving_bed_output(out: Path, stdout: str):
 
 
 @serial_only
+@checks_serial_run("moving_bed_maps.py")
 def test_moving_bed_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("moving_bed_maps.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -456,6 +521,7 @@ def test_moving_bed_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("moving_bed_maps.py")
 def test_moving_bed_example_mpi(tmp_path, tmp_path_factory):
     s, serial, r, out = serial_then_mpi("moving_bed_maps.py", tmp_path, tmp_path_factory)
     check_moving_bed_output(out, r.stdout)
@@ -477,12 +543,13 @@ def check_silo_output(out: Path, stdout: str):
     assert d["discharge_rate"] == pytest.approx(1000 * 0.05 * np.pi * 0.02**2, rel=1e-12)
     assert "janssen_wall_friction_angle_deg" in d and "walker_wall_friction_angle_deg" in d
     r = granular.load(out / "silo.h5")
-    assert r["theta"].shape == (40, 8) and np.isfinite(r["theta"]).all()
+    assert r["theta"].shape == (30, 6) and np.isfinite(r["theta"]).all()
     assert "Janssen (cylinder)" in stdout and "Walker (hopper)" in stdout
     assert s.shape == z.shape
 
 
 @serial_only
+@checks_serial_run("silo_discharge.py")
 def test_silo_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("silo_discharge.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -492,6 +559,7 @@ def test_silo_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("silo_discharge.py")
 def test_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, to the digits printed."""
     s, serial, r, out = serial_then_mpi("silo_discharge.py", tmp_path, tmp_path_factory)
@@ -531,6 +599,7 @@ def check_flat_bottom_silo_output(out: Path, stdout: str):
 
 
 @serial_only
+@checks_serial_run("flat_bottom_silo.py")
 def test_flat_bottom_silo_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("flat_bottom_silo.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -540,6 +609,7 @@ def test_flat_bottom_silo_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("flat_bottom_silo.py")
 def test_flat_bottom_silo_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge, stagnant zone and wall
     stress, to the digits printed."""
@@ -569,11 +639,12 @@ def check_silo_discharge_rate_output(out: Path, stdout: str):
         assert (np.diff(sweep["discharge_rates"]) > 0).all() and not any(sweep["jammed"])
         assert lo < sweep["fit"]["fitted_exponent"] < hi
     r = granular.load(out / "silo_discharge_rate.h5")
-    assert r["speed"].shape == (20, 10) and np.isfinite(r["p"]).all()
+    assert r["speed"].shape == (16, 9) and np.isfinite(r["p"]).all()
     assert "Beverloo over" in stdout and "discharge rate" in stdout
 
 
 @serial_only
+@checks_serial_run("silo_discharge_rate.py")
 def test_silo_discharge_rate_example_serial(tmp_path_factory):
     r, tmp_path = serial_run("silo_discharge_rate.py", tmp_path_factory)
     assert r.returncode == 0, r.stderr
@@ -583,6 +654,7 @@ def test_silo_discharge_rate_example_serial(tmp_path_factory):
 @serial_only
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not found")
 @pytest.mark.mpi
+@checks_serial_run("silo_discharge_rate.py")
 def test_silo_discharge_rate_example_mpi(tmp_path, tmp_path_factory):
     """Distributed over two ranks: the same discharge rate, orifice profile
     and Beverloo fits, to the digits printed."""

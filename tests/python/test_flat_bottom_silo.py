@@ -14,9 +14,11 @@ RHO, G, MU = 1000.0, 9.81, 0.3
 
 
 @pytest.fixture(scope="module")
-def solved():
-    silo = FlatBottomSilo(cells=(3, 6, 40))
-    return silo, silo.solve()
+def solved(solved_flat_bottom_silo):
+    """The default flat-bottomed silo on (3, 6, 40) cells (solved once, see
+    conftest.py)."""
+    silo, r, _ = solved_flat_bottom_silo
+    return silo, r
 
 
 def test_geometry_defaults():
@@ -170,8 +172,10 @@ def test_grid_sequencing():
 def test_planar_flat_bottomed_bin():
     """geometry="planar": per unit depth, the discharge rho V 2 R_o, the mean
     descent V R_o / R, the weight carried by wall and bottom together, the
-    slot's Janssen asymptote."""
-    silo = FlatBottomSilo(cells=(2, 6, 40), geometry="planar")
+    slot's Janssen asymptote: identities, which 4 cells over the solid bottom
+    check as well as 6 at a quarter of the time (the 40 over the height are
+    for the Janssen fit)."""
+    silo = FlatBottomSilo(cells=(2, 4, 40), geometry="planar")
     r = silo.solve(progress=False)
     d = r.diagnostics
     assert not silo.grid.axisymmetric and r.meta["scene"]["geometry"] == "planar"

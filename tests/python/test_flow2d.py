@@ -69,7 +69,10 @@ def test_bingham_channel_against_closed_form():
     errs = []
     for gd_min in (1e-1, 1e-2, 1e-3):
         f = StokesFlow2D(
-            channel(64), Bingham(eta_p, tau_y, gd_min), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0)
+            channel(64, nx=4),
+            Bingham(eta_p, tau_y, gd_min),
+            {"south": NoSlip(), "north": NoSlip()},
+            body_force=(G, 0.0),
         )
         r = f.solve(continuation=[1.0, 0.3, 0.1, 0.03, 0.01, 3e-3][: [1e-1, 1e-2, 1e-3].index(gd_min) * 2 + 2])
         u = r["u"][:, 0]
@@ -92,7 +95,7 @@ def test_bingham_pipe_against_closed_form():
     plug r_p = 2 tau_y / G (axisymmetric, periodic along the axis)."""
     G, tau_y, eta_p, R = 4.0, 0.5, 1.0, 1.0
     f = StokesFlow2D(
-        pipe_grid(64), Bingham(eta_p, tau_y, 1e-3), {"south": NoSlip(), "north": Symmetry()}, body_force=(0.0, G)
+        pipe_grid(64, nz=4), Bingham(eta_p, tau_y, 1e-3), {"south": NoSlip(), "north": Symmetry()}, body_force=(0.0, G)
     )
     r = f.solve(continuation=[1.0, 0.1, 0.01])
     rr, w = r["x"][:, 0], r["v"][:, 0]
@@ -108,7 +111,10 @@ def test_herschel_bulkley_power_law_channel():
     (h^(1+1/n) - s^(1+1/n)), s the distance from the centre."""
     K, n, G, h = 1.0, 0.5, 2.0, 0.5
     f = StokesFlow2D(
-        channel(64), HerschelBulkley(K, n, 0.0, 1e-6), {"south": NoSlip(), "north": NoSlip()}, body_force=(G, 0.0)
+        channel(64, nx=4),
+        HerschelBulkley(K, n, 0.0, 1e-6),
+        {"south": NoSlip(), "north": NoSlip()},
+        body_force=(G, 0.0),
     )
     r = f.solve(continuation=[1.0, 0.1, 0.01, 1e-3])
     s = np.abs(r["y"][:, 0] - h)
@@ -234,7 +240,7 @@ def test_failure_keeps_last_good_state():
     granular.set_options({"snes_max_it": 1}, prefix="fail2d_")
     try:
         f = StokesFlow2D(
-            channel(16),
+            channel(16, nx=4),
             Bingham(1.0, 1.0, 1e-4),
             {"south": NoSlip(), "north": NoSlip()},
             body_force=(4.0, 0.0),
@@ -504,8 +510,10 @@ def startup_exact(y, t, G, eta, rho, H=1.0, terms=200):
 
 
 def startup_flow(cells=64, prefix="startup_"):
+    # The flow is uniform along the (periodic) channel: 4 cells along it
+    # give the same profile as more, at a fraction of the cost per step.
     return StokesFlow2D(
-        channel(cells),
+        channel(cells, nx=4),
         Newtonian(1.0),
         {"south": NoSlip(), "north": NoSlip()},
         body_force=(4.0, 0.0),
@@ -566,8 +574,9 @@ def test_transient_reports_each_step_and_stops_on_the_callers_error():
 
 @pytest.mark.slow
 def test_transient_bdf2_second_order_in_time():
-    """advance(..., "bdf2") (PETSc TSBDF): the time error against a run of 640
-    steps on the same grid falls as dt^2; backward Euler's as dt; the
+    """advance(..., "bdf2") (PETSc TSBDF): the time error against a run of 320
+    steps on the same grid (its own time error 64 times below that of the
+    finest run measured) falls as dt^2; backward Euler's as dt; the
     semi-discrete solution is the series solution to the grid error."""
     t_end = 0.05
 
@@ -577,7 +586,7 @@ def test_transient_bdf2_second_order_in_time():
         assert rep["time_steps"] == n and rep["rejected_steps"] == 0 and f.time == pytest.approx(t_end)
         return f.state()[:, 0, 0]
 
-    ref = run("bdf2", 640)
+    ref = run("bdf2", 320)
     y = startup_flow(32).grid.centroids[:, 0, 1]
     assert np.abs(ref - startup_exact(y, t_end, 4.0, 1.0, 1.0)).max() < 5e-4
     for method, expected in (("bdf2", 2.0), ("beuler", 1.0)):

@@ -12,9 +12,10 @@ from granular.scenes.silo import Silo
 
 
 @pytest.fixture(scope="module")
-def solved():
-    silo = Silo(cells=(8, 40))
-    return silo, silo.solve()
+def solved(solved_silo):
+    """The default silo on 8 x 40 cells (solved once, see conftest.py)."""
+    silo, r, _ = solved_silo
+    return silo, r
 
 
 @pytest.mark.slow
@@ -130,8 +131,10 @@ def test_discharge_onset_transient():
 def test_planar_bin_over_a_wedge():
     """geometry="planar": a bin of half-width R over a wedge hopper, per unit
     depth: the discharge is rho V 2 R_o (both halves), the Janssen fit is the
-    slot's (asymptote rho g b / mu_w), Walker's the wedge's."""
-    silo = Silo(cells=(8, 40), geometry="planar")
+    slot's (asymptote rho g b / mu_w), Walker's the wedge's. On 6 x 30 cells:
+    a sixth of the time of 8 x 40, and the continuation to the full outlet
+    velocity still takes over a hundred Newton iterations in one step."""
+    silo = Silo(cells=(6, 30), geometry="planar")
     r = silo.solve(progress=False)
     d = r.diagnostics
     assert not silo.grid.axisymmetric and "planar" in r.meta["model_level"]

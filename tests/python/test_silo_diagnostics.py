@@ -8,17 +8,14 @@ import warnings
 import numpy as np
 import pytest
 
-from granular.scenes.flat_bottom_silo import FlatBottomSilo
 from granular.scenes.silo import Silo
 
 
 @pytest.fixture(scope="module")
-def solved():
-    silo = Silo(cells=(8, 40))
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        r = silo.solve()
-    return silo, r, caught
+def solved(solved_silo):
+    """The default silo on 8 x 40 cells and the warnings of its solve
+    (solved once, see conftest.py)."""
+    return solved_silo
 
 
 @pytest.mark.slow
@@ -85,11 +82,8 @@ def test_a_failed_fit_keeps_the_solution():
 
 
 @pytest.mark.slow
-def test_flat_bottom_silo_reports_the_same():
-    silo = FlatBottomSilo(cells=(3, 6, 40))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        r = silo.solve()
+def test_flat_bottom_silo_reports_the_same(solved_flat_bottom_silo):
+    silo, r, _ = solved_flat_bottom_silo  # FlatBottomSilo(cells=(3, 6, 40)), see conftest.py
     d = r.diagnostics
     assert {"min_boundary_normal_stress_south", "janssen_wall_mean_friction", "janssen_k1_wall_friction"} <= set(d)
     assert r["shear_band_width_95"].shape == (silo.grid.ny,)

@@ -73,9 +73,13 @@ def test_regularisation_reported(planar):
 
 
 @pytest.mark.slow
-def test_rate_converges_under_refinement():
+def test_rate_converges_under_refinement(planar):
     """Three nested grids: the rate's changes shrink and the last is below 1 %."""
-    q = [SiloDischarge(cells=c).solve(progress=False).diagnostics["discharge_rate"] for c in CELLS_REFINED]
+    solved = {CELLS: planar[1]}  # the middle grid is the module's silo
+    q = [
+        (solved[c] if c in solved else SiloDischarge(cells=c).solve(progress=False)).diagnostics["discharge_rate"]
+        for c in CELLS_REFINED
+    ]
     assert abs(q[2] - q[1]) < 0.5 * abs(q[1] - q[0]), q
     assert abs(q[2] - q[1]) < 0.01 * q[2], q
 

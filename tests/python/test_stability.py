@@ -9,10 +9,15 @@ import math
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 import granular
 from granular import rheology as rh
 from granular.study import stability as st
+
+# The study is numpy alone (no communicator anywhere): under mpirun every
+# rank would only repeat the serial run.
+pytestmark = pytest.mark.skipif(MPI.COMM_WORLD.Get_size() > 1, reason="no MPI involved: run serially")
 
 GRIDS = (16, 32, 64)
 I_MAP = 10.0 ** (-3 + np.arange(11) / 3)  # 1e-3 .. 2.15, three per decade

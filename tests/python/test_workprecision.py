@@ -14,14 +14,22 @@ from mpi4py import MPI
 
 from granular.study import workprecision as wp
 
+# Every rank measures the same serial 1D cases (the stochastic wall's runs on
+# COMM_SELF) and rank 0 writes the files. Under mpirun, where that is what is
+# checked, the shear cell's cases (two thirds of the quick run's time) are
+# left to the serial run.
+MEASURED = list(wp.CASES) if MPI.COMM_WORLD.Get_size() == 1 else [c for c in wp.CASES if not c.startswith("shear_cell")]
+
 
 @pytest.fixture(scope="module")
 def quick(shared_root):
     out = shared_root / "bench"
-    return out, wp.run(out, quick=True, progress=MPI.COMM_WORLD.rank == 0)
+    return out, wp.run(out, quick=True, cases=MEASURED, progress=MPI.COMM_WORLD.rank == 0)
 
 
 def lines(record, case):
+    if case not in record["cases"]:
+        pytest.skip(f"{case} is measured in the serial run")
     return record["cases"][case]["lines"]
 
 
@@ -33,7 +41,7 @@ def above_floor(errors):
 def test_files_and_record(quick):
     out, record = quick
     on_disk = json.loads((out / "workprecision.json").read_text())
-    assert list(on_disk["cases"]) == list(wp.CASES) == list(record["cases"])
+    assert list(on_disk["cases"]) == MEASURED == list(record["cases"])
     for name, case in on_disk["cases"].items():
         assert (out / case["png"]).stat().st_size > 10_000, name
         for line in case["lines"].values():
@@ -58,13 +66,14 @@ def test_errors_decrease_with_resolution(quick):
         if "1e-10" in label or "1e-12" in label:
             assert np.all(np.diff(line["error"]) < 0), (label, line["error"])
             assert line["newton_iterations"][0] > 0 and line["residual_evaluations"][0] > 0
-    # Shear cell, regime B: the bottom shear stress (RK4 shooting).
-    regime_b = next(v for k, v in lines(record, "shear_cell").items() if k.startswith("regime B"))
-    assert np.all(np.diff(regime_b["bottom_shear_stress_error"]) < 0), regime_b["bottom_shear_stress_error"]
     # Stochastic wall: longer runs, smaller statistical error.
     default = lines(record, "stochastic_wall")["64 grains, longer runs (default)"]
     assert default["error"][-1] < 0.25 * default["error"][0], default["error"]
     assert np.all(np.diff(default["force_intervals"]) > 0)
+    # Shear cell, regime B: the bottom shear stress (RK4 shooting; serial run).
+    if "shear_cell" in MEASURED:
+        regime_b = next(v for k, v in lines(record, "shear_cell").items() if k.startswith("regime B"))
+        assert np.all(np.diff(regime_b["bottom_shear_stress_error"]) < 0), regime_b["bottom_shear_stress_error"]
 
 
 @pytest.mark.parametrize(
