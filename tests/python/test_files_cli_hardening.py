@@ -168,12 +168,19 @@ def test_ctrl_c_during_save_is_raised_after_cleanup(tmp_path, monkeypatch):
         return real(group, name, arr)
 
     monkeypatch.setattr(granular.result, "write_dataset", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        make_result().save(target)
+    # Python's own SIGINT handler, as in an interactive run (a process
+    # started in the background by a shell without job control inherits
+    # SIGINT ignored, and then there is nothing to defer).
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            make_result().save(target)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     monkeypatch.undo()
     assert calls and target.read_bytes() == before
     assert temporaries(tmp_path, "r.h5") == []
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
 
 
 def test_plot_is_written_atomically(tmp_path, monkeypatch):
